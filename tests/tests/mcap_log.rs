@@ -493,3 +493,37 @@ fn bad_input_is_an_error_not_a_panic() {
     assert!(log.record(model, &instants[0].sample()).unwrap_err().contains("already finished"));
     std::fs::remove_file(&path).unwrap();
 }
+
+#[test]
+fn a_full_disk_is_an_error_naming_the_file_not_a_panic() {
+    // Linux's /dev/full accepts opening and seeking but fails every write with ENOSPC: the
+    // writer thread's failure reaches `record` (or `finish`) as an error with the path.
+    let full = PathBuf::from("/dev/full");
+    if !full.exists() {
+        return;
+    }
+    let (model, instants) = fixture();
+    // The header and schemas may already fail (an error at creation), else a later write does.
+    let mut log = match McapLog::create(&full, model, SCENARIO, &urdfs()) {
+        Ok(log) => log,
+        Err(err) => {
+            assert!(err.contains("/dev/full") && err.contains("cannot"), "{err}");
+            return;
+        }
+    };
+    let mut first_error = None;
+    for _ in 0..20 {
+        first_error = instants.iter().find_map(|inst| log.record(model, &inst.sample()).err());
+        if first_error.is_some() {
+            break;
+        }
+    }
+    let err = first_error.or_else(|| log.finish().err()).expect("writing to a full device fails");
+    assert!(err.contains("/dev/full") && err.contains("cannot"), "{err}");
+    // Once broken, every later call says so, and finishing is an error or a no-op, never a panic.
+    if !log.is_finished() {
+        assert!(log.record(model, &instants[0].sample()).is_err());
+    }
+    let _ = log.finish();
+    assert!(log.is_finished());
+}

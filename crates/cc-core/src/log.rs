@@ -6,6 +6,11 @@
 //! [`SampleSink::finish`], or on drop — so an early return, an error or a panic unwinding
 //! through the run still leaves a complete, readable file.
 //!
+//! **A writer thread.** [`SampleSink::record`] checks the sample, copies the numbers the
+//! messages need (a few kB, into a recycled buffer) and returns; a thread of the log encodes
+//! the JSON, compresses and writes, while the simulation goes on. Finishing (or dropping) the
+//! log waits for that thread, so every recorded instant is in the file when `finish` returns.
+//!
 //! Messages are JSON (`message_encoding = "json"`); schemas are JSON Schema
 //! (`encoding = "jsonschema"`). `/tf` and `/scene` use Foxglove's well-known schemas, so
 //! Foxglove's 3D panel draws them; the others are ours (`closedchain.*`), with flat numeric
@@ -78,23 +83,29 @@
 //! `closedchain_version`, `arms`: which model each `arm{i}/` prefix is), and each attachment
 //! the caller gives (the URDFs, media type `application/xml`), so a log replays on its own.
 
+mod encode;
 mod json;
+mod layout;
 mod schemas;
+mod snapshot;
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::f64::consts::PI;
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
 use crate::closed_chain::ClosedChainModel;
 use crate::sample::{Sample, SampleSink};
-use crate::spatial::Se3;
-use json::{FieldError, Json, encode_str};
+use encode::Messages;
+use layout::{Layout, prefix};
+use snapshot::Snapshot;
 
 /// The topics, in the order they are declared in the file: `(topic, schema name)`.
 pub const TOPICS: [(&str, &str); 6] = [
@@ -119,15 +130,12 @@ pub const FORCE_SCALE_M_PER_N: f64 = 0.01;
 /// Edge length of the cube drawn for an object without a box size, m.
 pub const DEFAULT_OBJECT_SIZE_M: f64 = 0.1;
 
-const TF: usize = 0;
-const SCENE: usize = 1;
-const JOINT_STATES: usize = 2;
-const OBJECT: usize = 3;
-const WRENCHES: usize = 4;
-const DIAGNOSTICS: usize = 5;
-/// The order topics are encoded in: the raw signals first, so a NaN is reported where it
-/// first appears (a joint, a wrench) rather than in a pose derived from it.
-const ENCODE_ORDER: [usize; 6] = [JOINT_STATES, OBJECT, WRENCHES, DIAGNOSTICS, TF, SCENE];
+pub(crate) const TF: usize = 0;
+pub(crate) const SCENE: usize = 1;
+pub(crate) const JOINT_STATES: usize = 2;
+pub(crate) const OBJECT: usize = 3;
+pub(crate) const WRENCHES: usize = 4;
+pub(crate) const DIAGNOSTICS: usize = 5;
 
 /// Per-grasp scalars of `/wrenches`: `grasp{i}_<suffix>` and what it is.
 pub(crate) const GRASP_SCALARS: [(&str, &str); 10] = [
@@ -143,202 +151,8 @@ pub(crate) const GRASP_SCALARS: [(&str, &str); 10] = [
     ("internal_moment_norm", "‖n‖ of the internal part at this grasp, N·m"),
 ];
 
-const OBJECT_COLOR: [f64; 4] = [0.25, 0.5, 0.9, 0.85];
-const DESIRED_COLOR: [f64; 4] = [0.2, 0.85, 0.3, 0.25];
-const AXIS_COLORS: [[f64; 4]; 3] = [[0.9, 0.15, 0.15, 0.9], [0.15, 0.8, 0.15, 0.9], [0.15, 0.3, 0.95, 0.9]];
-const TOTAL_FORCE_COLOR: [f64; 4] = [1.0, 0.55, 0.0, 1.0];
-const INTERNAL_FORCE_COLOR: [f64; 4] = [0.85, 0.1, 0.85, 1.0];
-
-/// Where a transform of `/tf` comes from.
-#[derive(Debug, Clone, Copy)]
-enum TfSource {
-    /// `world → arm/<base link>`: the arm's base pose.
-    Base,
-    /// `world → arm/<link>` for a root link other than the base: its frame pose.
-    RootFrame(usize),
-    /// `arm/<parent> → arm/<link>`: `X_W_parent⁻¹ · X_W_link`.
-    Link { frame: usize, parent: usize },
-}
-
-#[derive(Debug, Clone)]
-struct TfEntry {
-    arm: usize,
-    source: TfSource,
-    /// `"parent_frame_id":"…","child_frame_id":"…"`, pre-encoded.
-    ids: Vec<u8>,
-    /// The child frame, for error messages.
-    label: String,
-}
-
-/// Everything about the model the messages need, encoded once.
-#[derive(Debug, Clone)]
-struct Layout {
-    k: usize,
-    dof: usize,
-    frames_per_arm: Vec<usize>,
-    /// `["arm1/…", …]`, pre-encoded.
-    joint_names: Vec<u8>,
-    joint_labels: Vec<String>,
-    transforms: Vec<TfEntry>,
-    /// `grasp{i}_<suffix>` keys, `GRASP_SCALARS.len()` per grasp.
-    grasp_keys: Vec<String>,
-    box_size: Vector3<f64>,
-    /// Pre-encoded metadata arrays of the `object` and `wrenches` entities.
-    object_metadata: Vec<u8>,
-    wrenches_metadata: Vec<u8>,
-    axis_length: f64,
-}
-
-fn prefix(arm: usize) -> String {
-    format!("arm{}/", arm + 1)
-}
-
-fn key_values(pairs: &[(&str, String)]) -> Result<Vec<u8>, String> {
-    let mut out = vec![b'['];
-    for (n, (k, v)) in pairs.iter().enumerate() {
-        if n > 0 {
-            out.push(b',');
-        }
-        out.extend_from_slice(b"{\"key\":");
-        encode_str(&mut out, k)?;
-        out.extend_from_slice(b",\"value\":");
-        encode_str(&mut out, v)?;
-        out.push(b'}');
-    }
-    out.push(b']');
-    Ok(out)
-}
-
-fn tf_ids(parent: &str, child: &str) -> Result<Vec<u8>, String> {
-    let mut ids = b"\"parent_frame_id\":".to_vec();
-    encode_str(&mut ids, parent)?;
-    ids.extend_from_slice(b",\"child_frame_id\":");
-    encode_str(&mut ids, child)?;
-    Ok(ids)
-}
-
-impl Layout {
-    fn new(model: &ClosedChainModel) -> Result<Self, String> {
-        let mut joint_names = vec![b'['];
-        let mut joint_labels = Vec::with_capacity(model.dof());
-        let mut transforms = Vec::new();
-        for (i, arm) in model.arms().iter().enumerate() {
-            let p = prefix(i);
-            for name in arm.joint_names() {
-                let label = format!("{p}{name}");
-                if !joint_labels.is_empty() {
-                    joint_names.push(b',');
-                }
-                encode_str(&mut joint_names, &label)?;
-                joint_labels.push(label);
-            }
-            let base = format!("{p}{}", arm.base_link());
-            transforms.push(TfEntry { arm: i, source: TfSource::Base, ids: tf_ids("world", &base)?, label: base });
-            for (f, frame) in arm.frames().iter().enumerate() {
-                let child = format!("{p}{}", frame.name);
-                let source = match frame.parent {
-                    Some(parent) => TfSource::Link { frame: f, parent },
-                    None if frame.name == arm.base_link() => continue,
-                    None => TfSource::RootFrame(f),
-                };
-                let parent = match source {
-                    TfSource::Link { parent, .. } => format!("{p}{}", arm.frames()[parent].name),
-                    _ => "world".to_owned(),
-                };
-                transforms.push(TfEntry { arm: i, source, ids: tf_ids(&parent, &child)?, label: child });
-            }
-        }
-        joint_names.push(b']');
-        let grasp_keys = (0..model.k())
-            .flat_map(|i| GRASP_SCALARS.iter().map(move |(suffix, _)| format!("grasp{}_{suffix}", i + 1)))
-            .collect();
-        let object = model.object();
-        let box_size = object.box_size().copied().unwrap_or_else(|| Vector3::repeat(DEFAULT_OBJECT_SIZE_M));
-        let object_metadata = key_values(&[
-            ("mass_kg", format!("{}", object.mass())),
-            ("box_size_m", format!("{} {} {}", box_size.x, box_size.y, box_size.z)),
-            ("box_size_given", format!("{}", object.box_size().is_some())),
-        ])?;
-        let wrenches_metadata = key_values(&[
-            ("force_scale_m_per_N", format!("{FORCE_SCALE_M_PER_N}")),
-            ("total_force", "orange: the total force f_ci on the object at tool point i".to_owned()),
-            ("internal_force", "magenta: its internal part (Ψε)_i".to_owned()),
-            ("arrows", "grasp 1 total, grasp 1 internal, grasp 2 total, …".to_owned()),
-        ])?;
-        Ok(Self {
-            k: model.k(),
-            dof: model.dof(),
-            frames_per_arm: model.arms().iter().map(|a| a.frames().len()).collect(),
-            joint_names,
-            joint_labels,
-            transforms,
-            grasp_keys,
-            box_size,
-            object_metadata,
-            wrenches_metadata,
-            axis_length: 0.75 * box_size.max().max(DEFAULT_OBJECT_SIZE_M),
-        })
-    }
-
-    /// The model must be the one the log was made for, and the sample sized for it.
-    fn check(&self, model: &ClosedChainModel, s: &Sample<'_>) -> Result<(), String> {
-        if model.k() != self.k
-            || model.dof() != self.dof
-            || model.arms().iter().zip(&self.frames_per_arm).any(|(a, &n)| a.frames().len() != n)
-        {
-            return Err(format!(
-                "the model ({} arms, {} joints) is not the one the log was created for ({} arms, {} joints)",
-                model.k(),
-                model.dof(),
-                self.k,
-                self.dof
-            ));
-        }
-        let (n, m, w) = (self.dof, 6 * (self.k - 1), 6 * self.k);
-        let sizes = [
-            ("q", s.q.len(), n),
-            ("qd", s.qd.len(), n),
-            ("tau_commanded", s.tau_commanded.len(), n),
-            ("tau_applied", s.tau_applied.len(), n),
-            ("eps", s.eps.len(), m),
-            ("eps_desired", s.eps_desired.len(), m),
-            ("truth.arms", s.truth.arms.len(), self.k),
-            ("truth.wrenches", s.truth.wrenches.len(), w),
-            ("truth.motion_wrenches", s.truth.motion_wrenches.len(), w),
-            ("truth.internal_wrenches", s.truth.internal_wrenches.len(), w),
-        ];
-        for (what, got, want) in sizes {
-            if got != want {
-                return Err(format!("sample.{what} has length {got}, expected {want}"));
-            }
-        }
-        for (i, (arm, &nf)) in s.truth.arms.iter().zip(&self.frames_per_arm).enumerate() {
-            if arm.frame_poses.len() != nf {
-                return Err(format!(
-                    "sample.truth.arms[{i}].frame_poses has length {}, expected {nf}",
-                    arm.frame_poses.len()
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-/// Rotation → unit quaternion, sign chosen so that `w ≥ 0`.
-fn quaternion(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
-    if q.w < 0.0 { UnitQuaternion::new_unchecked(-q.into_inner()) } else { q }
-}
-
-/// The orientation that turns +x onto `d` (identity for a zero vector).
-fn arrow_orientation(d: &Vector3<f64>) -> UnitQuaternion<f64> {
-    let n = d.norm();
-    if !n.is_finite() || n <= 1e-12 {
-        return UnitQuaternion::identity();
-    }
-    UnitQuaternion::rotation_between(&Vector3::x(), &(d / n))
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI))
-}
+/// Recorded instants that may wait for the writer thread; beyond that, `record` waits.
+const QUEUE: usize = 64;
 
 /// Simulated time → ns; it must be finite, ≥ 0 and fit a `u32` of seconds.
 fn time_ns(t: f64) -> Result<u64, String> {
@@ -348,22 +162,48 @@ fn time_ns(t: f64) -> Result<u64, String> {
     Ok((t * 1e9).round() as u64)
 }
 
+/// What went wrong on the writer thread, for the simulation's side to report.
+#[derive(Debug, Default)]
+struct Failure {
+    /// The first unreported failure: an instant that could not be encoded or written.
+    message: Mutex<Option<String>>,
+    /// Writing failed: nothing more can be written.
+    broken: AtomicBool,
+}
+
+impl Failure {
+    fn set(&self, message: String) {
+        let mut m = self.message.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        m.get_or_insert(message);
+    }
+
+    /// The unreported failure, now reported.
+    fn take(&self) -> Option<String> {
+        self.message.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take()
+    }
+}
+
 /// A finished-or-not MCAP log of a run; see the [module documentation](self) for its topics.
 pub struct McapLog {
     path: PathBuf,
-    writer: Option<mcap::Writer<BufWriter<File>>>,
-    layout: Layout,
-    channels: [u16; 6],
-    sequence: [u32; 6],
-    buffers: [Vec<u8>; 6],
+    layout: Arc<Layout>,
+    /// Instants for the writer thread; `None` once finished.
+    queue: Option<SyncSender<Box<Snapshot>>>,
+    /// Snapshots the writer thread is done with, to refill.
+    recycled: Receiver<Box<Snapshot>>,
+    worker: Option<JoinHandle<Result<(), String>>>,
+    failure: Arc<Failure>,
+    /// Messages encoded on this side to name the bad field of a non-finite instant.
+    check: Messages,
+    recorded: u64,
 }
 
 impl std::fmt::Debug for McapLog {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("McapLog")
             .field("path", &self.path)
-            .field("finished", &self.writer.is_none())
-            .field("messages", &self.sequence.iter().map(|&s| u64::from(s)).sum::<u64>())
+            .field("finished", &self.queue.is_none())
+            .field("instants", &self.recorded)
             .finish()
     }
 }
@@ -372,7 +212,7 @@ impl McapLog {
     /// Creates (truncates) the file at `path` and writes its header, the `scenario` metadata
     /// record (`scenario_text` under key `toml`), one attachment per `(name, bytes)` (media
     /// type `application/xml`: the URDFs), and the schemas and channels of every topic for
-    /// `model` (the truth model the samples will come from).
+    /// `model` (the truth model the samples will come from); starts the writer thread.
     ///
     /// Errors name the path and the reason.
     pub fn create(
@@ -385,8 +225,13 @@ impl McapLog {
         let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", path.display());
         let layout = Layout::new(model).map_err(|e| fail("cannot encode the model's names", &e))?;
         let file = File::create(&path).map_err(|e| fail("cannot create the file", &e))?;
+        // zstd level 1 on the writer thread alone: smaller and faster than the default level
+        // with zstd's own worker threads, which would compete with the simulation for cores.
         let mut writer = mcap::WriteOptions::new()
             .profile("")
+            .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
             .create(BufWriter::new(file))
             .map_err(|e| fail("cannot write the header", &e))?;
 
@@ -436,13 +281,27 @@ impl McapLog {
                 .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
                 .map_err(|e| fail(&format!("cannot write the channel {topic}"), &e))?;
         }
+        let layout = Arc::new(layout);
+        let (queue, instants) = mpsc::sync_channel(QUEUE);
+        let (recycle, recycled) = mpsc::sync_channel(QUEUE + 2);
+        let failure = Arc::new(Failure::default());
+        let thread = Writer { writer, path: path.clone(), channels, sequence: [0; 6], messages: Messages::new() };
+        let worker = {
+            let (layout, failure) = (Arc::clone(&layout), Arc::clone(&failure));
+            std::thread::Builder::new()
+                .name("closedchain-mcap".to_owned())
+                .spawn(move || thread.run(&layout, &instants, &recycle, &failure))
+                .map_err(|e| fail("cannot start the writer thread", &e))?
+        };
         Ok(Self {
             path,
-            writer: Some(writer),
             layout,
-            channels,
-            sequence: [0; 6],
-            buffers: std::array::from_fn(|_| Vec::with_capacity(4096)),
+            queue: Some(queue),
+            recycled,
+            worker: Some(worker),
+            failure,
+            check: Messages::new(),
+            recorded: 0,
         })
     }
 
@@ -453,77 +312,50 @@ impl McapLog {
 
     /// True once [`SampleSink::finish`] has run (or the writer failed to finish).
     pub fn is_finished(&self) -> bool {
-        self.writer.is_none()
-    }
-
-    fn encode(&mut self, topic: usize, model: &ClosedChainModel, s: &Sample<'_>, ns: u64) -> Result<(), FieldError> {
-        let l = &self.layout;
-        let mut j = Json::new(&mut self.buffers[topic]);
-        j.begin_object();
-        // The Foxglove messages carry the time in each transform and entity, ours at the top.
-        if topic != TF && topic != SCENE {
-            j.field_time("timestamp", ns);
-        }
-        match topic {
-            JOINT_STATES => encode_joint_states(&mut j, l, s)?,
-            OBJECT => encode_object(&mut j, s)?,
-            WRENCHES => encode_wrenches(&mut j, l, s)?,
-            DIAGNOSTICS => encode_diagnostics(&mut j, s)?,
-            TF => encode_tf(&mut j, l, model, s, ns)?,
-            _ => encode_scene(&mut j, l, s, ns)?,
-        }
-        j.end_object();
-        Ok(())
+        self.queue.is_none()
     }
 }
 
 impl SampleSink for McapLog {
-    /// Encodes every topic for this instant and writes them; on a non-finite value nothing of
-    /// the instant is written and the error names the topic and field.
+    /// Checks the sample and hands a copy of it to the writer thread. On a non-finite value
+    /// nothing of the instant is written and the error names the topic and field; an instant
+    /// the writer thread could not write is reported by the next call.
     fn record(&mut self, model: &ClosedChainModel, sample: &Sample<'_>) -> Result<(), String> {
         let here = |e: String| format!("MCAP log {}: t = {} s: {e}", self.path.display(), sample.time);
-        if self.writer.is_none() {
-            return Err(here("the log is already finished".into()));
+        let Some(queue) = &self.queue else { return Err(here("the log is already finished".into())) };
+        if let Some(e) = self.failure.take() {
+            return Err(e);
+        }
+        if self.failure.broken.load(Ordering::Acquire) {
+            return Err(here("the log can no longer be written (see the earlier error)".into()));
         }
         self.layout.check(model, sample).map_err(here)?;
         let ns = time_ns(sample.time).map_err(here)?;
-        for topic in ENCODE_ORDER {
-            self.encode(topic, model, sample, ns).map_err(|e| {
-                format!(
-                    "MCAP log {}: t = {} s: {} field `{}` is {}; non-finite values are not logged",
-                    self.path.display(),
-                    sample.time,
-                    TOPICS[topic].0,
-                    e.field,
-                    e.value
-                )
-            })?;
+        let mut snapshot = self.recycled.try_recv().unwrap_or_else(|_| Box::new(Snapshot::new(&self.layout)));
+        snapshot.copy_from(sample, ns);
+        if !snapshot.all_finite() {
+            self.check.encode(&self.layout, &snapshot).map_err(here)?;
         }
-        let path = &self.path;
-        let Some(writer) = self.writer.as_mut() else { return Ok(()) };
-        for (topic, (name, _)) in TOPICS.iter().enumerate() {
-            let header = MessageHeader {
-                channel_id: self.channels[topic],
-                sequence: self.sequence[topic],
-                log_time: ns,
-                publish_time: ns,
-            };
-            writer
-                .write_to_known_channel(&header, &self.buffers[topic])
-                .map_err(|e| format!("MCAP log {}: t = {} s: cannot write {name}: {e}", path.display(), sample.time))?;
-            self.sequence[topic] = self.sequence[topic].wrapping_add(1);
-        }
+        queue.send(snapshot).map_err(|_| here("the writer thread has stopped".into()))?;
+        self.recorded += 1;
         Ok(())
     }
 
-    /// Writes the last chunk, the summary section and the footer, and flushes the file.
-    /// Idempotent: later calls do nothing.
+    /// Waits for the writer thread to write every recorded instant, the last chunk, the
+    /// summary section and the footer, and to flush the file. Idempotent: later calls do
+    /// nothing.
     fn finish(&mut self) -> Result<(), String> {
-        let Some(mut writer) = self.writer.take() else { return Ok(()) };
-        let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", self.path.display());
-        writer.finish().map_err(|e| fail("cannot finish the file", &e))?;
-        writer.into_inner().into_inner().map_err(|e| fail("cannot flush the file", e.error()))?;
-        Ok(())
+        let Some(queue) = self.queue.take() else { return Ok(()) };
+        drop(queue);
+        let finished = match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(format!("MCAP log {}: the writer thread panicked", self.path.display())),
+            None => Ok(()),
+        };
+        match self.failure.take() {
+            Some(e) => Err(e),
+            None => finished,
+        }
     }
 }
 
@@ -534,230 +366,58 @@ impl Drop for McapLog {
     }
 }
 
-fn encode_joint_states(j: &mut Json<'_>, l: &Layout, s: &Sample<'_>) -> Result<(), FieldError> {
-    j.key("name");
-    j.raw(&l.joint_names);
-    for (name, xs) in [
-        ("position", s.q),
-        ("velocity", s.qd),
-        ("effort_commanded", s.tau_commanded),
-        ("effort_applied", s.tau_applied),
-    ] {
-        j.field_f64s(name, xs).map_err(|mut e| {
-            if let Some(i) = xs.iter().position(|x| !x.is_finite()) {
-                e.field = format!("{} ({})", e.field, l.joint_labels[i]);
+/// The writer thread's side: the MCAP writer and the messages of the instant being written.
+struct Writer {
+    writer: mcap::Writer<BufWriter<File>>,
+    path: PathBuf,
+    channels: [u16; 6],
+    sequence: [u32; 6],
+    messages: Messages,
+}
+
+impl Writer {
+    /// Writes every instant that arrives until the queue closes, then finishes the file.
+    fn run(
+        mut self,
+        layout: &Layout,
+        instants: &Receiver<Box<Snapshot>>,
+        recycle: &SyncSender<Box<Snapshot>>,
+        failure: &Failure,
+    ) -> Result<(), String> {
+        for snapshot in instants {
+            if !failure.broken.load(Ordering::Acquire) {
+                self.write(layout, &snapshot, failure);
             }
-            e
-        })?;
+            // A full recycling queue only means this one is freed.
+            let _ = recycle.try_send(snapshot);
+        }
+        let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", self.path.display());
+        self.writer.finish().map_err(|e| fail("cannot finish the file", &e))?;
+        self.writer.into_inner().into_inner().map_err(|e| fail("cannot flush the file", e.error()))?;
+        Ok(())
     }
-    Ok(())
-}
 
-fn encode_object(j: &mut Json<'_>, s: &Sample<'_>) -> Result<(), FieldError> {
-    let x = &s.truth.object_pose;
-    let d = &s.reference.pose;
-    let e = &s.pose_error;
-    j.field_f64s("position", x.translation.as_slice())?;
-    j.field_quaternion("orientation", &quaternion(&x.rotation))?;
-    j.field_f64s("twist", s.truth.dist.object_twist.as_slice())?;
-    j.field_f64s("desired_position", d.translation.as_slice())?;
-    j.field_quaternion("desired_orientation", &quaternion(&d.rotation))?;
-    j.field_f64s("desired_twist", s.reference.twist.as_slice())?;
-    j.field_f64s("pose_error", e.as_slice())?;
-    j.field_f64("error_position_m", e.fixed_rows::<3>(0).norm())?;
-    j.field_f64("error_rotation_rad", e.fixed_rows::<3>(3).norm())?;
-    Ok(())
-}
-
-fn encode_wrenches(j: &mut Json<'_>, l: &Layout, s: &Sample<'_>) -> Result<(), FieldError> {
-    let t = &s.truth;
-    j.field_f64s("total", t.wrenches.as_slice())?;
-    j.field_f64s("motion", t.motion_wrenches.as_slice())?;
-    j.field_f64s("internal", t.internal_wrenches.as_slice())?;
-    j.field_f64s("eps", s.eps)?;
-    j.field_f64s("eps_desired", s.eps_desired)?;
-    let eps_error = s.eps.iter().zip(s.eps_desired).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-    j.field_f64("eps_error_norm", eps_error)?;
-    for i in 0..l.k {
-        let w = t.wrenches.fixed_rows::<6>(6 * i);
-        let wi = t.internal_wrenches.fixed_rows::<6>(6 * i);
-        let values = [
-            w[0],
-            w[1],
-            w[2],
-            w[3],
-            w[4],
-            w[5],
-            w.fixed_rows::<3>(0).norm(),
-            w.fixed_rows::<3>(3).norm(),
-            wi.fixed_rows::<3>(0).norm(),
-            wi.fixed_rows::<3>(3).norm(),
-        ];
-        let keys = &l.grasp_keys[GRASP_SCALARS.len() * i..GRASP_SCALARS.len() * (i + 1)];
-        for (key, v) in keys.iter().zip(values) {
-            j.field_f64(key, v)?;
+    /// Encodes all topics of one instant, then writes them (nothing of it when one cannot be
+    /// encoded).
+    fn write(&mut self, layout: &Layout, s: &Snapshot, failure: &Failure) {
+        let here = |e: &dyn std::fmt::Display| format!("MCAP log {}: t = {} s: {e}", self.path.display(), s.time);
+        if let Err(e) = self.messages.encode(layout, s) {
+            failure.set(here(&e));
+            return;
+        }
+        for (topic, (name, _)) in TOPICS.iter().enumerate() {
+            let header = MessageHeader {
+                channel_id: self.channels[topic],
+                sequence: self.sequence[topic],
+                log_time: s.ns,
+                publish_time: s.ns,
+            };
+            if let Err(e) = self.writer.write_to_known_channel(&header, &self.messages.buffers[topic]) {
+                failure.set(here(&format!("cannot write {name}: {e}")));
+                failure.broken.store(true, Ordering::Release);
+                return;
+            }
+            self.sequence[topic] = self.sequence[topic].wrapping_add(1);
         }
     }
-    Ok(())
-}
-
-fn encode_diagnostics(j: &mut Json<'_>, s: &Sample<'_>) -> Result<(), FieldError> {
-    let d = &s.diagnostics;
-    j.field_f64("grasp_error_m", d.grasp_error_m)?;
-    j.field_f64("grasp_error_rad", d.grasp_error_rad)?;
-    j.field_f64("a_qdot_norm", d.a_qdot_norm)?;
-    j.field_f64("energy_balance", d.energy_balance)?;
-    j.field_f64("energy", d.energy)?;
-    j.field_f64("schur_condition", d.schur_condition)?;
-    j.field_f64("control_step_ns", d.control_step_ns)?;
-    j.field_u64("torque_limit_violations", d.torque_limit_violations as u64);
-    Ok(())
-}
-
-fn transform(j: &mut Json<'_>, ns: u64, ids: &[u8], x: &Se3) -> Result<(), FieldError> {
-    j.begin_object();
-    j.field_time("timestamp", ns);
-    j.raw(ids);
-    j.field_xyz("translation", &x.translation)?;
-    j.field_quaternion("rotation", &quaternion(&x.rotation))?;
-    j.end_object();
-    Ok(())
-}
-
-fn encode_tf(
-    j: &mut Json<'_>,
-    l: &Layout,
-    model: &ClosedChainModel,
-    s: &Sample<'_>,
-    ns: u64,
-) -> Result<(), FieldError> {
-    j.key("transforms");
-    j.begin_array();
-    for e in &l.transforms {
-        let poses = &s.truth.arms[e.arm].frame_poses;
-        let x = match e.source {
-            TfSource::Base => *model.arms()[e.arm].base_pose(),
-            TfSource::RootFrame(f) => poses[f],
-            TfSource::Link { frame, parent } => poses[parent].inverse().compose(&poses[frame]),
-        };
-        transform(j, ns, &e.ids, &x).map_err(|err| err.within(&format!("transforms[{}]", e.label)))?;
-    }
-    transform(j, ns, b"\"parent_frame_id\":\"world\",\"child_frame_id\":\"object\"", &s.truth.object_pose)
-        .map_err(|err| err.within("transforms[object]"))?;
-    j.end_array();
-    Ok(())
-}
-
-/// `"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata"` of a scene entity;
-/// `frame_id`, `id` and `metadata` are pre-encoded JSON.
-fn entity_start(j: &mut Json<'_>, ns: u64, frame_id: &[u8], id: &[u8], frame_locked: bool, metadata: &[u8]) {
-    j.begin_object();
-    j.field_time("timestamp", ns);
-    j.key("frame_id");
-    j.raw(frame_id);
-    j.key("id");
-    j.raw(id);
-    j.field_time("lifetime", 0);
-    j.key("frame_locked");
-    j.raw(if frame_locked { &b"true"[..] } else { &b"false"[..] });
-    j.key("metadata");
-    j.raw(metadata);
-}
-
-/// The primitives a scene entity of this log never has, and the closing brace.
-fn entity_end(j: &mut Json<'_>) {
-    j.raw(b"\"spheres\":[],\"cylinders\":[],\"lines\":[],\"triangles\":[],\"texts\":[],\"models\":[]");
-    j.end_object();
-}
-
-fn cube(
-    j: &mut Json<'_>,
-    p: &Vector3<f64>,
-    q: &UnitQuaternion<f64>,
-    size: &Vector3<f64>,
-    color: [f64; 4],
-) -> Result<(), FieldError> {
-    j.begin_object();
-    let r = j
-        .field_pose("pose", p, q)
-        .and_then(|()| j.field_xyz("size", size))
-        .and_then(|()| j.field_color("color", color));
-    j.end_object();
-    r
-}
-
-/// An arrow from `tail` along `v` (its length is `‖v‖`, m).
-fn arrow(
-    j: &mut Json<'_>,
-    tail: &Vector3<f64>,
-    v: &Vector3<f64>,
-    diameter: f64,
-    color: [f64; 4],
-) -> Result<(), FieldError> {
-    let length = v.norm();
-    let head = (0.3 * length).min(2.0 * diameter);
-    j.begin_object();
-    let r = j
-        .field_pose("pose", tail, &arrow_orientation(v))
-        .and_then(|()| j.field_f64("shaft_length", length - head))
-        .and_then(|()| j.field_f64("shaft_diameter", diameter))
-        .and_then(|()| j.field_f64("head_length", head))
-        .and_then(|()| j.field_f64("head_diameter", 2.0 * diameter))
-        .and_then(|()| j.field_color("color", color));
-    j.end_object();
-    r
-}
-
-fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Sample<'_>, ns: u64) -> Result<(), FieldError> {
-    j.key("deletions");
-    j.raw(b"[]");
-    j.key("entities");
-    j.begin_array();
-
-    entity_start(j, ns, b"\"object\"", b"\"object\"", true, &l.object_metadata);
-    j.key("arrows");
-    j.raw(b"[]");
-    j.key("cubes");
-    j.begin_array();
-    cube(j, &Vector3::zeros(), &UnitQuaternion::identity(), &l.box_size, OBJECT_COLOR)
-        .map_err(|e| e.within("entities[object].cubes[0]"))?;
-    j.end_array();
-    entity_end(j);
-
-    let d = &s.reference.pose;
-    let q_d = quaternion(&d.rotation);
-    entity_start(j, ns, b"\"world\"", b"\"desired\"", false, b"[]");
-    j.key("arrows");
-    j.begin_array();
-    for (a, color) in AXIS_COLORS.iter().enumerate() {
-        let axis = d.rotation.column(a) * l.axis_length;
-        arrow(j, &d.translation, &axis, 0.006, *color)
-            .map_err(|e| e.within(&format!("entities[desired].arrows[{a}]")))?;
-    }
-    j.end_array();
-    j.key("cubes");
-    j.begin_array();
-    cube(j, &d.translation, &q_d, &l.box_size, DESIRED_COLOR).map_err(|e| e.within("entities[desired].cubes[0]"))?;
-    j.end_array();
-    entity_end(j);
-
-    entity_start(j, ns, b"\"world\"", b"\"wrenches\"", false, &l.wrenches_metadata);
-    j.key("arrows");
-    j.begin_array();
-    for i in 0..l.k {
-        let tail = &s.truth.arms[i].o_m_tool.translation;
-        let f = s.truth.wrenches.fixed_rows::<3>(6 * i) * FORCE_SCALE_M_PER_N;
-        let fi = s.truth.internal_wrenches.fixed_rows::<3>(6 * i) * FORCE_SCALE_M_PER_N;
-        arrow(j, tail, &f, 0.01, TOTAL_FORCE_COLOR)
-            .map_err(|e| e.within(&format!("entities[wrenches].arrows[{}]", 2 * i)))?;
-        arrow(j, tail, &fi, 0.007, INTERNAL_FORCE_COLOR)
-            .map_err(|e| e.within(&format!("entities[wrenches].arrows[{}]", 2 * i + 1)))?;
-    }
-    j.end_array();
-    j.key("cubes");
-    j.raw(b"[]");
-    entity_end(j);
-
-    j.end_array();
-    Ok(())
 }

@@ -1,0 +1,299 @@
+//! The JSON of each topic (DESIGN §6; the fields are listed in the [module documentation](super))
+//! from a [`Snapshot`]. Every number goes through [`Json`], which refuses NaN and ±∞ and names
+//! the field.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+
+use super::json::{FieldError, Json};
+use super::layout::{Layout, TfSource};
+use super::snapshot::Snapshot;
+use super::{DIAGNOSTICS, FORCE_SCALE_M_PER_N, GRASP_SCALARS, JOINT_STATES, OBJECT, SCENE, TF, TOPICS, WRENCHES};
+use crate::spatial::Se3;
+
+/// The order topics are encoded in: the raw signals first, so a NaN is reported where it
+/// first appears (a joint, a wrench) rather than in a pose derived from it.
+const ENCODE_ORDER: [usize; 6] = [JOINT_STATES, OBJECT, WRENCHES, DIAGNOSTICS, TF, SCENE];
+
+const OBJECT_COLOR: [f64; 4] = [0.25, 0.5, 0.9, 0.85];
+const DESIRED_COLOR: [f64; 4] = [0.2, 0.85, 0.3, 0.25];
+const AXIS_COLORS: [[f64; 4]; 3] = [[0.9, 0.15, 0.15, 0.9], [0.15, 0.8, 0.15, 0.9], [0.15, 0.3, 0.95, 0.9]];
+const TOTAL_FORCE_COLOR: [f64; 4] = [1.0, 0.55, 0.0, 1.0];
+const INTERNAL_FORCE_COLOR: [f64; 4] = [0.85, 0.1, 0.85, 1.0];
+
+/// The messages of one instant, one reused buffer per topic (indexed like [`TOPICS`]).
+#[derive(Debug)]
+pub(super) struct Messages {
+    pub buffers: [Vec<u8>; 6],
+}
+
+impl Messages {
+    pub fn new() -> Self {
+        Self { buffers: std::array::from_fn(|_| Vec::with_capacity(8192)) }
+    }
+
+    /// Encodes every topic of `s`. On a non-finite number the error names the topic and the
+    /// field, and the buffers must not be written.
+    pub fn encode(&mut self, l: &Layout, s: &Snapshot) -> Result<(), String> {
+        for topic in ENCODE_ORDER {
+            let mut j = Json::new(&mut self.buffers[topic]);
+            j.begin_object();
+            // The Foxglove messages carry the time in each transform and entity, ours at the top.
+            if topic != TF && topic != SCENE {
+                j.field_time("timestamp", s.ns);
+            }
+            let r = match topic {
+                JOINT_STATES => encode_joint_states(&mut j, l, s),
+                OBJECT => encode_object(&mut j, s),
+                WRENCHES => encode_wrenches(&mut j, l, s),
+                DIAGNOSTICS => encode_diagnostics(&mut j, s),
+                TF => encode_tf(&mut j, l, s, s.ns),
+                _ => encode_scene(&mut j, l, s, s.ns),
+            };
+            j.end_object();
+            r.map_err(|e| {
+                format!("{} field `{}` is {}; non-finite values are not logged", TOPICS[topic].0, e.field, e.value)
+            })?;
+        }
+        Ok(())
+    }
+}
+
+/// Rotation → unit quaternion, sign chosen so that `w ≥ 0`.
+fn quaternion(r: &Matrix3<f64>) -> UnitQuaternion<f64> {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    if q.w < 0.0 { UnitQuaternion::new_unchecked(-q.into_inner()) } else { q }
+}
+
+/// The orientation that turns +x onto `d` (identity for a zero vector).
+fn arrow_orientation(d: &Vector3<f64>) -> UnitQuaternion<f64> {
+    let n = d.norm();
+    if !n.is_finite() || n <= 1e-12 {
+        return UnitQuaternion::identity();
+    }
+    UnitQuaternion::rotation_between(&Vector3::x(), &(d / n))
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI))
+}
+
+fn encode_joint_states(j: &mut Json<'_>, l: &Layout, s: &Snapshot) -> Result<(), FieldError> {
+    j.key("name");
+    j.raw(&l.joint_names);
+    for (name, xs) in [
+        ("position", &s.q),
+        ("velocity", &s.qd),
+        ("effort_commanded", &s.tau_commanded),
+        ("effort_applied", &s.tau_applied),
+    ] {
+        j.field_f64s(name, xs).map_err(|mut e| {
+            if let Some(i) = xs.iter().position(|x| !x.is_finite()) {
+                e.field = format!("{} ({})", e.field, l.joint_labels[i]);
+            }
+            e
+        })?;
+    }
+    Ok(())
+}
+
+fn encode_object(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> {
+    let x = &s.object_pose;
+    let d = &s.reference.pose;
+    let e = &s.pose_error;
+    j.field_f64s("position", x.translation.as_slice())?;
+    j.field_quaternion("orientation", &quaternion(&x.rotation))?;
+    j.field_f64s("twist", s.object_twist.as_slice())?;
+    j.field_f64s("desired_position", d.translation.as_slice())?;
+    j.field_quaternion("desired_orientation", &quaternion(&d.rotation))?;
+    j.field_f64s("desired_twist", s.reference.twist.as_slice())?;
+    j.field_f64s("pose_error", e.as_slice())?;
+    j.field_f64("error_position_m", e.fixed_rows::<3>(0).norm())?;
+    j.field_f64("error_rotation_rad", e.fixed_rows::<3>(3).norm())?;
+    Ok(())
+}
+
+fn encode_wrenches(j: &mut Json<'_>, l: &Layout, s: &Snapshot) -> Result<(), FieldError> {
+    let t = s;
+    j.field_f64s("total", t.wrenches.as_slice())?;
+    j.field_f64s("motion", t.motion_wrenches.as_slice())?;
+    j.field_f64s("internal", t.internal_wrenches.as_slice())?;
+    j.field_f64s("eps", &s.eps)?;
+    j.field_f64s("eps_desired", &s.eps_desired)?;
+    let eps_error = s.eps.iter().zip(&s.eps_desired).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+    j.field_f64("eps_error_norm", eps_error)?;
+    for i in 0..l.k {
+        let w = t.wrenches.fixed_rows::<6>(6 * i);
+        let wi = t.internal_wrenches.fixed_rows::<6>(6 * i);
+        let values = [
+            w[0],
+            w[1],
+            w[2],
+            w[3],
+            w[4],
+            w[5],
+            w.fixed_rows::<3>(0).norm(),
+            w.fixed_rows::<3>(3).norm(),
+            wi.fixed_rows::<3>(0).norm(),
+            wi.fixed_rows::<3>(3).norm(),
+        ];
+        let keys = &l.grasp_keys[GRASP_SCALARS.len() * i..GRASP_SCALARS.len() * (i + 1)];
+        for (key, v) in keys.iter().zip(values) {
+            j.field_f64(key, v)?;
+        }
+    }
+    Ok(())
+}
+
+fn encode_diagnostics(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> {
+    let d = &s.diagnostics;
+    j.field_f64("grasp_error_m", d.grasp_error_m)?;
+    j.field_f64("grasp_error_rad", d.grasp_error_rad)?;
+    j.field_f64("a_qdot_norm", d.a_qdot_norm)?;
+    j.field_f64("energy_balance", d.energy_balance)?;
+    j.field_f64("energy", d.energy)?;
+    j.field_f64("schur_condition", d.schur_condition)?;
+    j.field_f64("control_step_ns", d.control_step_ns)?;
+    j.field_u64("torque_limit_violations", d.torque_limit_violations as u64);
+    Ok(())
+}
+
+fn transform(j: &mut Json<'_>, ns: u64, ids: &[u8], x: &Se3) -> Result<(), FieldError> {
+    j.begin_object();
+    j.field_time("timestamp", ns);
+    j.raw(ids);
+    j.field_xyz("translation", &x.translation)?;
+    j.field_quaternion("rotation", &quaternion(&x.rotation))?;
+    j.end_object();
+    Ok(())
+}
+
+fn encode_tf(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(), FieldError> {
+    j.key("transforms");
+    j.begin_array();
+    for e in &l.transforms {
+        let poses = &s.frame_poses[e.arm];
+        let x = match e.source {
+            TfSource::Base(x) => x,
+            TfSource::RootFrame(f) => poses[f],
+            TfSource::Link { frame, parent } => poses[parent].inverse().compose(&poses[frame]),
+        };
+        transform(j, ns, &e.ids, &x).map_err(|err| err.within(&format!("transforms[{}]", e.label)))?;
+    }
+    transform(j, ns, b"\"parent_frame_id\":\"world\",\"child_frame_id\":\"object\"", &s.object_pose)
+        .map_err(|err| err.within("transforms[object]"))?;
+    j.end_array();
+    Ok(())
+}
+
+/// `"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata"` of a scene entity;
+/// `frame_id`, `id` and `metadata` are pre-encoded JSON.
+fn entity_start(j: &mut Json<'_>, ns: u64, frame_id: &[u8], id: &[u8], frame_locked: bool, metadata: &[u8]) {
+    j.begin_object();
+    j.field_time("timestamp", ns);
+    j.key("frame_id");
+    j.raw(frame_id);
+    j.key("id");
+    j.raw(id);
+    j.field_time("lifetime", 0);
+    j.key("frame_locked");
+    j.raw(if frame_locked { &b"true"[..] } else { &b"false"[..] });
+    j.key("metadata");
+    j.raw(metadata);
+}
+
+/// The primitives a scene entity of this log never has, and the closing brace.
+fn entity_end(j: &mut Json<'_>) {
+    j.raw(b"\"spheres\":[],\"cylinders\":[],\"lines\":[],\"triangles\":[],\"texts\":[],\"models\":[]");
+    j.end_object();
+}
+
+fn cube(
+    j: &mut Json<'_>,
+    p: &Vector3<f64>,
+    q: &UnitQuaternion<f64>,
+    size: &Vector3<f64>,
+    color: [f64; 4],
+) -> Result<(), FieldError> {
+    j.begin_object();
+    let r = j
+        .field_pose("pose", p, q)
+        .and_then(|()| j.field_xyz("size", size))
+        .and_then(|()| j.field_color("color", color));
+    j.end_object();
+    r
+}
+
+/// An arrow from `tail` along `v` (its length is `‖v‖`, m).
+fn arrow(
+    j: &mut Json<'_>,
+    tail: &Vector3<f64>,
+    v: &Vector3<f64>,
+    diameter: f64,
+    color: [f64; 4],
+) -> Result<(), FieldError> {
+    let length = v.norm();
+    let head = (0.3 * length).min(2.0 * diameter);
+    j.begin_object();
+    let r = j
+        .field_pose("pose", tail, &arrow_orientation(v))
+        .and_then(|()| j.field_f64("shaft_length", length - head))
+        .and_then(|()| j.field_f64("shaft_diameter", diameter))
+        .and_then(|()| j.field_f64("head_length", head))
+        .and_then(|()| j.field_f64("head_diameter", 2.0 * diameter))
+        .and_then(|()| j.field_color("color", color));
+    j.end_object();
+    r
+}
+
+fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(), FieldError> {
+    j.key("deletions");
+    j.raw(b"[]");
+    j.key("entities");
+    j.begin_array();
+
+    entity_start(j, ns, b"\"object\"", b"\"object\"", true, &l.object_metadata);
+    j.key("arrows");
+    j.raw(b"[]");
+    j.key("cubes");
+    j.begin_array();
+    cube(j, &Vector3::zeros(), &UnitQuaternion::identity(), &l.box_size, OBJECT_COLOR)
+        .map_err(|e| e.within("entities[object].cubes[0]"))?;
+    j.end_array();
+    entity_end(j);
+
+    let d = &s.reference.pose;
+    let q_d = quaternion(&d.rotation);
+    entity_start(j, ns, b"\"world\"", b"\"desired\"", false, b"[]");
+    j.key("arrows");
+    j.begin_array();
+    for (a, color) in AXIS_COLORS.iter().enumerate() {
+        let axis = d.rotation.column(a) * l.axis_length;
+        arrow(j, &d.translation, &axis, 0.006, *color)
+            .map_err(|e| e.within(&format!("entities[desired].arrows[{a}]")))?;
+    }
+    j.end_array();
+    j.key("cubes");
+    j.begin_array();
+    cube(j, &d.translation, &q_d, &l.box_size, DESIRED_COLOR).map_err(|e| e.within("entities[desired].cubes[0]"))?;
+    j.end_array();
+    entity_end(j);
+
+    entity_start(j, ns, b"\"world\"", b"\"wrenches\"", false, &l.wrenches_metadata);
+    j.key("arrows");
+    j.begin_array();
+    for i in 0..l.k {
+        let tail = &s.tool_points[i];
+        let f = s.wrenches.fixed_rows::<3>(6 * i) * FORCE_SCALE_M_PER_N;
+        let fi = s.internal_wrenches.fixed_rows::<3>(6 * i) * FORCE_SCALE_M_PER_N;
+        arrow(j, tail, &f, 0.01, TOTAL_FORCE_COLOR)
+            .map_err(|e| e.within(&format!("entities[wrenches].arrows[{}]", 2 * i)))?;
+        arrow(j, tail, &fi, 0.007, INTERNAL_FORCE_COLOR)
+            .map_err(|e| e.within(&format!("entities[wrenches].arrows[{}]", 2 * i + 1)))?;
+    }
+    j.end_array();
+    j.key("cubes");
+    j.raw(b"[]");
+    entity_end(j);
+
+    j.end_array();
+    Ok(())
+}

@@ -1,0 +1,190 @@
+//! Everything about the model that the log's messages need, encoded once when the log is
+//! created: joint and frame names, the `/tf` tree, the per-grasp keys, the scene's constants.
+
+use nalgebra::Vector3;
+
+use super::json::encode_str;
+use super::{DEFAULT_OBJECT_SIZE_M, FORCE_SCALE_M_PER_N, GRASP_SCALARS};
+use crate::closed_chain::ClosedChainModel;
+use crate::sample::Sample;
+use crate::spatial::Se3;
+
+/// Where a transform of `/tf` comes from.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum TfSource {
+    /// `world → arm/<base link>`: the arm's base pose (constant).
+    Base(Se3),
+    /// `world → arm/<link>` for a root link other than the base: its frame pose.
+    RootFrame(usize),
+    /// `arm/<parent> → arm/<link>`: `X_W_parent⁻¹ · X_W_link`.
+    Link { frame: usize, parent: usize },
+}
+
+#[derive(Debug, Clone)]
+pub(super) struct TfEntry {
+    pub arm: usize,
+    pub source: TfSource,
+    /// `"parent_frame_id":"…","child_frame_id":"…"`, pre-encoded.
+    pub ids: Vec<u8>,
+    /// The child frame, for error messages.
+    pub label: String,
+}
+
+/// Everything about the model the messages need, encoded once.
+#[derive(Debug, Clone)]
+pub(super) struct Layout {
+    pub k: usize,
+    pub dof: usize,
+    pub frames_per_arm: Vec<usize>,
+    /// `["arm1/…", …]`, pre-encoded.
+    pub joint_names: Vec<u8>,
+    pub joint_labels: Vec<String>,
+    pub transforms: Vec<TfEntry>,
+    /// `grasp{i}_<suffix>` keys, `GRASP_SCALARS.len()` per grasp.
+    pub grasp_keys: Vec<String>,
+    pub box_size: Vector3<f64>,
+    /// Pre-encoded metadata arrays of the `object` and `wrenches` entities.
+    pub object_metadata: Vec<u8>,
+    pub wrenches_metadata: Vec<u8>,
+    pub axis_length: f64,
+}
+
+pub(super) fn prefix(arm: usize) -> String {
+    format!("arm{}/", arm + 1)
+}
+
+fn key_values(pairs: &[(&str, String)]) -> Result<Vec<u8>, String> {
+    let mut out = vec![b'['];
+    for (n, (k, v)) in pairs.iter().enumerate() {
+        if n > 0 {
+            out.push(b',');
+        }
+        out.extend_from_slice(b"{\"key\":");
+        encode_str(&mut out, k)?;
+        out.extend_from_slice(b",\"value\":");
+        encode_str(&mut out, v)?;
+        out.push(b'}');
+    }
+    out.push(b']');
+    Ok(out)
+}
+
+fn tf_ids(parent: &str, child: &str) -> Result<Vec<u8>, String> {
+    let mut ids = b"\"parent_frame_id\":".to_vec();
+    encode_str(&mut ids, parent)?;
+    ids.extend_from_slice(b",\"child_frame_id\":");
+    encode_str(&mut ids, child)?;
+    Ok(ids)
+}
+
+impl Layout {
+    pub fn new(model: &ClosedChainModel) -> Result<Self, String> {
+        let mut joint_names = vec![b'['];
+        let mut joint_labels = Vec::with_capacity(model.dof());
+        let mut transforms = Vec::new();
+        for (i, arm) in model.arms().iter().enumerate() {
+            let p = prefix(i);
+            for name in arm.joint_names() {
+                let label = format!("{p}{name}");
+                if !joint_labels.is_empty() {
+                    joint_names.push(b',');
+                }
+                encode_str(&mut joint_names, &label)?;
+                joint_labels.push(label);
+            }
+            let base = format!("{p}{}", arm.base_link());
+            transforms.push(TfEntry {
+                arm: i,
+                source: TfSource::Base(*arm.base_pose()),
+                ids: tf_ids("world", &base)?,
+                label: base,
+            });
+            for (f, frame) in arm.frames().iter().enumerate() {
+                let child = format!("{p}{}", frame.name);
+                let source = match frame.parent {
+                    Some(parent) => TfSource::Link { frame: f, parent },
+                    None if frame.name == arm.base_link() => continue,
+                    None => TfSource::RootFrame(f),
+                };
+                let parent = match source {
+                    TfSource::Link { parent, .. } => format!("{p}{}", arm.frames()[parent].name),
+                    _ => "world".to_owned(),
+                };
+                transforms.push(TfEntry { arm: i, source, ids: tf_ids(&parent, &child)?, label: child });
+            }
+        }
+        joint_names.push(b']');
+        let grasp_keys = (0..model.k())
+            .flat_map(|i| GRASP_SCALARS.iter().map(move |(suffix, _)| format!("grasp{}_{suffix}", i + 1)))
+            .collect();
+        let object = model.object();
+        let box_size = object.box_size().copied().unwrap_or_else(|| Vector3::repeat(DEFAULT_OBJECT_SIZE_M));
+        let object_metadata = key_values(&[
+            ("mass_kg", format!("{}", object.mass())),
+            ("box_size_m", format!("{} {} {}", box_size.x, box_size.y, box_size.z)),
+            ("box_size_given", format!("{}", object.box_size().is_some())),
+        ])?;
+        let wrenches_metadata = key_values(&[
+            ("force_scale_m_per_N", format!("{FORCE_SCALE_M_PER_N}")),
+            ("total_force", "orange: the total force f_ci on the object at tool point i".to_owned()),
+            ("internal_force", "magenta: its internal part (Ψε)_i".to_owned()),
+            ("arrows", "grasp 1 total, grasp 1 internal, grasp 2 total, …".to_owned()),
+        ])?;
+        Ok(Self {
+            k: model.k(),
+            dof: model.dof(),
+            frames_per_arm: model.arms().iter().map(|a| a.frames().len()).collect(),
+            joint_names,
+            joint_labels,
+            transforms,
+            grasp_keys,
+            box_size,
+            object_metadata,
+            wrenches_metadata,
+            axis_length: 0.75 * box_size.max().max(DEFAULT_OBJECT_SIZE_M),
+        })
+    }
+
+    /// The model must be the one the log was made for, and the sample sized for it.
+    pub fn check(&self, model: &ClosedChainModel, s: &Sample<'_>) -> Result<(), String> {
+        if model.k() != self.k
+            || model.dof() != self.dof
+            || model.arms().iter().zip(&self.frames_per_arm).any(|(a, &n)| a.frames().len() != n)
+        {
+            return Err(format!(
+                "the model ({} arms, {} joints) is not the one the log was created for ({} arms, {} joints)",
+                model.k(),
+                model.dof(),
+                self.k,
+                self.dof
+            ));
+        }
+        let (n, m, w) = (self.dof, 6 * (self.k - 1), 6 * self.k);
+        let sizes = [
+            ("q", s.q.len(), n),
+            ("qd", s.qd.len(), n),
+            ("tau_commanded", s.tau_commanded.len(), n),
+            ("tau_applied", s.tau_applied.len(), n),
+            ("eps", s.eps.len(), m),
+            ("eps_desired", s.eps_desired.len(), m),
+            ("truth.arms", s.truth.arms.len(), self.k),
+            ("truth.wrenches", s.truth.wrenches.len(), w),
+            ("truth.motion_wrenches", s.truth.motion_wrenches.len(), w),
+            ("truth.internal_wrenches", s.truth.internal_wrenches.len(), w),
+        ];
+        for (what, got, want) in sizes {
+            if got != want {
+                return Err(format!("sample.{what} has length {got}, expected {want}"));
+            }
+        }
+        for (i, (arm, &nf)) in s.truth.arms.iter().zip(&self.frames_per_arm).enumerate() {
+            if arm.frame_poses.len() != nf {
+                return Err(format!(
+                    "sample.truth.arms[{i}].frame_poses has length {}, expected {nf}",
+                    arm.frame_poses.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
