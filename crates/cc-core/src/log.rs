@@ -8,7 +8,7 @@
 //!
 //! **A writer thread.** [`SampleSink::record`] checks the sample, copies the numbers the
 //! messages need (a few kB, into a recycled buffer) and returns; a thread of the log encodes
-//! the JSON, compresses and writes, while the simulation goes on. Finishing (or dropping) the
+//! the JSON, compresses and writes, batches of instants at a time, while the simulation goes on. Finishing (or dropping) the
 //! log waits for that thread, so every recorded instant is in the file when `finish` returns.
 //!
 //! Messages are JSON (`message_encoding = "json"`); schemas are JSON Schema
@@ -151,8 +151,23 @@ pub(crate) const GRASP_SCALARS: [(&str, &str); 10] = [
     ("internal_moment_norm", "‖n‖ of the internal part at this grasp, N·m"),
 ];
 
-/// Recorded instants that may wait for the writer thread; beyond that, `record` waits.
-const QUEUE: usize = 64;
+/// Instants handed to the writer thread at once (one wake-up of the thread per batch).
+const BATCH: usize = 8;
+/// Full batches that may wait for the writer thread; beyond that, `record` waits.
+const QUEUE: usize = 4;
+
+/// Up to [`BATCH`] instants; the batches go back and forth between the two threads.
+#[derive(Debug)]
+struct Batch {
+    instants: Vec<Snapshot>,
+    len: usize,
+}
+
+impl Batch {
+    fn new(layout: &Layout) -> Box<Self> {
+        Box::new(Self { instants: (0..BATCH).map(|_| Snapshot::new(layout)).collect(), len: 0 })
+    }
+}
 
 /// Simulated time → ns; it must be finite, ≥ 0 and fit a `u32` of seconds.
 fn time_ns(t: f64) -> Result<u64, String> {
@@ -187,10 +202,12 @@ impl Failure {
 pub struct McapLog {
     path: PathBuf,
     layout: Arc<Layout>,
-    /// Instants for the writer thread; `None` once finished.
-    queue: Option<SyncSender<Box<Snapshot>>>,
-    /// Snapshots the writer thread is done with, to refill.
-    recycled: Receiver<Box<Snapshot>>,
+    /// Batches for the writer thread; `None` once finished.
+    queue: Option<SyncSender<Box<Batch>>>,
+    /// Batches the writer thread is done with, to refill.
+    recycled: Receiver<Box<Batch>>,
+    /// The batch being filled.
+    filling: Option<Box<Batch>>,
     worker: Option<JoinHandle<Result<(), String>>>,
     failure: Arc<Failure>,
     /// Messages encoded on this side to name the bad field of a non-finite instant.
@@ -282,7 +299,7 @@ impl McapLog {
                 .map_err(|e| fail(&format!("cannot write the channel {topic}"), &e))?;
         }
         let layout = Arc::new(layout);
-        let (queue, instants) = mpsc::sync_channel(QUEUE);
+        let (queue, batches) = mpsc::sync_channel(QUEUE);
         let (recycle, recycled) = mpsc::sync_channel(QUEUE + 2);
         let failure = Arc::new(Failure::default());
         let thread = Writer { writer, path: path.clone(), channels, sequence: [0; 6], messages: Messages::new() };
@@ -290,7 +307,7 @@ impl McapLog {
             let (layout, failure) = (Arc::clone(&layout), Arc::clone(&failure));
             std::thread::Builder::new()
                 .name("closedchain-mcap".to_owned())
-                .spawn(move || thread.run(&layout, &instants, &recycle, &failure))
+                .spawn(move || thread.run(&layout, &batches, &recycle, &failure))
                 .map_err(|e| fail("cannot start the writer thread", &e))?
         };
         Ok(Self {
@@ -298,6 +315,7 @@ impl McapLog {
             layout,
             queue: Some(queue),
             recycled,
+            filling: None,
             worker: Some(worker),
             failure,
             check: Messages::new(),
@@ -331,14 +349,25 @@ impl SampleSink for McapLog {
         }
         self.layout.check(model, sample).map_err(here)?;
         let ns = time_ns(sample.time).map_err(here)?;
-        let mut snapshot = self.recycled.try_recv().unwrap_or_else(|_| Box::new(Snapshot::new(&self.layout)));
+        let mut batch = match self.filling.take() {
+            Some(batch) => batch,
+            None => self.recycled.try_recv().unwrap_or_else(|_| Batch::new(&self.layout)),
+        };
+        let snapshot = &mut batch.instants[batch.len];
         snapshot.copy_from(sample, ns);
         if !snapshot.all_finite() {
-            self.check.encode(&self.layout, &snapshot).map_err(here)?;
+            if let Err(e) = self.check.encode(&self.layout, snapshot) {
+                self.filling = Some(batch);
+                return Err(here(e));
+            }
         }
-        queue.send(snapshot).map_err(|_| here("the writer thread has stopped".into()))?;
+        batch.len += 1;
         self.recorded += 1;
-        Ok(())
+        if batch.len < BATCH {
+            self.filling = Some(batch);
+            return Ok(());
+        }
+        queue.send(batch).map_err(|_| here("the writer thread has stopped".into()))
     }
 
     /// Waits for the writer thread to write every recorded instant, the last chunk, the
@@ -346,6 +375,10 @@ impl SampleSink for McapLog {
     /// nothing.
     fn finish(&mut self) -> Result<(), String> {
         let Some(queue) = self.queue.take() else { return Ok(()) };
+        if let Some(batch) = self.filling.take().filter(|b| b.len > 0) {
+            // Fails only when the thread has stopped, which joining reports.
+            let _ = queue.send(batch);
+        }
         drop(queue);
         let finished = match self.worker.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
@@ -380,16 +413,19 @@ impl Writer {
     fn run(
         mut self,
         layout: &Layout,
-        instants: &Receiver<Box<Snapshot>>,
-        recycle: &SyncSender<Box<Snapshot>>,
+        batches: &Receiver<Box<Batch>>,
+        recycle: &SyncSender<Box<Batch>>,
         failure: &Failure,
     ) -> Result<(), String> {
-        for snapshot in instants {
-            if !failure.broken.load(Ordering::Acquire) {
-                self.write(layout, &snapshot, failure);
+        for mut batch in batches {
+            for snapshot in &batch.instants[..batch.len] {
+                if !failure.broken.load(Ordering::Acquire) {
+                    self.write(layout, snapshot, failure);
+                }
             }
-            // A full recycling queue only means this one is freed.
-            let _ = recycle.try_send(snapshot);
+            batch.len = 0;
+            // A full recycling queue only means this batch is freed.
+            let _ = recycle.try_send(batch);
         }
         let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", self.path.display());
         self.writer.finish().map_err(|e| fail("cannot finish the file", &e))?;
