@@ -1,0 +1,95 @@
+//! Times the simulator's calls on the embedded default scenario (UR5 + Panda), at its initial
+//! state with the controller's first torque:
+//!
+//! - `sim_evaluate`: one [`Simulator::evaluate`] (the truth once per control step: q̈, the
+//!   contact wrenches and their motion / internal split, with stabilisation);
+//! - `sim_step`: one [`Simulator::step`] without a preceding evaluation (all RK4 stages);
+//! - `evaluate+step`: both, as the run loop calls them (the first stage reuses the evaluation);
+//! - `run`: the whole default run without a log (its wall time, and the real-time factor).
+//!
+//!   cargo run --release -p cc-benches --example sim_calls [-- COUNT]
+//!
+//! Minimum and median ns per call over batches of 100 calls; the simulator is put back at the
+//! initial state every 1000 steps (the clone is counted).
+
+use std::hint::black_box;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use cc_core::control::{Controller, InternalForceReference};
+use cc_core::run::run;
+use cc_core::scenario::Scenario;
+use cc_core::sim::Simulator;
+
+/// Runs `call(k)` for `k in 0..count` in batches of 100, returning (min, median) ns per call.
+fn timed(count: usize, mut call: impl FnMut(usize)) -> (f64, f64) {
+    let batch = 100;
+    let mut per_call = Vec::with_capacity(count / batch + 1);
+    let mut k = 0;
+    while k < count {
+        let t0 = Instant::now();
+        for _ in 0..batch {
+            call(k);
+            k += 1;
+        }
+        per_call.push(t0.elapsed().as_nanos() as f64 / batch as f64);
+    }
+    per_call.sort_by(f64::total_cmp);
+    (per_call.first().copied().unwrap_or(f64::NAN), per_call.get(per_call.len() / 2).copied().unwrap_or(f64::NAN))
+}
+
+fn main() {
+    let count = std::env::args().nth(1).and_then(|c| c.parse::<usize>().ok()).unwrap_or(20_000);
+    let sc = Scenario::default_scenario().expect("the embedded default scenario loads");
+    let n = sc.truth.dof();
+    let qd0 = vec![0.0; n];
+    let reference = sc.trajectory.sample(0.0);
+    let eps_d = vec![0.0; sc.truth.constraint_dim()];
+    let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone()).expect("controller");
+    let tau = ctrl
+        .step_with(&sc.q0, &qd0, &reference, InternalForceReference::Eps(&eps_d), None, sc.sim.dt)
+        .expect("the controller holds the initial state")
+        .clone();
+    let tau = tau.as_slice();
+    let start = Simulator::new(&sc.truth, &sc.q0, &qd0, sc.sim).expect("simulator");
+
+    let mut sim = start.clone();
+    sim.evaluate(tau).expect("evaluation at the initial state");
+    let ev = timed(count, |_| {
+        black_box(sim.evaluate(black_box(tau)).is_ok());
+    });
+    let mut sim = start.clone();
+    let st = timed(count, |k| {
+        if k % 1000 == 0 {
+            sim = start.clone();
+        }
+        black_box(sim.step(black_box(tau)).is_ok());
+    });
+    let mut sim = start.clone();
+    let both = timed(count, |k| {
+        if k % 1000 == 0 {
+            sim = start.clone();
+        }
+        black_box(sim.evaluate(black_box(tau)).is_ok());
+        black_box(sim.step(black_box(tau)).is_ok());
+    });
+    println!("{:<16} {:>10} {:>10}", "call", "min", "median");
+    for (name, (min, median)) in [("sim_evaluate", ev), ("sim_step", st), ("evaluate+step", both)] {
+        println!("{name:<16} {min:>10.1} {median:>10.1}");
+    }
+    let stop = AtomicBool::new(false);
+    let mut walls: Vec<f64> = (0..5)
+        .map(|_| {
+            let s = run(&sc, None, None, &stop, &mut |_| {});
+            assert!(s.stopped.is_none(), "the default run stopped: {:?}", s.stopped);
+            s.wall_time
+        })
+        .collect();
+    walls.sort_by(f64::total_cmp);
+    println!(
+        "run (no log): {:.1} ms min, {:.0}× real time ({} s simulated)",
+        walls[0] * 1e3,
+        sc.duration / walls[0],
+        sc.duration
+    );
+}
