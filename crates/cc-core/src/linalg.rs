@@ -39,33 +39,71 @@ macro_rules! by_size {
 /// order of the textbook sums `a_ij − Σ_k L_ik L_jk`), and column `j` is scaled by `1/√a_jj`.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     let n = a.nrows();
-    by_size!(n, cholesky_kernel(a.as_mut_slice(), n, PIVOT_TOLERANCE))
+    cholesky_slice(a.as_mut_slice(), n, PIVOT_TOLERANCE)
 }
 
 /// [`cholesky_in_place`] on the column-major n×n `s`, with relative pivot threshold `tolerance`
 /// (0: fail only on a pivot that is not positive, as nalgebra's `cholesky()` does).
 pub fn cholesky_slice(s: &mut [f64], n: usize, tolerance: f64) -> Result<(), usize> {
-    by_size!(n, cholesky_kernel(s, n, tolerance))
+    let scale = max_diagonal(s, n, n);
+    by_size!(n, cholesky_dense(s, n, tolerance * scale))
+}
+
+/// [`cholesky_slice`] on the n×n diagonal block of a column-major matrix with leading dimension
+/// `ld` (`ld ≥ n`): `s` starts at the block's top-left entry, column `c` of the block is
+/// `s[c·ld..c·ld + n]`. A pivot fails when it is not above `threshold` (absolute: the caller
+/// scales it, e.g. by the largest diagonal entry of the whole matrix). Only the block's lower
+/// triangle is read and written. On a block-diagonal matrix, factoring each diagonal block is
+/// the dense factorisation exactly: the dense algorithm's updates of later blocks subtract
+/// products with zeros.
+pub fn cholesky_block(s: &mut [f64], n: usize, ld: usize, threshold: f64) -> Result<(), usize> {
+    by_size!(n, cholesky_strided(s, n, ld, threshold))
+}
+
+/// The largest |diagonal entry| of the n×n column-major `s` with leading dimension `ld`.
+pub fn max_diagonal(s: &[f64], n: usize, ld: usize) -> f64 {
+    (0..n).map(|i| s[i * ld + i].abs()).fold(0.0, f64::max)
 }
 
 #[inline(always)]
-fn cholesky_kernel<const N: usize>(s: &mut [f64], n: usize, tolerance: f64) -> Result<(), usize> {
+fn cholesky_dense<const N: usize>(s: &mut [f64], n: usize, threshold: f64) -> Result<(), usize> {
+    cholesky_kernel::<N, N>(s, n, n, threshold)
+}
+
+#[inline(always)]
+fn cholesky_strided<const N: usize>(s: &mut [f64], n: usize, ld: usize, threshold: f64) -> Result<(), usize> {
+    cholesky_kernel::<N, 0>(s, n, ld, threshold)
+}
+
+/// The factorisation proper: size `N` and leading dimension `LD` fixed at compile time when not
+/// 0 (else `n`, `ld`).
+#[inline(always)]
+fn cholesky_kernel<const N: usize, const LD: usize>(
+    s: &mut [f64],
+    n: usize,
+    ld: usize,
+    threshold: f64,
+) -> Result<(), usize> {
     let n = if N == 0 { n } else { N };
-    let s = &mut s[..n * n];
-    let scale = (0..n).map(|i| s[i * n + i].abs()).fold(0.0, f64::max);
+    let ld = if LD == 0 { ld } else { LD };
+    if n == 0 {
+        return Ok(());
+    }
+    let len = (n - 1) * ld + n;
+    let s = &mut s[..len];
     for j in 0..n {
-        let (left, right) = s.split_at_mut((j + 1) * n);
-        let col = &mut left[j * n..];
+        let (left, right) = s.split_at_mut(((j + 1) * ld).min(len));
+        let col = &mut left[j * ld..j * ld + n];
         let d = col[j];
-        if !(d > tolerance * scale) || !d.is_finite() {
+        if !(d > threshold) || !d.is_finite() {
             return Err(j);
         }
         // The trailing update with the unscaled column, a_ci −= (a_cj / d) a_ij, so the square
         // root (for the scaling below) is off the critical path from one pivot to the next.
         let inv_d = 1.0 / d;
-        for (c, later) in (j + 1..n).zip(right.chunks_exact_mut(n)) {
+        for (c, later) in (j + 1..n).zip(right.chunks_mut(ld)) {
             let f = col[c] * inv_d;
-            for (x, a) in later[c..].iter_mut().zip(&col[c..]) {
+            for (x, a) in later[c..n].iter_mut().zip(&col[c..]) {
                 *x -= a * f;
             }
         }
@@ -285,12 +323,26 @@ pub fn get_block6(src: &DMatrix<f64>, r0: usize, c0: usize) -> nalgebra::Matrix6
 /// sides, and the `m` independent recurrences overlap. With `forward_only` it stops after the
 /// forward sweep, leaving `L⁻¹B`.
 pub fn cholesky_solve_many(l: &[f64], n: usize, b: &mut [f64], m: usize, forward_only: bool) {
-    by_size!(n, solve_many_kernel(l, n, b, m, forward_only))
+    by_size!(n, solve_many_dense(l, n, b, m, forward_only))
 }
 
 /// The back sweep of [`cholesky_solve_many`] alone: `X = L⁻ᵀ B`.
 pub fn back_substitute_many(l: &[f64], n: usize, b: &mut [f64], m: usize) {
-    by_size!(n, back_many_kernel(l, n, b, m))
+    by_size!(n, back_many_dense(l, n, b, m))
+}
+
+/// The forward sweep of [`cholesky_solve_many`], `B ← L⁻¹B`, for an n×n factor `L` that is a
+/// diagonal block of a column-major matrix with leading dimension `ld` (as in
+/// [`cholesky_block`]) and the `m` right-hand sides the matching rows of a column-major matrix
+/// with the same leading dimension: `l` starts at the block's top-left entry, `b` at the block's
+/// first row of its first column, column `c` is `b[c·ld..c·ld + n]`.
+pub fn forward_substitute_many_block(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
+    by_size!(n, forward_many_strided(l, n, ld, b, m))
+}
+
+/// The back sweep `B ← L⁻ᵀB` on a block, laid out as in [`forward_substitute_many_block`].
+pub fn back_substitute_many_block(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
+    by_size!(n, back_many_strided(l, n, ld, b, m))
 }
 
 /// The largest n for which the many-right-hand-side solves multiply by reciprocals of the
@@ -298,25 +350,55 @@ pub fn back_substitute_many(l: &[f64], n: usize, b: &mut [f64], m: usize) {
 const RECIPROCALS: usize = 32;
 
 #[inline(always)]
-fn reciprocal_pivots(l: &[f64], n: usize) -> [f64; RECIPROCALS] {
+fn reciprocal_pivots(l: &[f64], n: usize, ld: usize) -> [f64; RECIPROCALS] {
     let mut r = [0.0; RECIPROCALS];
     if n <= RECIPROCALS {
         for (k, x) in r[..n].iter_mut().enumerate() {
-            *x = 1.0 / l[k * n + k];
+            *x = 1.0 / l[k * ld + k];
         }
     }
     r
 }
 
 #[inline(always)]
-fn solve_many_kernel<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize, forward_only: bool) {
+fn solve_many_dense<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize, forward_only: bool) {
+    forward_many_kernel::<N, N>(l, n, n, b, m);
+    if !forward_only {
+        back_many_kernel::<N, N>(l, n, n, b, m);
+    }
+}
+
+#[inline(always)]
+fn back_many_dense<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize) {
+    back_many_kernel::<N, N>(l, n, n, b, m)
+}
+
+#[inline(always)]
+fn forward_many_strided<const N: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
+    forward_many_kernel::<N, 0>(l, n, ld, b, m)
+}
+
+#[inline(always)]
+fn back_many_strided<const N: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
+    back_many_kernel::<N, 0>(l, n, ld, b, m)
+}
+
+/// `B ← L⁻¹B`: size `N` and leading dimension `LD` (of `l` and of `b`) fixed at compile time
+/// when not 0 (else `n`, `ld`).
+#[inline(always)]
+fn forward_many_kernel<const N: usize, const LD: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
     let n = if N == 0 { n } else { N };
-    let (l, b) = (&l[..n * n], &mut b[..n * m]);
-    let recip = reciprocal_pivots(l, n);
+    let ld = if LD == 0 { ld } else { LD };
+    if n == 0 || m == 0 {
+        return;
+    }
+    let (l, b) = (&l[..(n - 1) * ld + n], &mut b[..(m - 1) * ld + n]);
+    let recip = reciprocal_pivots(l, n, ld);
     for k in 0..n {
-        let col = &l[k * n..k * n + n];
+        let col = &l[k * ld..k * ld + n];
         let pivot = col[k];
-        for rhs in b.chunks_exact_mut(n) {
+        for rhs in b.chunks_mut(ld) {
+            let rhs = &mut rhs[..n];
             let y = if n <= RECIPROCALS { rhs[k] * recip[k] } else { rhs[k] / pivot };
             rhs[k] = y;
             for (x, l) in rhs[k + 1..].iter_mut().zip(&col[k + 1..]) {
@@ -324,19 +406,22 @@ fn solve_many_kernel<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usiz
             }
         }
     }
-    if !forward_only {
-        back_many_kernel::<N>(l, n, b, m);
-    }
 }
 
+/// `B ← L⁻ᵀB`, as [`forward_many_kernel`].
 #[inline(always)]
-fn back_many_kernel<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize) {
+fn back_many_kernel<const N: usize, const LD: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
     let n = if N == 0 { n } else { N };
-    let (l, b) = (&l[..n * n], &mut b[..n * m]);
-    let recip = reciprocal_pivots(l, n);
+    let ld = if LD == 0 { ld } else { LD };
+    if n == 0 || m == 0 {
+        return;
+    }
+    let (l, b) = (&l[..(n - 1) * ld + n], &mut b[..(m - 1) * ld + n]);
+    let recip = reciprocal_pivots(l, n, ld);
     for i in (0..n).rev() {
-        let col = &l[i * n..i * n + n];
-        for rhs in b.chunks_exact_mut(n) {
+        let col = &l[i * ld..i * ld + n];
+        for rhs in b.chunks_mut(ld) {
+            let rhs = &mut rhs[..n];
             let mut s = rhs[i];
             for (x, l) in rhs[i + 1..].iter().zip(&col[i + 1..]) {
                 s -= l * x;
@@ -394,6 +479,47 @@ mod tests {
             back_substitute_many(l.as_slice(), n, y.as_mut_slice(), 3);
             assert!((&y - &x).amax() < 1e-12 * x.amax().max(1.0), "n = {n}: back sweep");
         }
+    }
+
+    /// On a block-diagonal matrix (blocks of 6, 7, 6 and 3 rows — specialised and general
+    /// sizes), factoring and solving block by block gives the dense factor and solutions bit for
+    /// bit: the dense algorithm only adds products with zeros outside the blocks.
+    #[test]
+    fn block_diagonal_factor_and_solves_equal_the_dense_ones_exactly() {
+        let sizes = [6usize, 7, 6, 3];
+        let n: usize = sizes.iter().sum();
+        let mut a = DMatrix::zeros(n, n);
+        let mut off = 0;
+        for (i, &s) in sizes.iter().enumerate() {
+            a.view_mut((off, off), (s, s)).copy_from(&spd(s, 10 + i as u64));
+            off += s;
+        }
+        let mut dense = a.clone();
+        cholesky_in_place(&mut dense).expect("positive definite");
+        let mut blocks = a.clone();
+        let threshold = PIVOT_TOLERANCE * max_diagonal(a.as_slice(), n, n);
+        let b = DMatrix::from_fn(n, 4, |r, c| ((r * 7 + c * 3) % 11) as f64 - 5.0);
+        let (mut x_dense, mut x_blocks) = (b.clone(), b.clone());
+        cholesky_solve_many(dense.as_slice(), n, x_dense.as_mut_slice(), 4, true);
+        let mut y_dense = x_dense.clone();
+        back_substitute_many(dense.as_slice(), n, y_dense.as_mut_slice(), 4);
+        let mut off = 0;
+        for &s in &sizes {
+            let start = off * n + off;
+            cholesky_block(&mut blocks.as_mut_slice()[start..], s, n, threshold).expect("positive definite");
+            forward_substitute_many_block(&blocks.as_slice()[start..], s, n, &mut x_blocks.as_mut_slice()[off..], 4);
+            off += s;
+        }
+        assert_eq!(blocks.lower_triangle(), dense.lower_triangle(), "factor");
+        assert_eq!(x_blocks, x_dense, "forward sweep");
+        let mut off = 0;
+        for &s in &sizes {
+            let start = off * n + off;
+            back_substitute_many_block(&blocks.as_slice()[start..], s, n, &mut x_blocks.as_mut_slice()[off..], 4);
+            off += s;
+        }
+        assert_eq!(x_blocks, y_dense, "back sweep");
+        assert!((&a * &y_dense - &b).amax() < 1e-10, "A X = B");
     }
 
     #[test]
