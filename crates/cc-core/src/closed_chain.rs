@@ -7,13 +7,14 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::algo::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
+use crate::block_structure::BlockStructure;
 use crate::data::ArmData;
 use crate::distribution::{DistributionData, DistributionSpec, GraspState, LoadDistribution, evaluate};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::grasp::Grasp;
 use crate::linalg::{
-    back_substitute_many, cholesky_condition_estimate, cholesky_in_place, cholesky_solve_columns,
-    cholesky_solve_in_place, cholesky_solve_many, cholesky_solve_slice, get_block6, put_block,
+    cholesky_condition_estimate, cholesky_in_place, cholesky_solve_columns, cholesky_solve_in_place,
+    cholesky_solve_slice, get_block6, put_block,
 };
 use crate::model::ArmModel;
 use crate::object::RigidObject;
@@ -29,6 +30,7 @@ pub struct ClosedChainModel {
     distribution: DistributionSpec,
     offsets: Vec<usize>,
     dof: usize,
+    structure: BlockStructure,
 }
 
 impl ClosedChainModel {
@@ -67,12 +69,22 @@ impl ClosedChainModel {
             offsets.push(dof);
             dof += a.dof();
         }
-        Ok(Self { arms, object, grasps, gravity, distribution, offsets, dof })
+        let dofs: Vec<usize> = arms.iter().map(ArmModel::dof).collect();
+        let structure = BlockStructure::new(&distribution, &dofs);
+        Ok(Self { arms, object, grasps, gravity, distribution, offsets, dof, structure })
     }
 
     /// The same chain with another load distribution.
     pub fn with_distribution(&self, distribution: DistributionSpec) -> Result<Self, ModelError> {
         Self::new(self.arms.clone(), self.object.clone(), self.grasps.clone(), self.gravity, distribution)
+    }
+
+    /// The same chain with [`BlockStructure::dense`]: every arm's `Φ_i` treated as nonzero and
+    /// `D` factored as one dense matrix, whatever the distribution. The results are the same to
+    /// rounding; for comparisons and benchmarks of the structured path.
+    pub fn without_block_structure(&self) -> Self {
+        let dofs: Vec<usize> = self.arms.iter().map(ArmModel::dof).collect();
+        Self { structure: BlockStructure::dense(&dofs), ..self.clone() }
     }
 
     /// Number of arms `k`.
@@ -106,6 +118,12 @@ impl ClosedChainModel {
     /// The load distribution.
     pub fn distribution(&self) -> &DistributionSpec {
         &self.distribution
+    }
+    /// Which arms carry load (`Φ_i ≢ 0`) and the diagonal blocks of `D` (eq. 43) that follow,
+    /// decided from the distribution when the model is built; [`joint_space_model`] and
+    /// [`solve_after_model`] skip what is zero by it.
+    pub fn structure(&self) -> &BlockStructure {
+        &self.structure
     }
     /// Index of arm `i`'s first joint in `q`.
     pub fn offset(&self, i: usize) -> usize {
@@ -286,7 +304,8 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
 
     // ΦᵀJ, the object acceleration bias and the constraint terms, block by block:
     // column c of arm i's block of ΦᵀJ is Φ_iᵀ J_i,c; of A = ΨᵀJ, the dot products of Ψ_i's
-    // columns with J_i,c.
+    // columns with J_i,c. An arm with Φ_i ≡ 0 (model.structure) has zero columns in ΦᵀJ and adds
+    // nothing to the bias.
     let n = model.dof;
     let rows = 6 * model.k();
     let mut bias = Vector6::zeros();
@@ -298,10 +317,8 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
     for i in 0..model.k() {
         let off = model.offsets[i];
         let ad = &data.arms[i];
-        let phi_i = get_block6(&data.dist.phi, 6 * i, 0);
-        let phi_dot_i = get_block6(&data.dist.phi_dot, 6 * i, 0);
+        let carries = model.structure.carries(i);
         let (t_i, jd_i) = (&ad.tool_twist, &ad.jdot_qdot);
-        bias += phi_i.tr_mul(jd_i) + phi_dot_i.tr_mul(t_i);
         for r in 0..m {
             let (p, pd) =
                 (&psi[r * rows + 6 * i..r * rows + 6 * i + 6], &psi_dot[r * rows + 6 * i..r * rows + 6 * i + 6]);
@@ -309,11 +326,20 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
         }
         for (c, jc) in ad.jacobian.as_slice().chunks_exact(6).enumerate() {
             let col = off + c;
-            let v = phi_i.tr_mul(&Vector6::from_column_slice(jc));
-            ptj[6 * col..6 * col + 6].copy_from_slice(v.as_slice());
             for (r, a_rc) in a[col * m..col * m + m].iter_mut().enumerate() {
                 *a_rc = dot6(&psi[r * rows + 6 * i..r * rows + 6 * i + 6], jc);
             }
+        }
+        let ptj_i = &mut ptj[6 * off..6 * (off + arm_dof(model, i))];
+        if carries {
+            let phi_i = get_block6(&data.dist.phi, 6 * i, 0);
+            let phi_dot_i = get_block6(&data.dist.phi_dot, 6 * i, 0);
+            bias += phi_i.tr_mul(jd_i) + phi_dot_i.tr_mul(t_i);
+            for (p_c, jc) in ptj_i.chunks_exact_mut(6).zip(ad.jacobian.as_slice().chunks_exact(6)) {
+                p_c.copy_from_slice(phi_i.tr_mul(&Vector6::from_column_slice(jc)).as_slice());
+            }
+        } else {
+            ptj_i.fill(0.0);
         }
     }
     data.object_bias = bias;
@@ -322,10 +348,15 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
     let gyro = omega_c.cross(&(data.k_c * omega_c));
     data.y_bias = Vector6::new(mg.x, mg.y, mg.z, gyro.x, gyro.y, gyro.z);
 
-    // D = blockdiag(D_i) + JᵀΦ Λ ΦᵀJ (eq. 43); H_m q̇ = JᵀΦΛ(bias) (eq. 45); H_v = JᵀΦ y_bias (eq. 46).
+    // D = blockdiag(D_i) + JᵀΦ Λ ΦᵀJ (eq. 43); H_m q̇ = JᵀΦΛ(bias) (eq. 45); H_v = JᵀΦ y_bias (eq. 46),
+    // on the joints the rank-6 term couples (zero elsewhere: those columns of ΦᵀJ vanish).
+    let (c0, c1) = model.structure.coupled();
     let lambda_bias = data.lambda * data.object_bias;
     let ptj = data.phi_t_j.as_slice();
-    for (c, p_c) in ptj.chunks_exact(6).enumerate() {
+    data.hm_qdot.fill(0.0);
+    data.hv.fill(0.0);
+    for c in c0..c1 {
+        let p_c = &ptj[6 * c..6 * c + 6];
         data.hm_qdot[c] = dot6(p_c, lambda_bias.as_slice());
         data.hv[c] = dot6(p_c, data.y_bias.as_slice());
     }
@@ -333,18 +364,25 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
     // mirror.
     let m_c = model.object.mass();
     let d = data.d.as_mut_slice();
-    for (c, p_c) in ptj.chunks_exact(6).enumerate() {
+    for c in c0..c1 {
+        let p_c = &ptj[6 * c..6 * c + 6];
         let bottom = data.k_c * Vector3::new(p_c[3], p_c[4], p_c[5]);
         let g = [m_c * p_c[0], m_c * p_c[1], m_c * p_c[2], bottom.x, bottom.y, bottom.z];
-        for (d_rc, p_r) in d[c * n..c * n + c + 1].iter_mut().zip(ptj.chunks_exact(6)) {
+        for (d_rc, p_r) in d[c * n + c0..c * n + c + 1].iter_mut().zip(ptj[6 * c0..].chunks_exact(6)) {
             *d_rc += dot6(p_r, &g);
         }
     }
-    for c in 0..n {
-        for r in 0..c {
+    for c in c0..c1 {
+        for r in c0..c {
             d[r * n + c] = d[c * n + r];
         }
     }
+}
+
+/// `N_i`.
+#[inline]
+fn arm_dof(model: &ClosedChainModel, i: usize) -> usize {
+    model.arms[i].dof()
 }
 
 /// `a · b` for slices of one length, four partial sums (independent chains).
@@ -386,43 +424,20 @@ pub fn forward_dynamics(
     solve_after_model(model, data, tau)
 }
 
-/// Eq. (48)–(50) and the wrenches, after [`joint_space_model`].
+/// Eq. (48)–(50) and the wrenches, after [`joint_space_model`]: fills `qdd`, `eps`, the
+/// factors `chol_d`, `chol_schur`, `D⁻¹Aᵀ`, the condition estimate, the object acceleration,
+/// `Y` and the wrenches. `D` is factored block by block when the model's distribution makes it
+/// block-diagonal ([`ClosedChainModel::structure`]); the results are the dense path's.
 pub fn solve_after_model(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
     tau: &[f64],
 ) -> Result<(), DynamicsError> {
     let (n, m) = (model.dof, model.constraint_dim());
-    // work = [Aᵀ, τ − C − H_m q̇ − H_v], solved with D = LLᵀ in one sweep: forward,
-    // Y = L⁻¹Aᵀ and y = L⁻¹ rhs give A D⁻¹ Aᵀ = YᵀY and A D⁻¹ rhs = Yᵀy; back, D⁻¹Aᵀ and
-    // z = D⁻¹ rhs.
+    factor_and_forward(model, data, tau)?;
+    // Back: D⁻¹Aᵀ and z = D⁻¹ rhs.
     let w = data.work.as_mut_slice();
-    let a = data.a.as_slice();
-    let (at, rhs) = w.split_at_mut(n * m);
-    for (r, col) in at.chunks_exact_mut(n).enumerate() {
-        for (c, v) in col.iter_mut().enumerate() {
-            *v = a[c * m + r];
-        }
-    }
-    for (i, v) in rhs.iter_mut().enumerate() {
-        *v = tau[i] - data.c[i] - data.hm_qdot[i] - data.hv[i];
-    }
-    data.chol_d.as_mut_slice().copy_from_slice(data.d.as_slice());
-    cholesky_in_place(&mut data.chol_d).map_err(|pivot| DynamicsError::SingularInertia { pivot })?;
-    let l = data.chol_d.as_slice();
-    cholesky_solve_many(l, n, w, m + 1, true);
-    let s = data.chol_schur.as_mut_slice();
-    let y = &w[n * m..];
-    for c in 0..m {
-        let y_c = &w[c * n..c * n + n];
-        for r in c..m {
-            let v = dot(&w[r * n..r * n + n], y_c);
-            s[c * m + r] = v;
-            s[r * m + c] = v;
-        }
-        data.r[c] = dot(y_c, y) + data.adot_qdot[c];
-    }
-    back_substitute_many(l, n, w, m + 1);
+    model.structure.back_many(data.chol_d.as_slice(), w, m + 1);
     data.d_inv_at.as_mut_slice().copy_from_slice(&w[..n * m]);
     data.rhs.as_mut_slice().copy_from_slice(&w[n * m..]);
     cholesky_in_place(&mut data.chol_schur).map_err(|pivot| DynamicsError::SingularConstraint { pivot })?;
@@ -446,6 +461,39 @@ pub fn solve_after_model(
     data.internal_wrenches.gemv(1.0, &data.dist.psi, &data.eps, 0.0);
     data.wrenches.copy_from(&data.motion_wrenches);
     data.wrenches += &data.internal_wrenches;
+    Ok(())
+}
+
+/// The common first half of the solves: `chol_d` ← the Cholesky factor of `D`; `work` ←
+/// `[L⁻¹Aᵀ, L⁻¹(τ − C − H_m q̇ − H_v)]` (one forward sweep); `chol_schur` ← `A D⁻¹ Aᵀ = YᵀY`
+/// (both triangles, unfactored); `r` ← `A D⁻¹ rhs + Ȧq̇ = Yᵀy + Ȧq̇`.
+fn factor_and_forward(model: &ClosedChainModel, data: &mut ClosedChainData, tau: &[f64]) -> Result<(), DynamicsError> {
+    let (n, m) = (model.dof, model.constraint_dim());
+    let w = data.work.as_mut_slice();
+    let a = data.a.as_slice();
+    let (at, rhs) = w.split_at_mut(n * m);
+    for (r, col) in at.chunks_exact_mut(n).enumerate() {
+        for (c, v) in col.iter_mut().enumerate() {
+            *v = a[c * m + r];
+        }
+    }
+    for (i, v) in rhs.iter_mut().enumerate() {
+        *v = tau[i] - data.c[i] - data.hm_qdot[i] - data.hv[i];
+    }
+    data.chol_d.as_mut_slice().copy_from_slice(data.d.as_slice());
+    model.structure.factor(&mut data.chol_d).map_err(|pivot| DynamicsError::SingularInertia { pivot })?;
+    model.structure.forward_many(data.chol_d.as_slice(), w, m + 1);
+    let s = data.chol_schur.as_mut_slice();
+    let y = &w[n * m..];
+    for c in 0..m {
+        let y_c = &w[c * n..c * n + n];
+        for r in c..m {
+            let v = dot(&w[r * n..r * n + n], y_c);
+            s[c * m + r] = v;
+            s[r * m + c] = v;
+        }
+        data.r[c] = dot(y_c, y) + data.adot_qdot[c];
+    }
     Ok(())
 }
 

@@ -31,6 +31,7 @@
 //! ```
 
 pub mod algo;
+pub mod block_structure;
 pub mod closed_chain;
 pub mod control;
 pub mod data;
