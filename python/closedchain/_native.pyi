@@ -790,9 +790,11 @@ class Simulator:
         and the energy reference E(0) are reset."""
     def evaluate(self, tau: _ArrayLike) -> DynamicsResult:
         """Forward dynamics of the truth at the current state under τ (N,), stabilised as the
-        integrator sees it (eq. 48–50, 14): q̈, ε and the true contact wrenches. ε and the
-        motion / internal split are by the simulator's distribution (Moore–Penrose, Ψ of
-        eq. 13); q̈ and the wrenches do not depend on it."""
+        integrator sees it (eq. 48–50, 14): q̈, ε and the true contact wrenches. q̈, the
+        wrenches, Y and the object acceleration are physical; the motion / internal split is
+        by the chain's own distribution (motion ΦY, internal f − ΦY: Ψε for any Ψ); ε is that
+        of the simulator's truth (arm 1 carries, Ψ of eq. 13): ε_j = L_{j+1} f_{j+1}, arm
+        j+1's wrench moved to the CoM."""
     @property
     def q(self) -> _Vector:
         """Joint positions, (N,)."""

@@ -80,7 +80,7 @@ class SimulationResult:
         wrenches: (T, k, 6) true contact wrenches f_ci the arms apply ON the object at their
             tool points (eq. 14: f = ΦY + Ψε).
         motion_wrenches, internal_wrenches: (T, k, 6) their motion-inducing (ΦY) and internal
-            (Ψε) parts, by the simulator's distribution (Moore–Penrose, Ψ of eq. 13).
+            (Ψε, for any Ψ: f − ΦY) parts, by the scenario's load distribution Φ.
         eps: (T, 6(k−1)) ε = M f of the true wrenches in the controller's coordinates (eq. 9).
         eps_desired: (T, 6(k−1)) ε_d.
         grasp_error_m, grasp_error_rad: (T,) largest grasp drift, m and rad.

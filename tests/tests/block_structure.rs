@@ -1,12 +1,21 @@
 //! The structured truth path: a load distribution with zero shares makes `D` (eq. 43)
 //! block-diagonal, and the joint-space model and the solve skip the zeros
-//! (`cc_core::block_structure`). Its results equal the dense path's.
+//! (`cc_core::block_structure`). Its results equal the dense path's; the simulator, which now
+//! integrates with Example 1's Φ (`D` block-diagonal) and a fast path for the RK4 stages,
+//! follows the trajectory of the former truth (the chain's own Φ, Ψ of eq. 13, dense); and the
+//! motion / internal split it reports is the chain's own distribution's.
 
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
-use cc_core::{DistributionSpec, LoadDistribution, NullBasis};
-use cc_tests::chain::{chain_of, random_states};
+use cc_core::closed_chain::{
+    ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model, solve_after_model,
+};
+use cc_core::control::{Controller, ControllerOptions};
+use cc_core::sim::{SimOptions, Simulator, grasp_error_vector};
+use cc_core::spatial::rotation_about;
+use cc_core::trajectory::MinimumJerk;
+use cc_core::{DistributionSpec, LoadDistribution, NullBasis, Se3};
+use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
 use cc_tests::{Rng, assert_close};
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 fn shares(c: &[f64], psi: NullBasis) -> DistributionSpec {
     DistributionSpec { phi: LoadDistribution::Shares(c.to_vec()), psi, psi_post: None }
@@ -88,6 +97,164 @@ fn block_diagonal_solve_equals_the_dense_solve() {
                             assert!((off + size..n).all(|r| a.chol_d[(r, c)] == 0.0), "{}", what("chol D blocks"));
                         }
                     }
+                }
+            }
+        }
+    }
+}
+
+fn carry_path() -> MinimumJerk {
+    let start = nominal_object_pose();
+    let a = Se3::new(
+        rotation_about(&Vector3::z(), 0.3) * start.rotation,
+        start.translation + Vector3::new(0.05, 0.08, 0.1),
+    );
+    MinimumJerk::new(start, vec![(a, 0.5)]).unwrap()
+}
+
+/// A reference integrator: `chain` with the load distribution `phi` and Ψ of eq. (13), `D`
+/// dense, every stage through [`solve_after_model`], Baumgarte as the simulator applies it.
+/// With the chain's own Φ it is the simulator's former truth.
+struct FormerTruth {
+    model: ClosedChainModel,
+    data: ClosedChainData,
+    err: DVector<f64>,
+    baumgarte: (f64, f64),
+}
+
+impl FormerTruth {
+    fn new(chain: &ClosedChainModel, phi: LoadDistribution, baumgarte: (f64, f64)) -> Self {
+        let spec = DistributionSpec { phi, psi: NullBasis::Eq13, psi_post: None };
+        let model = chain.with_distribution(spec).unwrap().without_block_structure();
+        let data = ClosedChainData::new(&model);
+        Self { err: DVector::zeros(model.constraint_dim()), model, data, baumgarte }
+    }
+
+    fn qdd(&mut self, q: &DVector<f64>, qd: &DVector<f64>, tau: &[f64]) -> DVector<f64> {
+        let d = &mut self.data;
+        joint_space_model(&self.model, d, q.as_slice(), qd.as_slice()).unwrap();
+        let (w0, zeta) = self.baumgarte;
+        grasp_error_vector(&self.model, d, &mut self.err);
+        d.adot_qdot.gemv(2.0 * zeta * w0, &d.a, qd, 1.0);
+        d.adot_qdot.axpy(w0 * w0, &self.err, 1.0);
+        solve_after_model(&self.model, d, tau).unwrap();
+        d.qdd.clone()
+    }
+
+    /// One classical RK4 step of length `h` with `tau` held.
+    fn rk4(&mut self, q: &mut DVector<f64>, qd: &mut DVector<f64>, tau: &[f64], h: f64) {
+        let (k1q, k1v) = (qd.clone(), self.qdd(q, qd, tau));
+        let (q2, v2) = (&*q + &k1q * (h / 2.0), &*qd + &k1v * (h / 2.0));
+        let (k2q, k2v) = (v2.clone(), self.qdd(&q2, &v2, tau));
+        let (q3, v3) = (&*q + &k2q * (h / 2.0), &*qd + &k2v * (h / 2.0));
+        let (k3q, k3v) = (v3.clone(), self.qdd(&q3, &v3, tau));
+        let (q4, v4) = (&*q + &k3q * h, &*qd + &k3v * h);
+        let (k4q, k4v) = (v4.clone(), self.qdd(&q4, &v4, tau));
+        *q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (h / 6.0);
+        *qd += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (h / 6.0);
+    }
+}
+
+/// A controlled carry (0.5 s, 1 ms RK4, Baumgarte): the simulator, run as the scenario loop
+/// runs it (evaluate, then step), follows the former truth's trajectory under the same torques
+/// to 1e-9 — off the grasp manifold (drift ~1e-11) q̈ depends on Φ at that level — and the
+/// dense, full-solve integration of its own truth (Example 1's Φ) to rounding.
+#[test]
+fn simulator_trajectory_equals_the_former_truth() {
+    for (names, spec) in [
+        (vec!["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5])),
+        (vec!["ur5", "panda"], DistributionSpec::example3()),
+        (vec!["ur5", "panda", "panda"], DistributionSpec::example2(vec![0.2, 0.5, 0.3])),
+    ] {
+        let model = chain_of(&names, spec);
+        let q0 = nominal_configuration(&model);
+        let qd0 = vec![0.0; model.dof()];
+        let opts = SimOptions { dt: 1e-3, ..SimOptions::default() };
+        let mut sim = Simulator::new(&model, &q0, &qd0, opts).unwrap();
+        assert!(sim.truth().structure().is_block_diagonal(), "the simulator's D is block-diagonal");
+        let baumgarte = opts.baumgarte.unwrap();
+        let mut former = FormerTruth::new(&model, model.distribution().phi.clone(), baumgarte);
+        let mut first = vec![0.0; model.k()];
+        first[0] = 1.0;
+        let mut dense = FormerTruth::new(&model, LoadDistribution::Shares(first), baumgarte);
+        let (mut q, mut qd) = (DVector::from_vec(q0.clone()), DVector::from_vec(qd0.clone()));
+        let (mut q_dense, mut qd_dense) = (q.clone(), qd.clone());
+        let mut ctrl = Controller::new(model.clone(), ControllerOptions::default()).unwrap();
+        let path = carry_path();
+        let eps_d = vec![0.0; model.constraint_dim()];
+        let mut moved = 0.0f64;
+        for step in 0..500 {
+            let reference = path.sample(sim.time());
+            let (sq, sqd) = (sim.q().clone(), sim.qd().clone());
+            let tau = ctrl.step(sq.as_slice(), sqd.as_slice(), &reference, &eps_d, None, opts.dt).unwrap().clone();
+            sim.evaluate(tau.as_slice()).unwrap();
+            sim.step(tau.as_slice()).unwrap();
+            former.rk4(&mut q, &mut qd, tau.as_slice(), opts.dt);
+            dense.rk4(&mut q_dense, &mut qd_dense, tau.as_slice(), opts.dt);
+            let what = format!("{names:?} {:?}, step {step}", model.distribution().phi);
+            assert_close(&format!("{what}: q"), sim.q().as_slice(), q.as_slice(), 1e-9);
+            assert_close(&format!("{what}: q̇"), sim.qd().as_slice(), qd.as_slice(), 1e-9);
+            assert_close(&format!("{what}: q, dense"), sim.q().as_slice(), q_dense.as_slice(), 1e-11);
+            assert_close(&format!("{what}: q̇, dense"), sim.qd().as_slice(), qd_dense.as_slice(), 1e-11);
+            moved = moved.max((&q - DVector::from_vec(q0.clone())).amax());
+        }
+        assert!(moved > 0.05, "{names:?}: the carry should move the joints, moved {moved:.3e} rad");
+    }
+}
+
+/// `Simulator::evaluate`'s wrenches and their split equal `forward_dynamics` with the chain's
+/// own distribution (any Φ, Ψ, post-multiplier), and its ε is `ε_j = L_{j+1} f_{c,j+1}`.
+#[test]
+fn simulator_split_is_the_chains_own_distribution() {
+    let mut rng = Rng::new(72);
+    for names in [vec!["ur5", "panda"], vec!["ur5", "panda", "panda"]] {
+        let k = names.len();
+        let base = chain_of(&names, DistributionSpec::example3());
+        let states = random_states(&base, 3, 73);
+        let mut all = specs(k, &mut rng);
+        let mut post = DistributionSpec::example3();
+        post.psi_post = Some(DMatrix::identity(6 * (k - 1), 6 * (k - 1)) * 3.0);
+        all.push(("example 3, Ψ post-multiplied".into(), post, false));
+        for (name, spec, _) in all {
+            let model = base.with_distribution(spec).unwrap();
+            let opts = SimOptions { baumgarte: None, ..SimOptions::default() };
+            let mut sim = Simulator::new(&model, &states[0].0, &states[0].1, opts).unwrap();
+            assert_eq!(sim.split_distribution(), model.distribution());
+            let mut data = ClosedChainData::new(&model);
+            for (q, qd) in &states {
+                let tau = rng.vector(model.dof(), -20.0, 20.0);
+                sim.reset(q, qd).unwrap();
+                sim.evaluate(&tau).unwrap();
+                forward_dynamics(&model, &mut data, q, qd, &tau).unwrap();
+                let s = sim.data();
+                let what = |x: &str| format!("{names:?} {name}: {x}");
+                let tol = 1e-11;
+                assert_close(&what("q̈"), s.qdd.as_slice(), data.qdd.as_slice(), tol);
+                assert_close(&what("f"), s.wrenches.as_slice(), data.wrenches.as_slice(), tol);
+                assert_close(&what("motion ΦY"), s.motion_wrenches.as_slice(), data.motion_wrenches.as_slice(), tol);
+                assert_close(
+                    &what("internal Ψε"),
+                    s.internal_wrenches.as_slice(),
+                    data.internal_wrenches.as_slice(),
+                    tol,
+                );
+                assert_close(&what("Y"), s.y.as_slice(), data.y.as_slice(), tol);
+                assert_close(
+                    &what("object acceleration"),
+                    s.object_acceleration.as_slice(),
+                    data.object_acceleration.as_slice(),
+                    tol,
+                );
+                // ε of the simulator's truth (Example 1's Φ, Ψ of eq. 13): arm j+1's wrench at the CoM.
+                for j in 0..k - 1 {
+                    let l = s.dist.l.columns(6 * (j + 1), 6);
+                    let f = s.wrenches.rows(6 * (j + 1), 6);
+                    assert_close(
+                        &what("ε_j = L_{j+1} f_{j+1}"),
+                        (l * f).as_slice(),
+                        &s.eps.as_slice()[6 * j..6 * j + 6],
+                        1e-12,
+                    );
                 }
             }
         }

@@ -464,6 +464,34 @@ pub fn solve_after_model(
     Ok(())
 }
 
+/// Eq. (48)–(50) reduced to what an integrator needs, after [`joint_space_model`]: `qdd` and
+/// `eps` (equal to [`solve_after_model`]'s to rounding), and the factors `chol_d`, `chol_schur`.
+/// Left stale: `D⁻¹Aᵀ`, the condition estimate, the object acceleration, `Y`, the wrenches.
+///
+/// With `D = LLᵀ`, `Y = L⁻¹Aᵀ` and `y = L⁻¹(τ − C − H_m q̇ − H_v)` from the forward sweep,
+/// `ε = (YᵀY)⁻¹(Yᵀy + Ȧq̇)` and `q̈ = L⁻ᵀ(y − Yε)`: one back substitution instead of 6(k−1)+1.
+pub(crate) fn solve_accelerations_after_model(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    tau: &[f64],
+) -> Result<(), DynamicsError> {
+    let (n, m) = (model.dof, model.constraint_dim());
+    factor_and_forward(model, data, tau)?;
+    cholesky_in_place(&mut data.chol_schur).map_err(|pivot| DynamicsError::SingularConstraint { pivot })?;
+    cholesky_solve_slice(data.chol_schur.as_slice(), m, data.r.as_mut_slice());
+    data.eps.as_mut_slice().copy_from_slice(data.r.as_slice());
+    let w = data.work.as_slice();
+    let qdd = data.qdd.as_mut_slice();
+    qdd.copy_from_slice(&w[n * m..]);
+    for (col, e) in w[..n * m].chunks_exact(n).zip(data.eps.iter()) {
+        for (x, v) in qdd.iter_mut().zip(col) {
+            *x -= v * e;
+        }
+    }
+    model.structure.back_many(data.chol_d.as_slice(), qdd, 1);
+    Ok(())
+}
+
 /// The common first half of the solves: `chol_d` ← the Cholesky factor of `D`; `work` ←
 /// `[L⁻¹Aᵀ, L⁻¹(τ − C − H_m q̇ − H_v)]` (one forward sweep); `chol_schur` ← `A D⁻¹ Aᵀ = YᵀY`
 /// (both triangles, unfactored); `r` ← `A D⁻¹ rhs + Ȧq̇ = Yᵀy + Ȧq̇`.

@@ -2,18 +2,27 @@
 //! Baumgarte stabilisation of the grasp error, optional projection of q and q̇, energy
 //! bookkeeping and divergence detection.
 //!
-//! The truth is integrated with Ψ of eq. (13) (the physics does not depend on the choice), so
-//! that `A q̇` is exactly the rate of the grasp error
+//! The truth is integrated with Example 1's `Φ = [L_1⁻¹; 0; …; 0]` (eq. 24: arm 1 carries the
+//! load) and Ψ of eq. (13) — `q̈` and the true wrenches do not depend on the choice (§3). With
+//! Ψ of eq. (13), `A q̇` is exactly the rate of the grasp error
 //! `e_j = [p_obj(j+1) − p_obj(1); log(R_obj(j+1) R_obj(1)ᵀ)]` (object pose implied by arm j+1
 //! minus that implied by arm 1). Baumgarte replaces eq. (47) by
-//! `A q̈ + Ȧ q̇ = −2ζω₀ A q̇ − ω₀² e`.
+//! `A q̈ + Ȧ q̇ = −2ζω₀ A q̇ − ω₀² e`. With Example 1, `ΦᵀJ` has zero columns for arms 2…k, so
+//! `D = blockdiag(D_1 + J_1ᵀL_1⁻ᵀΛL_1⁻¹J_1, D_2, …, D_k)` (eq. 43) is block-diagonal and is
+//! factored per arm (see [`crate::block_structure`]).
+//!
+//! The motion-inducing / internal split of the wrenches is the chain's own distribution's
+//! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step. The integration
+//! stages compute `q̈` alone.
 
 use nalgebra::{DVector, DVectorView, Vector3};
 
 use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
 use crate::algo::kinematics::forward_kinematics_unchecked;
-use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model, solve_after_model};
-use crate::distribution::{DistributionSpec, LoadDistribution, NullBasis};
+use crate::closed_chain::{
+    ClosedChainData, ClosedChainModel, joint_space_model, solve_accelerations_after_model, solve_after_model,
+};
+use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::linalg::cholesky_solve_in_place;
 
@@ -125,6 +134,9 @@ pub struct GraspError {
 #[derive(Debug, Clone)]
 pub struct Simulator {
     truth: ClosedChainModel,
+    /// The chain's own distribution: that of the motion / internal split.
+    split: DistributionSpec,
+    split_data: DistributionData,
     options: SimOptions,
     data: ClosedChainData,
     q: DVector<f64>,
@@ -147,26 +159,32 @@ pub struct Simulator {
 }
 
 impl Simulator {
-    /// A simulator of `truth` from `(q0, q̇0)`. The truth keeps its Φ but uses Ψ of eq. (13)
-    /// (physics unchanged; see the module doc); a β-family distribution becomes Moore–Penrose.
+    /// A simulator of `truth` from `(q0, q̇0)`. It integrates `truth` with Example 1's Φ and Ψ
+    /// of eq. (13) (physics unchanged; see the module doc) and splits the wrenches by `truth`'s
+    /// own distribution.
     pub fn new(truth: &ClosedChainModel, q0: &[f64], qd0: &[f64], options: SimOptions) -> Result<Self, ModelError> {
         options.validate()?;
         let n = truth.dof();
         check_vector("q0", q0, n).map_err(|e| ModelError::new("initial state", e.to_string()))?;
         check_vector("qd0", qd0, n).map_err(|e| ModelError::new("initial state", e.to_string()))?;
-        // Keep the scenario's Φ (so the logged motion/internal split is the user's) but use Ψ of
-        // eq. (13) without a post-multiplier, whose A q̇ is the grasp-error rate. The β family
-        // defines Φ through Ψ, so it falls back to Moore–Penrose here.
-        let phi = match &truth.distribution().phi {
-            LoadDistribution::Beta(_) => LoadDistribution::MoorePenrose,
-            other => other.clone(),
-        };
-        let truth = truth.with_distribution(DistributionSpec { phi, psi: NullBasis::Eq13, psi_post: None })?;
+        let split = truth.distribution().clone();
+        let split_data = DistributionData::new(truth.k());
+        // Example 1's Φ (D block-diagonal) with Ψ of eq. (13) and no post-multiplier, whose A q̇
+        // is the grasp-error rate.
+        let mut shares = vec![0.0; truth.k()];
+        shares[0] = 1.0;
+        let truth = truth.with_distribution(DistributionSpec {
+            phi: LoadDistribution::Shares(shares),
+            psi: NullBasis::Eq13,
+            psi_post: None,
+        })?;
         let c = truth.constraint_dim();
         let z = || DVector::zeros(n);
         let mut sim = Self {
             data: ClosedChainData::new(&truth),
             truth,
+            split,
+            split_data,
             options,
             q: DVector::from_column_slice(q0),
             qd: DVector::from_column_slice(qd0),
@@ -188,9 +206,15 @@ impl Simulator {
         Ok(sim)
     }
 
-    /// The truth model (its Ψ is eq. (13)).
+    /// The truth model as integrated: the given chain with Example 1's Φ (arm 1 carries the
+    /// load, eq. 24) and Ψ of eq. (13).
     pub fn truth(&self) -> &ClosedChainModel {
         &self.truth
+    }
+    /// The given chain's distribution: that of the motion / internal split in
+    /// [`Simulator::data`].
+    pub fn split_distribution(&self) -> &DistributionSpec {
+        &self.split
     }
     /// Settings.
     pub fn options(&self) -> &SimOptions {
@@ -212,26 +236,62 @@ impl Simulator {
     pub fn steps(&self) -> usize {
         self.steps
     }
-    /// The truth's joint-space model and forward-dynamics results at the last evaluation
-    /// (after [`Simulator::step`]: at the start of the last substep's final stage; call
-    /// [`Simulator::evaluate`] to refresh at the current state).
+    /// The truth's joint-space model ([`Simulator::truth`]: Example 1's Φ, Ψ of eq. 13) and
+    /// forward-dynamics results of the last [`Simulator::evaluate`]:
+    ///
+    /// - `qdd`, `wrenches` (the true `f_ci`, 6k), `y` (`= L f`), `object_acceleration`: physical,
+    ///   independent of the distribution;
+    /// - `motion_wrenches` `= Φ_user Y` and `internal_wrenches` `= (I − Φ_user L) f` (6k): the
+    ///   split by the given chain's distribution ([`Simulator::split_distribution`]), equal to
+    ///   [`crate::closed_chain::forward_dynamics`]'s `ΦY` and `Ψε` with it (for any Ψ);
+    /// - `eps` (6(k−1)): ε of the truth's Φ and Ψ (`f = ΦY + Ψε`, eq. 14, with Example 1's Φ
+    ///   and Ψ of eq. 13), i.e. `ε_j = L_{j+1} f_{c,j+1}`: arm j+1's wrench moved to the CoM
+    ///   (eq. 7–8). It is the chain's own ε only when the chain uses that same distribution;
+    ///   `ε = M f` for the chain's `M` follows from `wrenches`;
+    /// - `a`, `d`, `chol_d`, `d_inv_at`, `chol_schur`, `schur_condition_estimate`: of the
+    ///   truth's Φ and Ψ.
+    ///
+    /// After [`Simulator::step`], `qdd`, `eps` and the joint-space model are those of the last
+    /// integration stage (other fields keep the last evaluation's); call
+    /// [`Simulator::evaluate`] to refresh at the current state.
     pub fn data(&self) -> &ClosedChainData {
         &self.data
     }
 
-    /// Forward dynamics at the current state with `tau`: fills [`Simulator::data`] (true contact
-    /// wrenches, ε of eq. 13/Moore–Penrose, object acceleration), with stabilisation.
+    /// Forward dynamics at the current state with `tau`, with stabilisation: fills
+    /// [`Simulator::data`] (`q̈`, true contact wrenches and their split by the chain's own
+    /// distribution, ε, object acceleration, `Y`, conditioning).
     pub fn evaluate(&mut self, tau: &[f64]) -> Result<(), DynamicsError> {
         check_vector("tau", tau, self.truth.dof())?;
         self.forget_evaluation();
-        self.accelerations_at(false, tau)?;
+        accelerations(
+            &self.truth,
+            &mut self.data,
+            self.q.as_slice(),
+            self.qd.as_slice(),
+            tau,
+            self.options.baumgarte,
+            &mut self.err,
+            true,
+        )?;
+        self.split_wrenches();
         self.evaluated_tau.copy_from_slice(tau);
         self.fresh = true;
         Ok(())
     }
 
-    /// Eq. (48) with stabilisation at the current state, or (with `stage`) at the RK4 stage
-    /// state `(q_tmp, v_tmp)`, into `data`.
+    /// `motion = Φ_user Y` (`Y = L f`, eq. 14 with `LΨ = 0`) and `internal = f − motion`, with
+    /// `Φ_user` of the chain's own distribution at the current grasp geometry.
+    fn split_wrenches(&mut self) {
+        let d = &mut self.data;
+        distribution::evaluate(&self.split, &d.grasp, &d.object_pose.rotation, &mut self.split_data);
+        d.motion_wrenches.gemv(1.0, &self.split_data.phi, &d.y, 0.0);
+        d.internal_wrenches.copy_from(&d.wrenches);
+        d.internal_wrenches -= &d.motion_wrenches;
+    }
+
+    /// `q̈` of eq. (48) with stabilisation at the current state, or (with `stage`) at the RK4
+    /// stage state `(q_tmp, v_tmp)`, into `data` (the integrator's fast path: no wrenches).
     fn accelerations_at(&mut self, stage: bool, tau: &[f64]) -> Result<(), DynamicsError> {
         let (q, qd) = if stage { (&self.q_tmp, &self.v_tmp) } else { (&self.q, &self.qd) };
         accelerations(
@@ -242,6 +302,7 @@ impl Simulator {
             tau,
             self.options.baumgarte,
             &mut self.err,
+            false,
         )
     }
 
@@ -422,7 +483,9 @@ impl Simulator {
     }
 }
 
-/// `q̈` (and ε, wrenches) at `(q, q̇, τ)` with Baumgarte stabilisation, into `data`.
+/// `q̈` and ε at `(q, q̇, τ)` with Baumgarte stabilisation, into `data`; with `full` also
+/// everything [`solve_after_model`] fills (wrenches, `D⁻¹Aᵀ`, conditioning).
+#[allow(clippy::too_many_arguments)]
 fn accelerations(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
@@ -431,6 +494,7 @@ fn accelerations(
     tau: &[f64],
     baumgarte: Option<(f64, f64)>,
     err: &mut DVector<f64>,
+    full: bool,
 ) -> Result<(), DynamicsError> {
     joint_space_model(model, data, q, qd)?;
     if let Some((w0, zeta)) = baumgarte {
@@ -439,7 +503,7 @@ fn accelerations(
         data.adot_qdot.gemv(2.0 * zeta * w0, &data.a, &DVectorView::from_slice(qd, qd.len()), 1.0);
         data.adot_qdot.axpy(w0 * w0, err, 1.0);
     }
-    solve_after_model(model, data, tau)
+    if full { solve_after_model(model, data, tau) } else { solve_accelerations_after_model(model, data, tau) }
 }
 
 /// Fills the Cholesky factors and `D⁻¹Aᵀ` at `(q, q̇)` for the projections, by running the

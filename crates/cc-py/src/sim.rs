@@ -127,8 +127,10 @@ impl Simulator {
 
     /// Forward dynamics of the truth at the current state under `tau` (N,), with the
     /// stabilisation the integrator uses: q̈, ε and the true contact wrenches (eq. 48–50, 14).
-    /// ε and the motion / internal split are those of the simulator's own distribution
-    /// (Moore–Penrose with Ψ of eq. 13); q̈ and the wrenches do not depend on it.
+    /// q̈, the wrenches, Y and the object acceleration are physical. The motion / internal
+    /// split is by the chain's own distribution (motion ΦY, internal f − ΦY: Ψε for any Ψ).
+    /// ε is that of the simulator's truth (arm 1 carries, Ψ of eq. 13): ε_j = L_{j+1} f_{j+1},
+    /// arm j+1's wrench moved to the CoM.
     fn evaluate(&self, py: Python<'_>, tau: &Bound<'_, PyAny>) -> PyResult<DynamicsResult> {
         let tau = vector("tau", tau, self.dof)?;
         let v = run(py, || {
