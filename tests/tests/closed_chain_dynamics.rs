@@ -76,6 +76,34 @@ fn qdd_and_true_wrenches_do_not_depend_on_the_distribution() {
     }
 }
 
+/// `A = ΨᵀJ` (eq. 38) and `ΦᵀJ` (eq. 36) as assembled (closed forms through `L_i⁻ᵀJ_i` for Ψ of
+/// eq. 13 and for load shares, products otherwise) equal the products of their definitions.
+#[test]
+fn a_and_phi_t_j_equal_their_definitions() {
+    let mut rng = Rng::new(36);
+    for names in [vec!["ur5", "panda"], vec!["ur5", "ur5", "panda"]] {
+        let k = names.len();
+        let base = chain_of(&names, DistributionSpec::example3());
+        let states = random_states(&base, 2, 37);
+        let mut specs = all_specs(k, &mut rng);
+        specs.push(("example 2, Ψ eq. 13", DistributionSpec::example2(vec![1.0 / k as f64; k])));
+        let mut e1 = DistributionSpec::example1(k);
+        e1.psi = NullBasis::Eq13;
+        specs.push(("example 1, Ψ eq. 13", e1));
+        for (name, spec) in specs {
+            let model = base.with_distribution(spec).unwrap();
+            let mut data = ClosedChainData::new(&model);
+            for (q, qd) in &states {
+                joint_space_model(&model, &mut data, q, qd).unwrap();
+                let a = data.dist.psi.transpose() * &data.j;
+                let ptj = data.dist.phi.transpose() * &data.j;
+                assert_close(&format!("{names:?} {name}: A = ΨᵀJ"), data.a.as_slice(), a.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: ΦᵀJ"), data.phi_t_j.as_slice(), ptj.as_slice(), 1e-13);
+            }
+        }
+    }
+}
+
 #[test]
 fn wrenches_satisfy_each_arm_and_the_object() {
     let mut rng = Rng::new(32);

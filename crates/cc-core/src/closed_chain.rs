@@ -9,7 +9,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 use crate::algo::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
 use crate::block_structure::BlockStructure;
 use crate::data::ArmData;
-use crate::distribution::{DistributionData, DistributionSpec, GraspState, LoadDistribution, evaluate};
+use crate::distribution::{DistributionData, DistributionSpec, GraspState, LoadDistribution, NullBasis, evaluate};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::grasp::Grasp;
 use crate::linalg::{
@@ -314,6 +314,13 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
     let psi_dot = data.dist.psi_dot.as_slice();
     let a = data.a.as_mut_slice();
     let ptj = data.phi_t_j.as_mut_slice();
+    // Closed forms through L_i⁻ᵀ J_i,c for the distributions built from L_i⁻¹ (decided by the
+    // definition, not by the numbers).
+    let psi_eq13 = model.distribution.psi == NullBasis::Eq13 && model.distribution.psi_post.is_none();
+    let shares = match &model.distribution.phi {
+        LoadDistribution::Shares(c) => Some(c.as_slice()),
+        _ => None,
+    };
     for i in 0..model.k() {
         let off = model.offsets[i];
         let ad = &data.arms[i];
@@ -324,10 +331,27 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
                 (&psi[r * rows + 6 * i..r * rows + 6 * i + 6], &psi_dot[r * rows + 6 * i..r * rows + 6 * i + 6]);
             data.adot_qdot[r] += dot6(pd, t_i.as_slice()) + dot6(p, jd_i.as_slice());
         }
+        let r_i = &data.grasp[i].r_world;
         for (c, jc) in ad.jacobian.as_slice().chunks_exact(6).enumerate() {
             let col = off + c;
-            for (r, a_rc) in a[col * m..col * m + m].iter_mut().enumerate() {
-                *a_rc = dot6(&psi[r * rows + 6 * i..r * rows + 6 * i + 6], jc);
+            let a_col = &mut a[col * m..col * m + m];
+            if psi_eq13 {
+                // Ψ of eq. (13): column block j is −L_1⁻¹ on arm 1 and L_{j+1}⁻¹ on arm j+1.
+                let u = com_point_twist(jc, r_i);
+                if i == 0 {
+                    for block in a_col.chunks_exact_mut(6) {
+                        for (x, v) in block.iter_mut().zip(&u) {
+                            *x = -v;
+                        }
+                    }
+                } else {
+                    a_col.fill(0.0);
+                    a_col[6 * (i - 1)..6 * i].copy_from_slice(&u);
+                }
+            } else {
+                for (r, a_rc) in a_col.iter_mut().enumerate() {
+                    *a_rc = dot6(&psi[r * rows + 6 * i..r * rows + 6 * i + 6], jc);
+                }
             }
         }
         let ptj_i = &mut ptj[6 * off..6 * (off + arm_dof(model, i))];
@@ -336,7 +360,16 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
             let phi_dot_i = get_block6(&data.dist.phi_dot, 6 * i, 0);
             bias += phi_i.tr_mul(jd_i) + phi_dot_i.tr_mul(t_i);
             for (p_c, jc) in ptj_i.chunks_exact_mut(6).zip(ad.jacobian.as_slice().chunks_exact(6)) {
-                p_c.copy_from_slice(phi_i.tr_mul(&Vector6::from_column_slice(jc)).as_slice());
+                match shares {
+                    // Φ_i = c_i L_i⁻¹ (eq. 25–28).
+                    Some(c) => {
+                        let u = com_point_twist(jc, r_i);
+                        for (x, v) in p_c.iter_mut().zip(&u) {
+                            *x = c[i] * v;
+                        }
+                    }
+                    None => p_c.copy_from_slice(phi_i.tr_mul(&Vector6::from_column_slice(jc)).as_slice()),
+                }
             }
         } else {
             ptj_i.fill(0.0);
@@ -377,6 +410,15 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
             d[r * n + c] = d[c * n + r];
         }
     }
+}
+
+/// `L_i⁻ᵀ [v; ω] = [v − ʷr_i × ω; ω]` (eq. 8) for a column `[v; ω]` of `J_iw`: the twist of the
+/// object's CoM point carried rigidly by tool i (`ʷr_i` from the tool point to the CoM).
+#[inline(always)]
+fn com_point_twist(jc: &[f64], r: &Vector3<f64>) -> [f64; 6] {
+    let (v, w) = (&jc[..3], &jc[3..6]);
+    let rxw = [r.y * w[2] - r.z * w[1], r.z * w[0] - r.x * w[2], r.x * w[1] - r.y * w[0]];
+    [v[0] - rxw[0], v[1] - rxw[1], v[2] - rxw[2], w[0], w[1], w[2]]
 }
 
 /// `N_i`.
