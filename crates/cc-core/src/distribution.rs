@@ -266,10 +266,18 @@ pub fn evaluate(spec: &DistributionSpec, g: &[GraspState], r_o: &Matrix3<f64>, d
         put6(&mut d.l, 0, 6 * i, &lower_block(1.0, &-skew(&gi.r_world), 1.0));
         put6(&mut d.l_dot, 0, 6 * i, &lower_block(0.0, &-skew(&gi.r_dot()), 0.0));
     }
-    fill_psi(spec.psi, g, &mut d.raw, false);
-    apply_post(&spec.psi_post, &d.raw, &mut d.psi);
-    fill_psi(spec.psi, g, &mut d.raw, true);
-    apply_post(&spec.psi_post, &d.raw, &mut d.psi_dot);
+    match &spec.psi_post {
+        None => {
+            fill_psi(spec.psi, g, &mut d.psi, false);
+            fill_psi(spec.psi, g, &mut d.psi_dot, true);
+        }
+        Some(q) => {
+            fill_psi(spec.psi, g, &mut d.raw, false);
+            gemm_small(&mut d.psi, 1.0, &d.raw, q, 0.0);
+            fill_psi(spec.psi, g, &mut d.raw, true);
+            gemm_small(&mut d.psi_dot, 1.0, &d.raw, q, 0.0);
+        }
+    }
 
     // Φ first (it does not need velocities), then ν_c, then Φ̇.
     match &spec.phi {
@@ -406,13 +414,6 @@ fn fill_psi(basis: NullBasis, g: &[GraspState], out: &mut DMatrix<f64>, derivati
         };
         put6(out, 0, col, &top);
         put6(out, 6 * j, col, &own);
-    }
-}
-
-fn apply_post(post: &Option<DMatrix<f64>>, raw: &DMatrix<f64>, out: &mut DMatrix<f64>) {
-    match post {
-        Some(q) => gemm_small(out, 1.0, raw, q, 0.0),
-        None => out.copy_from(raw),
     }
 }
 
