@@ -76,10 +76,11 @@ fn qdd_and_true_wrenches_do_not_depend_on_the_distribution() {
     }
 }
 
-/// `A = ΨᵀJ` (eq. 38) and `ΦᵀJ` (eq. 36) as assembled (closed forms through `L_i⁻ᵀJ_i` for Ψ of
-/// eq. 13 and for load shares, products otherwise) equal the products of their definitions.
+/// `A = ΨᵀJ` (eq. 38), `ΦᵀJ` (eq. 36), `Ȧq̇ = Ψ̇ᵀJq̇ + ΨᵀJ̇q̇` (eq. 47) and the object bias
+/// `ΦᵀJ̇q̇ + Φ̇ᵀJq̇` (eq. 41) as assembled (closed forms through `L_i⁻ᵀ` for Ψ of eq. 13 and for
+/// load shares, products otherwise) equal the products of their definitions.
 #[test]
-fn a_and_phi_t_j_equal_their_definitions() {
+fn constraint_and_object_terms_equal_their_definitions() {
     let mut rng = Rng::new(36);
     for names in [vec!["ur5", "panda"], vec!["ur5", "ur5", "panda"]] {
         let k = names.len();
@@ -99,6 +100,11 @@ fn a_and_phi_t_j_equal_their_definitions() {
                 let ptj = data.dist.phi.transpose() * &data.j;
                 assert_close(&format!("{names:?} {name}: A = ΨᵀJ"), data.a.as_slice(), a.as_slice(), 1e-13);
                 assert_close(&format!("{names:?} {name}: ΦᵀJ"), data.phi_t_j.as_slice(), ptj.as_slice(), 1e-13);
+                let (d, t, jd) = (&data.dist, &data.j_qdot, &data.jdot_qdot);
+                let adot_qdot = d.psi_dot.transpose() * t + d.psi.transpose() * jd;
+                let bias = d.phi_dot.transpose() * t + d.phi.transpose() * jd;
+                assert_close(&format!("{names:?} {name}: Ȧq̇"), data.adot_qdot.as_slice(), adot_qdot.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: bias"), data.object_bias.as_slice(), bias.as_slice(), 1e-13);
             }
         }
     }

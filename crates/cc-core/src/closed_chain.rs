@@ -326,12 +326,30 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
         let ad = &data.arms[i];
         let carries = model.structure.carries(i);
         let (t_i, jd_i) = (&ad.tool_twist, &ad.jdot_qdot);
-        for r in 0..m {
-            let (p, pd) =
-                (&psi[r * rows + 6 * i..r * rows + 6 * i + 6], &psi_dot[r * rows + 6 * i..r * rows + 6 * i + 6]);
-            data.adot_qdot[r] += dot6(pd, t_i.as_slice()) + dot6(p, jd_i.as_slice());
-        }
         let r_i = &data.grasp[i].r_world;
+        // w_i = d/dt(L_i⁻ᵀ J_i q̇) at q̈ = 0, for the closed forms.
+        let w_i = com_point_bias(jd_i, t_i, r_i);
+        if psi_eq13 {
+            // (Ψ̇ᵀJq̇ + ΨᵀJ̇q̇)_j = w_{j+1} − w_1.
+            let adot = data.adot_qdot.as_mut_slice();
+            if i == 0 {
+                for block in adot.chunks_exact_mut(6) {
+                    for (x, v) in block.iter_mut().zip(&w_i) {
+                        *x = -v;
+                    }
+                }
+            } else {
+                for (x, v) in adot[6 * (i - 1)..6 * i].iter_mut().zip(&w_i) {
+                    *x += v;
+                }
+            }
+        } else {
+            for r in 0..m {
+                let (p, pd) =
+                    (&psi[r * rows + 6 * i..r * rows + 6 * i + 6], &psi_dot[r * rows + 6 * i..r * rows + 6 * i + 6]);
+                data.adot_qdot[r] += dot6(pd, t_i.as_slice()) + dot6(p, jd_i.as_slice());
+            }
+        }
         for (c, jc) in ad.jacobian.as_slice().chunks_exact(6).enumerate() {
             let col = off + c;
             let a_col = &mut a[col * m..col * m + m];
@@ -356,19 +374,26 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
         }
         let ptj_i = &mut ptj[6 * off..6 * (off + arm_dof(model, i))];
         if carries {
-            let phi_i = get_block6(&data.dist.phi, 6 * i, 0);
-            let phi_dot_i = get_block6(&data.dist.phi_dot, 6 * i, 0);
-            bias += phi_i.tr_mul(jd_i) + phi_dot_i.tr_mul(t_i);
-            for (p_c, jc) in ptj_i.chunks_exact_mut(6).zip(ad.jacobian.as_slice().chunks_exact(6)) {
-                match shares {
-                    // Φ_i = c_i L_i⁻¹ (eq. 25–28).
-                    Some(c) => {
+            match shares {
+                // Φ_i = c_i L_i⁻¹ (eq. 25–28): Φ_iᵀJ_i = c_i L_i⁻ᵀJ_i, Φ_iᵀJ̇q̇ + Φ̇_iᵀJq̇ = c_i w_i.
+                Some(c) => {
+                    for (b, v) in bias.iter_mut().zip(&w_i) {
+                        *b += c[i] * v;
+                    }
+                    for (p_c, jc) in ptj_i.chunks_exact_mut(6).zip(ad.jacobian.as_slice().chunks_exact(6)) {
                         let u = com_point_twist(jc, r_i);
                         for (x, v) in p_c.iter_mut().zip(&u) {
                             *x = c[i] * v;
                         }
                     }
-                    None => p_c.copy_from_slice(phi_i.tr_mul(&Vector6::from_column_slice(jc)).as_slice()),
+                }
+                None => {
+                    let phi_i = get_block6(&data.dist.phi, 6 * i, 0);
+                    let phi_dot_i = get_block6(&data.dist.phi_dot, 6 * i, 0);
+                    bias += phi_i.tr_mul(jd_i) + phi_dot_i.tr_mul(t_i);
+                    for (p_c, jc) in ptj_i.chunks_exact_mut(6).zip(ad.jacobian.as_slice().chunks_exact(6)) {
+                        p_c.copy_from_slice(phi_i.tr_mul(&Vector6::from_column_slice(jc)).as_slice());
+                    }
                 }
             }
         } else {
@@ -419,6 +444,18 @@ fn com_point_twist(jc: &[f64], r: &Vector3<f64>) -> [f64; 6] {
     let (v, w) = (&jc[..3], &jc[3..6]);
     let rxw = [r.y * w[2] - r.z * w[1], r.z * w[0] - r.x * w[2], r.x * w[1] - r.y * w[0]];
     [v[0] - rxw[0], v[1] - rxw[1], v[2] - rxw[2], w[0], w[1], w[2]]
+}
+
+/// `L_i⁻ᵀ J̇q̇ + (d/dt L_i⁻¹)ᵀ J q̇ = [a − ʷr_i × α − ʷṙ_i × ω; α]` for arm i's `J̇q̇ = [a; α]` and
+/// tool twist `[v; ω]`, `ʷṙ_i = ω × ʷr_i` (eq. 8; `d/dt L_i⁻¹ = [[0, 0], [[ʷṙ_i]×, 0]]`): the
+/// acceleration at `q̈ = 0` of the CoM point carried by tool i.
+#[inline(always)]
+fn com_point_bias(jd: &Vector6<f64>, t: &Vector6<f64>, r: &Vector3<f64>) -> [f64; 6] {
+    let (a, alpha) = (jd.fixed_rows::<3>(0), jd.fixed_rows::<3>(3));
+    let w = t.fixed_rows::<3>(3).into_owned();
+    let r_dot = w.cross(r);
+    let top = a - r.cross(&alpha) - r_dot.cross(&w);
+    [top.x, top.y, top.z, alpha[0], alpha[1], alpha[2]]
 }
 
 /// `N_i`.
