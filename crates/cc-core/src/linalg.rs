@@ -42,6 +42,27 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<(), usize> {
     cholesky_slice(a.as_mut_slice(), n, PIVOT_TOLERANCE)
 }
 
+/// Calls `$f::<N, LD>($args)` with the block size `N` and leading dimension `LD` as constants
+/// when the block is one arm (6 or 7 joints) of a two- or three-arm chain of such arms, so the
+/// strides are known at compile time too; `$f::<0, 0>` (both from the arguments) otherwise.
+macro_rules! by_block {
+    ($n:expr, $ld:expr, $f:ident($($arg:expr),*)) => {
+        match ($n, $ld) {
+            (6, 12) => $f::<6, 12>($($arg),*),
+            (6, 13) => $f::<6, 13>($($arg),*),
+            (7, 13) => $f::<7, 13>($($arg),*),
+            (7, 14) => $f::<7, 14>($($arg),*),
+            (6, 18) => $f::<6, 18>($($arg),*),
+            (6, 19) => $f::<6, 19>($($arg),*),
+            (7, 19) => $f::<7, 19>($($arg),*),
+            (6, 20) => $f::<6, 20>($($arg),*),
+            (7, 20) => $f::<7, 20>($($arg),*),
+            (7, 21) => $f::<7, 21>($($arg),*),
+            _ => $f::<0, 0>($($arg),*),
+        }
+    };
+}
+
 /// [`cholesky_in_place`] on the column-major n×n `s`, with relative pivot threshold `tolerance`
 /// (0: fail only on a pivot that is not positive, as nalgebra's `cholesky()` does).
 pub fn cholesky_slice(s: &mut [f64], n: usize, tolerance: f64) -> Result<(), usize> {
@@ -57,7 +78,7 @@ pub fn cholesky_slice(s: &mut [f64], n: usize, tolerance: f64) -> Result<(), usi
 /// the dense factorisation exactly: the dense algorithm's updates of later blocks subtract
 /// products with zeros.
 pub fn cholesky_block(s: &mut [f64], n: usize, ld: usize, threshold: f64) -> Result<(), usize> {
-    by_size!(n, cholesky_strided(s, n, ld, threshold))
+    by_block!(n, ld, cholesky_strided(s, n, ld, threshold))
 }
 
 /// The largest |diagonal entry| of the n×n column-major `s` with leading dimension `ld`.
@@ -71,8 +92,13 @@ fn cholesky_dense<const N: usize>(s: &mut [f64], n: usize, threshold: f64) -> Re
 }
 
 #[inline(always)]
-fn cholesky_strided<const N: usize>(s: &mut [f64], n: usize, ld: usize, threshold: f64) -> Result<(), usize> {
-    cholesky_kernel::<N, 0>(s, n, ld, threshold)
+fn cholesky_strided<const N: usize, const LD: usize>(
+    s: &mut [f64],
+    n: usize,
+    ld: usize,
+    threshold: f64,
+) -> Result<(), usize> {
+    cholesky_kernel::<N, LD>(s, n, ld, threshold)
 }
 
 /// The factorisation proper: size `N` and leading dimension `LD` fixed at compile time when not
@@ -337,12 +363,12 @@ pub fn back_substitute_many(l: &[f64], n: usize, b: &mut [f64], m: usize) {
 /// with the same leading dimension: `l` starts at the block's top-left entry, `b` at the block's
 /// first row of its first column, column `c` is `b[c·ld..c·ld + n]`.
 pub fn forward_substitute_many_block(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    by_size!(n, forward_many_strided(l, n, ld, b, m))
+    by_block!(n, ld, forward_many_strided(l, n, ld, b, m))
 }
 
 /// The back sweep `B ← L⁻ᵀB` on a block, laid out as in [`forward_substitute_many_block`].
 pub fn back_substitute_many_block(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    by_size!(n, back_many_strided(l, n, ld, b, m))
+    by_block!(n, ld, back_many_strided(l, n, ld, b, m))
 }
 
 /// The largest n for which the many-right-hand-side solves multiply by reciprocals of the
@@ -374,13 +400,13 @@ fn back_many_dense<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize)
 }
 
 #[inline(always)]
-fn forward_many_strided<const N: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    forward_many_kernel::<N, 0>(l, n, ld, b, m)
+fn forward_many_strided<const N: usize, const LD: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
+    forward_many_kernel::<N, LD>(l, n, ld, b, m)
 }
 
 #[inline(always)]
-fn back_many_strided<const N: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    back_many_kernel::<N, 0>(l, n, ld, b, m)
+fn back_many_strided<const N: usize, const LD: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
+    back_many_kernel::<N, LD>(l, n, ld, b, m)
 }
 
 /// `B ← L⁻¹B`: size `N` and leading dimension `LD` (of `l` and of `b`) fixed at compile time
