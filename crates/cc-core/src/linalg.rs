@@ -186,10 +186,13 @@ pub fn cholesky_solve_slice(l: &[f64], n: usize, b: &mut [f64]) {
     by_size!(n, solve_kernel(l, n, b))
 }
 
+/// The sweeps of the many-right-hand-side solves with one column: they multiply by the
+/// reciprocal pivots, computed up front (independent divisions) instead of dividing on the
+/// recurrence's critical path.
 #[inline(always)]
 fn solve_kernel<const N: usize>(l: &[f64], n: usize, b: &mut [f64]) {
-    forward_kernel::<N>(l, n, b);
-    back_kernel::<N>(l, n, b);
+    forward_many_kernel::<N, N>(l, n, n, b, 1);
+    back_many_kernel::<N, N>(l, n, n, b, 1);
 }
 
 /// Solves `L Lᵀ x = b` in place, `l` holding the factor from [`cholesky_in_place`].
