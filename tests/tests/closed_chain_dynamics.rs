@@ -76,6 +76,40 @@ fn qdd_and_true_wrenches_do_not_depend_on_the_distribution() {
     }
 }
 
+/// `A = ΨᵀJ` (eq. 38), `ΦᵀJ` (eq. 36), `Ȧq̇ = Ψ̇ᵀJq̇ + ΨᵀJ̇q̇` (eq. 47) and the object bias
+/// `ΦᵀJ̇q̇ + Φ̇ᵀJq̇` (eq. 41) as assembled (closed forms through `L_i⁻ᵀ` for Ψ of eq. 13 and for
+/// load shares, products otherwise) equal the products of their definitions.
+#[test]
+fn constraint_and_object_terms_equal_their_definitions() {
+    let mut rng = Rng::new(36);
+    for names in [vec!["ur5", "panda"], vec!["ur5", "ur5", "panda"]] {
+        let k = names.len();
+        let base = chain_of(&names, DistributionSpec::example3());
+        let states = random_states(&base, 2, 37);
+        let mut specs = all_specs(k, &mut rng);
+        specs.push(("example 2, Ψ eq. 13", DistributionSpec::example2(vec![1.0 / k as f64; k])));
+        let mut e1 = DistributionSpec::example1(k);
+        e1.psi = NullBasis::Eq13;
+        specs.push(("example 1, Ψ eq. 13", e1));
+        for (name, spec) in specs {
+            let model = base.with_distribution(spec).unwrap();
+            let mut data = ClosedChainData::new(&model);
+            for (q, qd) in &states {
+                joint_space_model(&model, &mut data, q, qd).unwrap();
+                let a = data.dist.psi.transpose() * &data.j;
+                let ptj = data.dist.phi.transpose() * &data.j;
+                assert_close(&format!("{names:?} {name}: A = ΨᵀJ"), data.a.as_slice(), a.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: ΦᵀJ"), data.phi_t_j.as_slice(), ptj.as_slice(), 1e-13);
+                let (d, t, jd) = (&data.dist, &data.j_qdot, &data.jdot_qdot);
+                let adot_qdot = d.psi_dot.transpose() * t + d.psi.transpose() * jd;
+                let bias = d.phi_dot.transpose() * t + d.phi.transpose() * jd;
+                assert_close(&format!("{names:?} {name}: Ȧq̇"), data.adot_qdot.as_slice(), adot_qdot.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: bias"), data.object_bias.as_slice(), bias.as_slice(), 1e-13);
+            }
+        }
+    }
+}
+
 #[test]
 fn wrenches_satisfy_each_arm_and_the_object() {
     let mut rng = Rng::new(32);
