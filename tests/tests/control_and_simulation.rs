@@ -4,7 +4,7 @@
 
 use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
 use cc_core::control::{Controller, ControllerOptions, Gains};
-use cc_core::sim::{Integrator, SimOptions, Simulator};
+use cc_core::sim::{Integrator, SimError, SimOptions, Simulator};
 use cc_core::spatial::rotation_about;
 use cc_core::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::{ClosedChainModel, DistributionSpec, RigidObject, Se3};
@@ -263,4 +263,32 @@ fn projections_put_the_state_back_on_the_grasp() {
     let a_qd = (&data.a * sim.qd()).amax();
     assert!(g.translation < 1e-10 && g.rotation < 1e-10, "after projection: {g:?}");
     assert!(a_qd < 1e-10, "‖A q̇‖ after projection: {a_qd:.3e}");
+}
+
+#[test]
+fn a_grasp_past_its_limit_stops_the_step_with_step_time_and_reason() {
+    // A state 1e-4 rad off the grasp in one joint, against a 1e-5 m limit: the step checks the
+    // state it integrates from, with stabilisation (the first stage's error vector) and without
+    // (the grasp error of the first stage's kinematics), and integrates nothing.
+    let model = chain_of(&["ur5", "panda"], DistributionSpec::example3());
+    let (mut q, qd) = random_states(&model, 1, 62).remove(0);
+    q[2] += 1e-4;
+    let tau = vec![0.0; model.dof()];
+    for baumgarte in [None, Some((20.0, 1.0))] {
+        let opts = SimOptions { dt: 1e-3, baumgarte, max_grasp_error_m: 1e-5, ..Default::default() };
+        let mut sim = Simulator::new(&model, &q, &qd, opts).unwrap();
+        for _ in 0..2 {
+            match sim.step(&tau).unwrap_err() {
+                SimError::Diverged { step, time, reason } => {
+                    assert_eq!((step, time), (0, 0.0), "{reason}");
+                    assert!(reason.contains("grasp error") && reason.contains("exceeds the limit"), "{reason}");
+                }
+                other => panic!("expected a divergence, got {other}"),
+            }
+            assert_eq!(sim.q().as_slice(), q.as_slice(), "nothing is integrated");
+        }
+        // Within a looser limit the same state steps.
+        let opts = SimOptions { max_grasp_error_m: 1e-3, ..opts };
+        Simulator::new(&model, &q, &qd, opts).unwrap().step(&tau).unwrap();
+    }
 }

@@ -373,12 +373,27 @@ impl Simulator {
     }
 
     /// Advances one control period with torques `tau` held constant.
+    ///
+    /// Divergence is checked on every state the step integrates from (its grasp error, from
+    /// the first stage's kinematics, which a preceding [`Simulator::evaluate`] provides) and on
+    /// the state it ends in (finite, joint rates in range); the grasp error of the end state is
+    /// checked by the next step, with the same step count and time in the error.
     pub fn step(&mut self, tau: &[f64]) -> Result<(), SimError> {
         let n = self.truth.dof();
         check_vector("tau", tau, n)?;
         let h = self.options.dt / self.options.substeps as f64;
         for _ in 0..self.options.substeps {
             self.q_start.copy_from(&self.q);
+            if !self.can_reuse(tau) {
+                self.accelerations_at(false, tau).map_err(|source| SimError::Dynamics {
+                    step: self.steps,
+                    time: self.time,
+                    source,
+                })?;
+                self.evaluated_tau.copy_from_slice(tau);
+                self.fresh = true;
+            }
+            self.check_grasp()?;
             match self.options.integrator {
                 Integrator::SemiImplicitEuler => self.euler(tau, h),
                 Integrator::Rk4 => self.rk4(tau, h),
@@ -464,20 +479,28 @@ impl Simulator {
         Ok(())
     }
 
-    fn check_divergence(&mut self) -> Result<(), SimError> {
-        let fail = |reason: String, s: &Self| Err(SimError::Diverged { step: s.steps, time: s.time, reason });
+    /// The end state of a step: finite, joint rates within the limit.
+    fn check_divergence(&self) -> Result<(), SimError> {
+        let fail = |reason: String| Err(SimError::Diverged { step: self.steps, time: self.time, reason });
         if let Some(i) = self.q.iter().chain(self.qd.iter()).position(|x| !x.is_finite()) {
-            return fail(format!("state entry {i} is not finite"), self);
+            return fail(format!("state entry {i} is not finite"));
         }
         if let Some(i) = self.qd.iter().position(|x| x.abs() > self.options.max_joint_rate) {
-            return fail(format!("joint {i} rate {:.3} exceeds {}", self.qd[i], self.options.max_joint_rate), self);
+            return fail(format!("joint {i} rate {:.3} exceeds {}", self.qd[i], self.options.max_joint_rate));
         }
-        let e = self.grasp_error();
+        Ok(())
+    }
+
+    /// The grasp error of the current state within the limits, from `data` (which holds an
+    /// evaluation at the current state: the stabilisation's error vector when it is on).
+    fn check_grasp(&self) -> Result<(), SimError> {
+        let e = match self.options.baumgarte {
+            Some(_) => grasp_error_from_vector(&self.err),
+            None => grasp_error_of(&self.truth, &self.data),
+        };
         if e.translation > self.options.max_grasp_error_m || e.rotation > self.options.max_grasp_error_rad {
-            return fail(
-                format!("grasp error {:.3e} m / {:.3e} rad exceeds the limit", e.translation, e.rotation),
-                self,
-            );
+            let reason = format!("grasp error {:.3e} m / {:.3e} rad exceeds the limit", e.translation, e.rotation);
+            return Err(SimError::Diverged { step: self.steps, time: self.time, reason });
         }
         Ok(())
     }
@@ -531,6 +554,16 @@ pub fn grasp_error_vector(model: &ClosedChainModel, data: &ClosedChainData, out:
         let e = x1.error_to(&xj);
         out.fixed_rows_mut::<6>(6 * (j - 1)).copy_from(&e);
     }
+}
+
+/// The largest translation and rotation of a stacked grasp error (of [`grasp_error_vector`]).
+fn grasp_error_from_vector(e: &DVector<f64>) -> GraspError {
+    let mut g = GraspError::default();
+    for ej in e.as_slice().chunks_exact(6) {
+        g.translation = g.translation.max((ej[0] * ej[0] + ej[1] * ej[1] + ej[2] * ej[2]).sqrt());
+        g.rotation = g.rotation.max((ej[3] * ej[3] + ej[4] * ej[4] + ej[5] * ej[5]).sqrt());
+    }
+    g
 }
 
 /// The largest grasp error over the arms, after [`joint_space_model`].
