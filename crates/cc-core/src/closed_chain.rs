@@ -279,17 +279,43 @@ pub fn joint_space_model(
 }
 
 fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64]) {
+    for (i, arm) in model.arms.iter().enumerate() {
+        let (off, n) = (model.offsets[i], arm.dof());
+        arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
+    }
+    assemble_after_arms(model, data);
+}
+
+/// One arm's terms of the joint-space model at `(q_i, q̇_i)`: forward kinematics with world
+/// inertias, `D_i` (CRBA), `J_iw`, `C_i` (RNEA at `q̈ = 0`, with gravity) and `J̇_i q̇_i`.
+fn arm_terms(arm: &ArmModel, ad: &mut ArmData, qi: &[f64], qdi: &[f64]) {
+    forward_kinematics_with_inertias(arm, ad, qi);
+    crba_after_fk(arm, ad);
+    jacobian::jacobian_after_fk(arm, ad);
+    rnea_after_fk(arm, ad, Some(qdi), None, true, None);
+    jacobian::jdot_qdot_from_velocity_pass(arm, ad, true);
+}
+
+/// The joint-space model at `(q, q̇)` with each arm's terms copied from `arms` instead of
+/// computed: `arms[i]` must hold [`joint_space_model`]'s per-arm results for an arm model
+/// equal to `model.arms()[i]` at the same `(q, q̇)` — another chain's data at the same state
+/// (the simulation loop shares the controller's with the truth, which differ in the payload
+/// and the load distribution only).
+pub(crate) fn joint_space_model_from_arms(model: &ClosedChainModel, data: &mut ClosedChainData, arms: &[ArmData]) {
+    for (dst, src) in data.arms.iter_mut().zip(arms) {
+        dst.copy_from(src);
+    }
+    assemble_after_arms(model, data);
+}
+
+/// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
+/// geometry, `L, Φ, Ψ` and their rates, `D, C, H_m q̇, H_v, A, Ȧq̇`.
+fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData) {
     let m = model.constraint_dim();
     data.d.as_mut_slice().fill(0.0);
     for (i, arm) in model.arms.iter().enumerate() {
         let (off, n) = (model.offsets[i], arm.dof());
-        let ad = &mut data.arms[i];
-        let (qi, qdi) = (&q[off..off + n], &qd[off..off + n]);
-        forward_kinematics_with_inertias(arm, ad, qi);
-        crba_after_fk(arm, ad);
-        jacobian::jacobian_after_fk(arm, ad);
-        rnea_after_fk(arm, ad, Some(qdi), None, true, None);
-        jacobian::jdot_qdot_from_velocity_pass(arm, ad, true);
+        let ad = &data.arms[i];
         put_block(&mut data.d, off, off, ad.mass_matrix.as_slice(), n);
         data.c.as_mut_slice()[off..off + n].copy_from_slice(ad.tau.as_slice());
         put_block(&mut data.j, 6 * i, off, ad.jacobian.as_slice(), 6);

@@ -67,4 +67,29 @@ impl ArmData {
             inertia_current: false,
         }
     }
+
+    /// Copies every result and workspace of `other`, a workspace of an equal model, without
+    /// allocating. Sizes must match (`other` made by [`ArmData::new`] for a model with as many
+    /// joints and frames); extra entries on either side are left alone.
+    pub fn copy_from(&mut self, other: &ArmData) {
+        fn copy<T: Copy>(dst: &mut [T], src: &[T]) {
+            let n = dst.len().min(src.len());
+            dst[..n].copy_from_slice(&src[..n]);
+        }
+        copy(&mut self.o_m_i, &other.o_m_i);
+        self.o_m_tool = other.o_m_tool;
+        copy(&mut self.s, &other.s);
+        copy(&mut self.inertia, &other.inertia);
+        copy(&mut self.v, &other.v);
+        copy(&mut self.a, &other.a);
+        copy(&mut self.f, &other.f);
+        copy(&mut self.composite, &other.composite);
+        copy(self.tau.as_mut_slice(), other.tau.as_slice());
+        copy(self.mass_matrix.as_mut_slice(), other.mass_matrix.as_slice());
+        copy(self.jacobian.as_mut_slice(), other.jacobian.as_slice());
+        self.jdot_qdot = other.jdot_qdot;
+        self.tool_twist = other.tool_twist;
+        copy(&mut self.frame_poses, &other.frame_poses);
+        self.inertia_current = other.inertia_current;
+    }
 }

@@ -174,6 +174,9 @@ fn run_inner(
     let qd0 = vec![0.0; n];
     let mut sim = Simulator::new(truth, &sc.q0, &qd0, sc.sim).map_err(|e| e.to_string())?;
     let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone()).map_err(|e| e.to_string())?;
+    // With equal arm models (the model error is in the payload and the grasps), the truth's
+    // evaluation at the controller's state reuses the controller's per-arm terms.
+    let share_arms = sim.truth().arms() == ctrl.model().arms();
     let dt = sc.sim.dt;
     let steps = (duration / dt).round().max(1.0) as usize;
     let log_every = ((1.0 / sc.log_rate) / dt).round().max(1.0) as usize;
@@ -217,7 +220,8 @@ fn run_inner(
         tau.copy_from(cmd);
         let step_ns = t0.elapsed().as_nanos() as f64;
         // The truth at this state and torque: the wrist sensors, the log.
-        sim.evaluate(tau.as_slice()).map_err(|e| format!("dynamics failed at t = {t:.4} s: {e}"))?;
+        let arms = if share_arms { Some(ctrl.chain_data().arms.as_slice()) } else { None };
+        sim.evaluate_sharing(tau.as_slice(), arms).map_err(|e| format!("dynamics failed at t = {t:.4} s: {e}"))?;
         measured.copy_from(&sim.data().wrenches);
         have_measurement = true;
         let m = &ctrl.reduced_data().m;

@@ -20,8 +20,10 @@ use nalgebra::{DVector, DVectorView, Vector3};
 use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
 use crate::algo::kinematics::forward_kinematics_unchecked;
 use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, joint_space_model, solve_accelerations_after_model, solve_after_model,
+    ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_from_arms, solve_accelerations_after_model,
+    solve_after_model,
 };
+use crate::data::ArmData;
 use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::linalg::cholesky_solve_in_place;
@@ -262,13 +264,19 @@ impl Simulator {
     /// [`Simulator::data`] (`q̈`, true contact wrenches and their split by the chain's own
     /// distribution, ε, object acceleration, `Y`, conditioning).
     pub fn evaluate(&mut self, tau: &[f64]) -> Result<(), DynamicsError> {
+        self.evaluate_sharing(tau, None)
+    }
+
+    /// [`Simulator::evaluate`] with the per-arm terms (kinematics, `D_i`, `C_i`, `J_iw`,
+    /// `J̇_iq̇_i`) taken from `arms` when given: another chain's data for equal arm models at
+    /// the current state (the run loop passes the controller's).
+    pub(crate) fn evaluate_sharing(&mut self, tau: &[f64], arms: Option<&[ArmData]>) -> Result<(), DynamicsError> {
         check_vector("tau", tau, self.truth.dof())?;
         self.forget_evaluation();
         accelerations(
             &self.truth,
             &mut self.data,
-            self.q.as_slice(),
-            self.qd.as_slice(),
+            (self.q.as_slice(), self.qd.as_slice(), arms),
             tau,
             self.options.baumgarte,
             &mut self.err,
@@ -297,8 +305,7 @@ impl Simulator {
         accelerations(
             &self.truth,
             &mut self.data,
-            q.as_slice(),
-            qd.as_slice(),
+            (q.as_slice(), qd.as_slice(), None),
             tau,
             self.options.baumgarte,
             &mut self.err,
@@ -507,19 +514,22 @@ impl Simulator {
 }
 
 /// `q̈` and ε at `(q, q̇, τ)` with Baumgarte stabilisation, into `data`; with `full` also
-/// everything [`solve_after_model`] fills (wrenches, `D⁻¹Aᵀ`, conditioning).
-#[allow(clippy::too_many_arguments)]
+/// everything [`solve_after_model`] fills (wrenches, `D⁻¹Aᵀ`, conditioning). `state` is
+/// `(q, q̇, per-arm terms at them if already computed)`.
 fn accelerations(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
-    q: &[f64],
-    qd: &[f64],
+    state: (&[f64], &[f64], Option<&[ArmData]>),
     tau: &[f64],
     baumgarte: Option<(f64, f64)>,
     err: &mut DVector<f64>,
     full: bool,
 ) -> Result<(), DynamicsError> {
-    joint_space_model(model, data, q, qd)?;
+    let (q, qd, arms) = state;
+    match arms {
+        Some(arms) => joint_space_model_from_arms(model, data, arms),
+        None => joint_space_model(model, data, q, qd)?,
+    }
     if let Some((w0, zeta)) = baumgarte {
         grasp_error_vector(model, data, err);
         // Ȧq̇ → Ȧq̇ + 2ζω₀ Aq̇ + ω₀² e
@@ -593,4 +603,49 @@ pub fn mechanical_energy(model: &ClosedChainModel, data: &ClosedChainData) -> f6
     e += 0.5 * obj.mass() * v.norm_squared() + 0.5 * w.dot(&(data.k_c * w));
     e -= obj.mass() * model.gravity().dot(&data.object_pose.translation);
     e
+}
+
+#[cfg(all(test, feature = "scenario"))]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::control::{Controller, InternalForceReference};
+    use crate::scenario::Scenario;
+
+    /// The truth evaluated with the controller's per-arm terms equals its own evaluation, bit
+    /// for bit, along a short controlled run of the default scenario.
+    #[test]
+    fn sharing_the_controllers_arm_terms_changes_nothing() {
+        let sc = Scenario::default_scenario().unwrap();
+        let n = sc.truth.dof();
+        let qd0 = vec![0.0; n];
+        let mut own = Simulator::new(&sc.truth, &sc.q0, &qd0, sc.sim).unwrap();
+        let mut shared = own.clone();
+        let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone()).unwrap();
+        assert!(own.truth().arms() == ctrl.model().arms());
+        let eps_d = vec![1.0; sc.truth.constraint_dim()];
+        for step in 0..50 {
+            let t = own.time();
+            let (q, qd) = (own.q().clone(), own.qd().clone());
+            let reference = sc.trajectory.sample(t);
+            let eps = InternalForceReference::Eps(&eps_d);
+            let tau = ctrl.step_with(q.as_slice(), qd.as_slice(), &reference, eps, None, sc.sim.dt).unwrap().clone();
+            own.evaluate(tau.as_slice()).unwrap();
+            shared.evaluate_sharing(tau.as_slice(), Some(&ctrl.chain_data().arms)).unwrap();
+            let (a, b) = (own.data(), shared.data());
+            for (what, x, y) in [
+                ("qdd", &a.qdd, &b.qdd),
+                ("wrenches", &a.wrenches, &b.wrenches),
+                ("motion_wrenches", &a.motion_wrenches, &b.motion_wrenches),
+                ("eps", &a.eps, &b.eps),
+                ("c", &a.c, &b.c),
+            ] {
+                assert_eq!(x.as_slice(), y.as_slice(), "{what} at step {step}");
+            }
+            assert_eq!(a.d.as_slice(), b.d.as_slice(), "D at step {step}");
+            own.step(tau.as_slice()).unwrap();
+            shared.step(tau.as_slice()).unwrap();
+            assert_eq!(own.q().as_slice(), shared.q().as_slice(), "q after step {step}");
+        }
+    }
 }
