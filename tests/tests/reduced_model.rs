@@ -3,6 +3,7 @@
 //! null-space basis.
 
 use cc_core::closed_chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model};
+use cc_core::distribution::m_matrix;
 use cc_core::reduced::{
     ObjectTwist, Pseudovelocity, ReducedData, eps_eq65, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass,
 };
@@ -17,7 +18,30 @@ fn chains() -> Vec<ClosedChainModel> {
         chain_of(&["panda", "panda"], DistributionSpec::example2(vec![0.4, 0.6])),
         chain_of(&["ur5", "panda"], DistributionSpec::example1(2)),
         chain_of(&["panda", "ur5", "panda"], DistributionSpec::example3()),
+        chain_of(&["ur5", "panda", "ur5"], DistributionSpec::example2(vec![0.5, 0.2, 0.3])),
     ]
+}
+
+#[test]
+fn m_of_the_reduced_model_is_psi_pinv_times_i_minus_phi_l() {
+    // The closed form for load shares with Ψ of eq. (13) (and the general path otherwise)
+    // against M = Ψ⁺(I − ΦL) computed from its definition; MΨ = I and MΦ = 0.
+    for model in chains() {
+        let mut chain = ClosedChainData::new(&model);
+        let mut red = ReducedData::new(&model);
+        let mut pv = ObjectTwist::new(&model);
+        let (k, c) = (model.k(), model.constraint_dim());
+        for (q, qd) in random_states(&model, 3, 41) {
+            joint_space_model(&model, &mut chain, &q, &qd).unwrap();
+            reduced_after_model(&model, &chain, &mut pv, &mut red, &qd).unwrap();
+            let d = &chain.dist;
+            let m = m_matrix(d);
+            assert_close("M", red.m.as_slice(), m.as_slice(), 1e-12);
+            assert_close("MΨ = I", (&red.m * &d.psi).as_slice(), DMatrix::<f64>::identity(c, c).as_slice(), 1e-12);
+            assert_close("MΦ = 0", (&red.m * &d.phi).as_slice(), DMatrix::<f64>::zeros(c, 6).as_slice(), 1e-12);
+            assert_eq!(red.m.shape(), (c, 6 * k));
+        }
+    }
 }
 
 /// Another B: the built-in one premultiplied by a constant nonsingular matrix, Γ and Υ then

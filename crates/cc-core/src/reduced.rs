@@ -11,7 +11,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX};
 
 use crate::algo::jacobian::jacobian_time_derivative_after_velocities;
 use crate::closed_chain::{ClosedChainData, ClosedChainModel};
-use crate::distribution::m_matrix_into;
+use crate::distribution::{DistributionSpec, LoadDistribution, NullBasis, m_matrix_into};
 use crate::error::DynamicsError;
 use crate::linalg::{cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, invert_in_place};
 
@@ -60,6 +60,11 @@ pub struct ReducedData {
     swaps: Vec<usize>,
     ptp: DMatrix<f64>,
     psi_t_phi: DMatrix<f64>,
+    /// For load shares `c` with Ψ of eq. (13): rows 2…k of `C⁻¹`, where `[Φ Ψ] =
+    /// blockdiag(L_i⁻¹)(C ⊗ I₆)`, `C = [c, −e₁ + e₂, …, −e₁ + e_k]` (k×k, det C = Σ c_i = 1).
+    /// Then `M = (C⁻¹[2…k, :] ⊗ I₆) blockdiag(L_i)` (the rows of `[Φ Ψ]⁻¹` with `MΨ = I`,
+    /// `MΦ = 0`), a constant times `L_i` per block.
+    shares_inverse: Option<DMatrix<f64>>,
 }
 
 impl ReducedData {
@@ -79,6 +84,7 @@ impl ReducedData {
             swaps: vec![0; n],
             ptp: DMatrix::zeros(c, c),
             psi_t_phi: DMatrix::zeros(c, 6),
+            shares_inverse: shares_inverse(model.distribution()),
         }
     }
 
@@ -266,8 +272,12 @@ impl Pseudovelocity for ObjectTwist {
         red: &mut ReducedData,
     ) -> Result<bool, DynamicsError> {
         // Γ = [J⁺Lᵀ, N], Υ = J⁺Mᵀ (block-diagonal J⁺).
-        m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
-            .map_err(|column| DynamicsError::SingularU { column })?;
+        if let Some(ci) = &red.shares_inverse {
+            shares_m_matrix(ci, &chain.dist.l, &mut red.m);
+        } else {
+            m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
+                .map_err(|column| DynamicsError::SingularU { column })?;
+        }
         let c = model.constraint_dim();
         let rows = red.gamma.nrows();
         red.gamma.as_mut_slice().fill(0.0);
@@ -291,9 +301,23 @@ impl Pseudovelocity for ObjectTwist {
                 g[start..start + n].copy_from_slice(src);
             }
             col += n - 6;
+            let u = red.upsilon.as_mut_slice();
+            if let Some(ci) = &red.shares_inverse {
+                // Υ = J⁺Mᵀ, block (i, j) = (C⁻¹)_{j+1,i} J_i⁺L_iᵀ: a multiple of Γ's object columns.
+                let g = red.gamma.as_slice();
+                for j in 0..c / 6 {
+                    let scale = ci[(j, i)];
+                    for q in 0..6 {
+                        let (dst, src) = ((6 * j + q) * rows + off, q * rows + off);
+                        for k in 0..n {
+                            u[dst + k] = scale * g[src + k];
+                        }
+                    }
+                }
+                continue;
+            }
             // Υ = J⁺Mᵀ, block i: Υ[off + k, s] = J⁺[k, :] · M[s, 6i..6i + 6].
             let (m_rows, m) = (red.m.nrows(), red.m.as_slice());
-            let u = red.upsilon.as_mut_slice();
             for s in 0..c {
                 let out = &mut u[s * rows + off..s * rows + off + n];
                 out.fill(0.0);
@@ -306,6 +330,44 @@ impl Pseudovelocity for ObjectTwist {
             }
         }
         Ok(true)
+    }
+}
+
+/// Rows 2…k of `C⁻¹` (see [`ReducedData`]) when `spec` is load shares with Ψ of eq. (13) and
+/// no post-multiplier; `None` otherwise (or if `C` were singular: the general path then runs).
+fn shares_inverse(spec: &DistributionSpec) -> Option<DMatrix<f64>> {
+    let LoadDistribution::Shares(c) = &spec.phi else { return None };
+    if spec.psi != NullBasis::Eq13 || spec.psi_post.is_some() {
+        return None;
+    }
+    let k = c.len();
+    let mut big_c = DMatrix::zeros(k, k);
+    for (i, ci) in c.iter().enumerate() {
+        big_c[(i, 0)] = *ci;
+    }
+    for j in 1..k {
+        big_c[(0, j)] = -1.0;
+        big_c[(j, j)] = 1.0;
+    }
+    let inv = big_c.try_inverse()?;
+    Some(inv.rows(1, k - 1).into_owned())
+}
+
+/// `M = (C⁻¹[2…k, :] ⊗ I₆) blockdiag(L_i)` (6(k−1)×6k) from `ci` (rows 2…k of `C⁻¹`) and
+/// `L = [L_1 … L_k]` (6×6k).
+fn shares_m_matrix(ci: &DMatrix<f64>, l: &DMatrix<f64>, m: &mut DMatrix<f64>) {
+    let rows = m.nrows();
+    let (l, out) = (l.as_slice(), m.as_mut_slice());
+    for i in 0..ci.ncols() {
+        for j in 0..ci.nrows() {
+            let scale = ci[(j, i)];
+            for col in 6 * i..6 * i + 6 {
+                let (src, dst) = (&l[6 * col..6 * col + 6], &mut out[col * rows + 6 * j..col * rows + 6 * j + 6]);
+                for (x, v) in dst.iter_mut().zip(src) {
+                    *x = scale * v;
+                }
+            }
+        }
     }
 }
 
