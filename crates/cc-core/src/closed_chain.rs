@@ -283,7 +283,27 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
         let (off, n) = (model.offsets[i], arm.dof());
         arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
     }
-    assemble_after_arms(model, data);
+    assemble_after_arms(model, data, true);
+}
+
+/// [`joint_space_model`] for an integrator stage, which needs `q̈` only: when the closed forms
+/// cover the distribution (load shares with Ψ of eq. 13, as the simulator's truth), the
+/// matrices `L, Φ, Ψ` and their rates in `data.dist` are not formed (they keep an earlier
+/// state's); the object twist is.
+pub(crate) fn joint_space_model_for_accelerations(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), InputError> {
+    check_vector("q", q, model.dof)?;
+    check_vector("qd", qd, model.dof)?;
+    for (i, arm) in model.arms.iter().enumerate() {
+        let (off, n) = (model.offsets[i], arm.dof());
+        arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
+    }
+    assemble_after_arms(model, data, false);
+    Ok(())
 }
 
 /// One arm's terms of the joint-space model at `(q_i, q̇_i)`: forward kinematics with world
@@ -305,12 +325,13 @@ pub(crate) fn joint_space_model_from_arms(model: &ClosedChainModel, data: &mut C
     for (dst, src) in data.arms.iter_mut().zip(arms) {
         dst.copy_from(src);
     }
-    assemble_after_arms(model, data);
+    assemble_after_arms(model, data, true);
 }
 
 /// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
-/// geometry, `L, Φ, Ψ` and their rates, `D, C, H_m q̇, H_v, A, Ȧq̇`.
-fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData) {
+/// geometry, `L, Φ, Ψ` and their rates (unless `matrices` is false and the closed forms below
+/// cover the distribution), `D, C, H_m q̇, H_v, A, Ȧq̇`.
+fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, matrices: bool) {
     let m = model.constraint_dim();
     data.d.as_mut_slice().fill(0.0);
     for (i, arm) in model.arms.iter().enumerate() {
@@ -326,7 +347,26 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData) {
     data.object_pose = data.arms[0].o_m_tool.compose(&model.grasps[0].x_tool_object);
     data.k_c = model.object.world_inertia(&data.object_pose.rotation);
     data.lambda = model.object.lambda(&data.k_c);
-    evaluate(&model.distribution, &data.grasp, &data.object_pose.rotation, &mut data.dist);
+    // Closed forms through L_i⁻ᵀ J_i,c for the distributions built from L_i⁻¹ (decided by the
+    // definition, not by the numbers).
+    let psi_eq13 = model.distribution.psi == NullBasis::Eq13 && model.distribution.psi_post.is_none();
+    let shares = match &model.distribution.phi {
+        LoadDistribution::Shares(c) => Some(c.as_slice()),
+        _ => None,
+    };
+    match shares {
+        // The object twist Σ c_i L_i⁻ᵀ [v_i; ω_i] (eq. 36) is all the closed forms need.
+        Some(c) if psi_eq13 && !matrices => {
+            let mut nu = [0.0; 6];
+            for (gi, ci) in data.grasp.iter().zip(c) {
+                for (x, v) in nu.iter_mut().zip(com_point_twist(gi.twist.as_slice(), &gi.r_world)) {
+                    *x += ci * v;
+                }
+            }
+            data.dist.object_twist = Vector6::from_column_slice(&nu);
+        }
+        _ => evaluate(&model.distribution, &data.grasp, &data.object_pose.rotation, &mut data.dist),
+    }
 
     // ΦᵀJ, the object acceleration bias and the constraint terms, block by block:
     // column c of arm i's block of ΦᵀJ is Φ_iᵀ J_i,c; of A = ΨᵀJ, the dot products of Ψ_i's
@@ -340,13 +380,6 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData) {
     let psi_dot = data.dist.psi_dot.as_slice();
     let a = data.a.as_mut_slice();
     let ptj = data.phi_t_j.as_mut_slice();
-    // Closed forms through L_i⁻ᵀ J_i,c for the distributions built from L_i⁻¹ (decided by the
-    // definition, not by the numbers).
-    let psi_eq13 = model.distribution.psi == NullBasis::Eq13 && model.distribution.psi_post.is_none();
-    let shares = match &model.distribution.phi {
-        LoadDistribution::Shares(c) => Some(c.as_slice()),
-        _ => None,
-    };
     for i in 0..model.k() {
         let off = model.offsets[i];
         let ad = &data.arms[i];

@@ -20,8 +20,8 @@ use nalgebra::{DVector, DVectorView, Vector3};
 use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
 use crate::algo::kinematics::forward_kinematics_unchecked;
 use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_from_arms, solve_accelerations_after_model,
-    solve_after_model,
+    ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_for_accelerations,
+    joint_space_model_from_arms, solve_accelerations_after_model, solve_after_model,
 };
 use crate::data::ArmData;
 use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
@@ -528,6 +528,7 @@ fn accelerations(
     let (q, qd, arms) = state;
     match arms {
         Some(arms) => joint_space_model_from_arms(model, data, arms),
+        None if !full => joint_space_model_for_accelerations(model, data, q, qd)?,
         None => joint_space_model(model, data, q, qd)?,
     }
     if let Some((w0, zeta)) = baumgarte {
