@@ -9,7 +9,7 @@ use nalgebra::DVector;
 use crate::control::{Controller, InternalForceReference};
 use crate::sample::{Diagnostics, Sample, SampleSink};
 use crate::scenario::{InternalForce, Scenario};
-use crate::sim::{Simulator, grasp_error_of};
+use crate::sim::Simulator;
 
 /// Statistics of a run.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -230,7 +230,7 @@ fn run_inner(
             eps_true.iter().zip(ctrl.eps_desired().iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
         let pe = ctrl.report().pose_error;
         let (ep, er) = (pe.fixed_rows::<3>(0).norm(), pe.fixed_rows::<3>(3).norm());
-        let grasp = grasp_error_of(truth, sim.data());
+        let grasp = sim.grasp_error_of_last_evaluation();
         let (balance, energy) = sim.energy_balance_of_last_evaluation();
         sums.position += ep * ep;
         sums.rotation += er * er;

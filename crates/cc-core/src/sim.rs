@@ -365,6 +365,16 @@ impl Simulator {
         grasp_error_of(&self.truth, &self.data)
     }
 
+    /// The grasp error at the state of the last evaluation — [`Simulator::evaluate`], or after
+    /// [`Simulator::step`] its last integration stage — from its stabilisation error vector
+    /// when Baumgarte is on, else from its kinematics (no extra work either way).
+    pub fn grasp_error_of_last_evaluation(&self) -> GraspError {
+        match self.options.baumgarte {
+            Some(_) => grasp_error_from_vector(&self.err),
+            None => grasp_error_of(&self.truth, &self.data),
+        }
+    }
+
     /// `E − E(0) − ∫τᵀq̇` from the state of the last [`Simulator::evaluate`] (no extra dynamics
     /// evaluation), and `E` itself, J.
     pub fn energy_balance_of_last_evaluation(&self) -> (f64, f64) {
@@ -501,10 +511,7 @@ impl Simulator {
     /// The grasp error of the current state within the limits, from `data` (which holds an
     /// evaluation at the current state: the stabilisation's error vector when it is on).
     fn check_grasp(&self) -> Result<(), SimError> {
-        let e = match self.options.baumgarte {
-            Some(_) => grasp_error_from_vector(&self.err),
-            None => grasp_error_of(&self.truth, &self.data),
-        };
+        let e = self.grasp_error_of_last_evaluation();
         if e.translation > self.options.max_grasp_error_m || e.rotation > self.options.max_grasp_error_rad {
             let reason = format!("grasp error {:.3e} m / {:.3e} rad exceeds the limit", e.translation, e.rotation);
             return Err(SimError::Diverged { step: self.steps, time: self.time, reason });

@@ -35,6 +35,8 @@ pub struct MinimumJerk {
     start: Se3,
     /// `(pose, duration of the segment that ends there)`.
     segments: Vec<(Se3, f64)>,
+    /// Per segment: `log(R_to R_fromᵀ)`, the rotation it turns through (constant, kept).
+    turns: Vec<Vector3<f64>>,
 }
 
 impl MinimumJerk {
@@ -48,7 +50,16 @@ impl MinimumJerk {
                 ));
             }
         }
-        Ok(Self { start, segments: waypoints })
+        let mut from = start.rotation;
+        let turns = waypoints
+            .iter()
+            .map(|(to, _)| {
+                let phi = log_so3(&(to.rotation * from.transpose()));
+                from = to.rotation;
+                phi
+            })
+            .collect();
+        Ok(Self { start, segments: waypoints, turns })
     }
 
     /// The start pose.
@@ -70,9 +81,9 @@ impl MinimumJerk {
     pub fn sample(&self, t: f64) -> ObjectReference {
         let mut from = self.start;
         let mut t0 = 0.0;
-        for (to, d) in &self.segments {
+        for ((to, d), phi) in self.segments.iter().zip(&self.turns) {
             if t < t0 + d {
-                return segment(&from, to, *d, (t - t0).max(0.0));
+                return segment(&from, to, phi, *d, (t - t0).max(0.0));
             }
             from = *to;
             t0 += d;
@@ -81,13 +92,13 @@ impl MinimumJerk {
     }
 }
 
-fn segment(a: &Se3, b: &Se3, duration: f64, t: f64) -> ObjectReference {
+/// The minimum-jerk segment from `a` to `b` (turning through `phi = log(R_b R_aᵀ)`) at `t`.
+fn segment(a: &Se3, b: &Se3, phi: &Vector3<f64>, duration: f64, t: f64) -> ObjectReference {
     let tau = t / duration;
     let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
     let sd = 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau) / duration;
     let sdd = 60.0 * tau * (1.0 - tau) * (1.0 - 2.0 * tau) / (duration * duration);
     let dp = b.translation - a.translation;
-    let phi = log_so3(&(b.rotation * a.rotation.transpose()));
     let angle = phi.norm();
     let axis = if angle > 0.0 { phi / angle } else { Vector3::x() };
     let pose = Se3::new(rotation_about(&axis, s * angle) * a.rotation, a.translation + dp * s);
