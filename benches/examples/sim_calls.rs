@@ -14,29 +14,12 @@
 
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
-use std::time::Instant;
 
+use cc_benches::timed;
 use cc_core::control::{Controller, InternalForceReference};
 use cc_core::run::run;
 use cc_core::scenario::Scenario;
 use cc_core::sim::Simulator;
-
-/// Runs `call(k)` for `k in 0..count` in batches of 100, returning (min, median) ns per call.
-fn timed(count: usize, mut call: impl FnMut(usize)) -> (f64, f64) {
-    let batch = 100;
-    let mut per_call = Vec::with_capacity(count / batch + 1);
-    let mut k = 0;
-    while k < count {
-        let t0 = Instant::now();
-        for _ in 0..batch {
-            call(k);
-            k += 1;
-        }
-        per_call.push(t0.elapsed().as_nanos() as f64 / batch as f64);
-    }
-    per_call.sort_by(f64::total_cmp);
-    (per_call.first().copied().unwrap_or(f64::NAN), per_call.get(per_call.len() / 2).copied().unwrap_or(f64::NAN))
-}
 
 fn main() {
     let count = std::env::args().nth(1).and_then(|c| c.parse::<usize>().ok()).unwrap_or(20_000);

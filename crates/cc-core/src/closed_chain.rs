@@ -279,11 +279,7 @@ pub fn joint_space_model(
 }
 
 fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64]) {
-    for (i, arm) in model.arms.iter().enumerate() {
-        let (off, n) = (model.offsets[i], arm.dof());
-        arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
-    }
-    assemble_after_arms(model, data, true);
+    arm_terms_and_assembly(model, data, q, qd, true);
 }
 
 /// [`joint_space_model`] for an integrator stage, which needs `q̈` only: when the closed forms
@@ -298,12 +294,16 @@ pub(crate) fn joint_space_model_for_accelerations(
 ) -> Result<(), InputError> {
     check_vector("q", q, model.dof)?;
     check_vector("qd", qd, model.dof)?;
+    arm_terms_and_assembly(model, data, q, qd, false);
+    Ok(())
+}
+
+fn arm_terms_and_assembly(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64], matrices: bool) {
     for (i, arm) in model.arms.iter().enumerate() {
         let (off, n) = (model.offsets[i], arm.dof());
         arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
     }
-    assemble_after_arms(model, data, false);
-    Ok(())
+    assemble_after_arms(model, data, matrices);
 }
 
 /// One arm's terms of the joint-space model at `(q_i, q̇_i)`: forward kinematics with world
