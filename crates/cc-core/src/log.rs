@@ -355,11 +355,11 @@ impl SampleSink for McapLog {
         };
         let snapshot = &mut batch.instants[batch.len];
         snapshot.copy_from(sample, ns);
-        if !snapshot.all_finite() {
-            if let Err(e) = self.check.encode(&self.layout, snapshot) {
-                self.filling = Some(batch);
-                return Err(here(e));
-            }
+        if !snapshot.all_finite()
+            && let Err(e) = self.check.encode(&self.layout, snapshot)
+        {
+            self.filling = Some(batch);
+            return Err(here(e));
         }
         batch.len += 1;
         self.recorded += 1;
