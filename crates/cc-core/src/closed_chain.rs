@@ -272,10 +272,7 @@ pub fn joint_space_model(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), InputError> {
-    check_vector("q", q, model.dof)?;
-    check_vector("qd", qd, model.dof)?;
-    joint_space_model_unchecked(model, data, q, qd);
-    Ok(())
+    checked_model(model, data, q, qd, true)
 }
 
 fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64]) {
@@ -292,9 +289,20 @@ pub(crate) fn joint_space_model_for_accelerations(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), InputError> {
+    checked_model(model, data, q, qd, false)
+}
+
+/// The joint-space model after checking `q` and `q̇`; `matrices` as in [`assemble_after_arms`].
+fn checked_model(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    q: &[f64],
+    qd: &[f64],
+    matrices: bool,
+) -> Result<(), InputError> {
     check_vector("q", q, model.dof)?;
     check_vector("qd", qd, model.dof)?;
-    arm_terms_and_assembly(model, data, q, qd, false);
+    arm_terms_and_assembly(model, data, q, qd, matrices);
     Ok(())
 }
 
