@@ -14,7 +14,7 @@ use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::grasp::Grasp;
 use crate::linalg::{
     cholesky_condition_estimate, cholesky_in_place, cholesky_solve_columns, cholesky_solve_in_place,
-    cholesky_solve_slice, get_block6, put_block,
+    cholesky_solve_slice, dot, dot6, get_block6, put_block,
 };
 use crate::model::ArmModel;
 use crate::object::RigidObject;
@@ -529,27 +529,6 @@ fn com_point_bias(jd: &Vector6<f64>, t: &Vector6<f64>, r: &Vector3<f64>) -> [f64
 #[inline]
 fn arm_dof(model: &ClosedChainModel, i: usize) -> usize {
     model.arms[i].dof()
-}
-
-/// `a · b` for slices of one length, four partial sums (independent chains).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
-
-/// `a · b` for 6-vectors given as slices.
-#[inline(always)]
-fn dot6(a: &[f64], b: &[f64]) -> f64 {
-    let (a, b) = (&a[..6], &b[..6]);
-    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
 
 /// Forward dynamics of the closed chain (eq. 48), solved through its structure: Cholesky of

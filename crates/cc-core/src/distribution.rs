@@ -16,7 +16,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::error::ModelError;
 use crate::linalg::{
-    cholesky_in_place, cholesky_solve_columns, cholesky_solve_many, gemm_small, get_block6, put_block,
+    cholesky_in_place, cholesky_solve_columns, cholesky_solve_many, dot, gemm_small, get_block6, put_block,
 };
 use crate::spatial::skew;
 
@@ -512,18 +512,4 @@ pub fn m_matrix_into(
     }
     cholesky_solve_many(ptp.as_slice(), c, out, n, false);
     Ok(())
-}
-
-/// `a · b` for slices of one length, four partial sums.
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }

@@ -29,6 +29,27 @@ macro_rules! by_size {
     };
 }
 
+/// `a · b` for slices of one length, four partial sums (independent chains).
+#[inline(always)]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca.remainder().iter().zip(cb.remainder()).map(|(x, y)| x * y).sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
+/// `a · b` for 6-vectors given as slices.
+#[inline(always)]
+pub(crate) fn dot6(a: &[f64], b: &[f64]) -> f64 {
+    let (a, b) = (&a[..6], &b[..6]);
+    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
+}
+
 /// Overwrites the lower triangle of the symmetric positive-definite `a` (n×n) with its Cholesky
 /// factor `L` (`a = L Lᵀ`). The strict upper triangle is left untouched. Fails with the index of
 /// the first pivot that is not positive, or below [`PIVOT_TOLERANCE`] of the largest diagonal
@@ -78,7 +99,7 @@ pub fn cholesky_slice(s: &mut [f64], n: usize, tolerance: f64) -> Result<(), usi
 /// the dense factorisation exactly: the dense algorithm's updates of later blocks subtract
 /// products with zeros.
 pub fn cholesky_block(s: &mut [f64], n: usize, ld: usize, threshold: f64) -> Result<(), usize> {
-    by_block!(n, ld, cholesky_strided(s, n, ld, threshold))
+    by_block!(n, ld, cholesky_kernel(s, n, ld, threshold))
 }
 
 /// The largest |diagonal entry| of the n×n column-major `s` with leading dimension `ld`.
@@ -89,16 +110,6 @@ pub fn max_diagonal(s: &[f64], n: usize, ld: usize) -> f64 {
 #[inline(always)]
 fn cholesky_dense<const N: usize>(s: &mut [f64], n: usize, threshold: f64) -> Result<(), usize> {
     cholesky_kernel::<N, N>(s, n, n, threshold)
-}
-
-#[inline(always)]
-fn cholesky_strided<const N: usize, const LD: usize>(
-    s: &mut [f64],
-    n: usize,
-    ld: usize,
-    threshold: f64,
-) -> Result<(), usize> {
-    cholesky_kernel::<N, LD>(s, n, ld, threshold)
 }
 
 /// The factorisation proper: size `N` and leading dimension `LD` fixed at compile time when not
@@ -366,12 +377,12 @@ pub fn back_substitute_many(l: &[f64], n: usize, b: &mut [f64], m: usize) {
 /// with the same leading dimension: `l` starts at the block's top-left entry, `b` at the block's
 /// first row of its first column, column `c` is `b[c·ld..c·ld + n]`.
 pub fn forward_substitute_many_block(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    by_block!(n, ld, forward_many_strided(l, n, ld, b, m))
+    by_block!(n, ld, forward_many_kernel(l, n, ld, b, m))
 }
 
 /// The back sweep `B ← L⁻ᵀB` on a block, laid out as in [`forward_substitute_many_block`].
 pub fn back_substitute_many_block(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    by_block!(n, ld, back_many_strided(l, n, ld, b, m))
+    by_block!(n, ld, back_many_kernel(l, n, ld, b, m))
 }
 
 /// The largest n for which the many-right-hand-side solves multiply by reciprocals of the
@@ -400,16 +411,6 @@ fn solve_many_dense<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize
 #[inline(always)]
 fn back_many_dense<const N: usize>(l: &[f64], n: usize, b: &mut [f64], m: usize) {
     back_many_kernel::<N, N>(l, n, n, b, m)
-}
-
-#[inline(always)]
-fn forward_many_strided<const N: usize, const LD: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    forward_many_kernel::<N, LD>(l, n, ld, b, m)
-}
-
-#[inline(always)]
-fn back_many_strided<const N: usize, const LD: usize>(l: &[f64], n: usize, ld: usize, b: &mut [f64], m: usize) {
-    back_many_kernel::<N, LD>(l, n, ld, b, m)
 }
 
 /// `B ← L⁻¹B`: size `N` and leading dimension `LD` (of `l` and of `b`) fixed at compile time

@@ -13,7 +13,9 @@ use crate::algo::jacobian::jacobian_time_derivative_after_velocities;
 use crate::closed_chain::{ClosedChainData, ClosedChainModel};
 use crate::distribution::{DistributionSpec, LoadDistribution, NullBasis, m_matrix_into};
 use crate::error::DynamicsError;
-use crate::linalg::{cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, invert_in_place};
+use crate::linalg::{
+    cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, dot6, invert_in_place,
+};
 
 /// A choice of pseudovelocities `ν = B(q) q̇` (eq. 52), `p = N − 6(k−1)` of them.
 pub trait Pseudovelocity {
@@ -425,11 +427,4 @@ pub fn eps_eq65(chain: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
 /// `q̈ = Γν̇ − (ΥȦ + ΓḂ)Γν` (eq. 60).
 pub fn qdd_eq60(red: &ReducedData, nu_dot: &DVector<f64>) -> DVector<f64> {
     &red.gamma * nu_dot - &red.bias
-}
-
-/// `a · b` for 6-vectors given as slices.
-#[inline(always)]
-fn dot6(a: &[f64], b: &[f64]) -> f64 {
-    let (a, b) = (&a[..6], &b[..6]);
-    (a[0] * b[0] + a[1] * b[1]) + (a[2] * b[2] + a[3] * b[3]) + (a[4] * b[4] + a[5] * b[5])
 }
