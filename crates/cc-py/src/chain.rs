@@ -278,16 +278,7 @@ impl ClosedChain {
             let mut ws = self.ws();
             let d = &mut ws.data;
             closed_chain::forward_dynamics(&self.model, d, &q, &qd, &tau)?;
-            Ok(FdValues {
-                qdd: d.qdd.clone(),
-                eps: d.eps.clone(),
-                wrenches: d.wrenches.clone(),
-                motion_wrenches: d.motion_wrenches.clone(),
-                internal_wrenches: d.internal_wrenches.clone(),
-                object_acceleration: d.object_acceleration,
-                y: d.y,
-                schur_condition: d.schur_condition_estimate,
-            })
+            Ok(FdValues::of(d))
         })?;
         Ok(DynamicsResult::new(py, v))
     }

@@ -11,6 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use cc_core::Se3;
+use cc_core::closed_chain::ClosedChainData;
 
 use crate::convert::{read_only, to_py_matrix, to_py_pose, to_py_vector, to_py_wrenches};
 
@@ -24,6 +25,22 @@ pub struct FdValues {
     pub object_acceleration: Vector6<f64>,
     pub y: Vector6<f64>,
     pub schur_condition: f64,
+}
+
+impl FdValues {
+    /// The results of a forward-dynamics evaluation left in `d`.
+    pub fn of(d: &ClosedChainData) -> Self {
+        Self {
+            qdd: d.qdd.clone(),
+            eps: d.eps.clone(),
+            wrenches: d.wrenches.clone(),
+            motion_wrenches: d.motion_wrenches.clone(),
+            internal_wrenches: d.internal_wrenches.clone(),
+            object_acceleration: d.object_acceleration,
+            y: d.y,
+            schur_condition: d.schur_condition_estimate,
+        }
+    }
 }
 
 /// Forward dynamics of the closed chain at one state (eq. 48–50): joint accelerations, the

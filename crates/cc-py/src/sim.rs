@@ -137,16 +137,7 @@ impl Simulator {
             let mut sim = self.inner();
             sim.evaluate(&tau)?;
             let d = sim.data();
-            Ok(FdValues {
-                qdd: d.qdd.clone(),
-                eps: d.eps.clone(),
-                wrenches: d.wrenches.clone(),
-                motion_wrenches: d.motion_wrenches.clone(),
-                internal_wrenches: d.internal_wrenches.clone(),
-                object_acceleration: d.object_acceleration,
-                y: d.y,
-                schur_condition: d.schur_condition_estimate,
-            })
+            Ok(FdValues::of(d))
         })?;
         Ok(DynamicsResult::new(py, v))
     }
