@@ -266,6 +266,17 @@ def summary_table(summary: Dict[str, Any]) -> str:
     return "\n".join(f"{a:<{width}}  {b}" for a, b in rows)
 
 
+def _progress_callback(progress: Union[bool, Callable[[float], None]]) -> Optional[Callable[[float], None]]:
+    """The callback for a ``progress`` argument: a bar on stderr (True), none (False), or it."""
+    if progress is True:
+        return _progress_bar()
+    if progress is False:
+        return None
+    if callable(progress):
+        return progress
+    raise TypeError(f"progress: expected a bool or a callable, got {type(progress).__name__!r}")
+
+
 def _progress_bar(stream: Any = None) -> Callable[[float], None]:
     out = stream if stream is not None else sys.stderr
 
@@ -317,15 +328,7 @@ def simulate(
         SimulationError: the run stopped early and ``check`` is true.
         KeyboardInterrupt: Ctrl-C.
     """
-    callback: Optional[Callable[[float], None]]
-    if progress is True:
-        callback = _progress_bar()
-    elif progress is False:
-        callback = None
-    elif callable(progress):
-        callback = progress
-    else:
-        raise TypeError(f"progress: expected a bool or a callable, got {type(progress).__name__!r}")
+    callback = _progress_callback(progress)
     log_path = None if log is None else Path(log)
     signals, summary, text, error = _simulate(
         scenario, duration, None if log_path is None else str(log_path), callback

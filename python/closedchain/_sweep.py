@@ -17,7 +17,7 @@ import operator
 from typing import Any, Callable, Dict, Iterable, List, Optional, Union
 
 from closedchain._native import Scenario, _simulate_many
-from closedchain._simulation import SIGNALS, SimulationResult, _progress_bar
+from closedchain._simulation import SIGNALS, SimulationResult, _progress_callback
 
 __all__ = ["simulate_many"]
 
@@ -92,15 +92,7 @@ def simulate_many(
         if isinstance(duration, bool) or not isinstance(duration, (int, float)):
             raise TypeError(f"duration: expected a float (s) or None, got {type(duration).__name__!r}")
         duration = float(duration)
-    callback: Optional[Callable[[float], None]]
-    if progress is True:
-        callback = _progress_bar()
-    elif progress is False:
-        callback = None
-    elif callable(progress):
-        callback = progress
-    else:
-        raise TypeError(f"progress: expected a bool or a callable, got {type(progress).__name__!r}")
+    callback = _progress_callback(progress)
     runs, error = _simulate_many(items, n_workers, duration, callback)
     results = [_result(s, *run) for s, run in zip(items, runs)]
     if error is not None:
