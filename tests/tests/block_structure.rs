@@ -260,3 +260,35 @@ fn simulator_split_is_the_chains_own_distribution() {
         }
     }
 }
+
+/// For load shares with Ψ of eq. (13) the solve forms `ΦY` and `Ψε` by the closed forms
+/// `c_i L_i⁻¹ Y` and `±L_i⁻¹ ε_j`; they equal the products with the formed `Φ` and `Ψ`.
+#[test]
+fn closed_form_wrenches_equal_the_products_with_phi_and_psi() {
+    let mut rng = Rng::new(72);
+    for names in [vec!["ur5", "panda"], vec!["ur5", "panda", "panda"]] {
+        let k = names.len();
+        let base = chain_of(&names, DistributionSpec::example3());
+        let states = random_states(&base, 3, 73);
+        let mut first = vec![0.0; k];
+        first[0] = 1.0;
+        let mut uneven: Vec<f64> = (1..=k).map(|i| i as f64).collect();
+        let total: f64 = uneven.iter().sum();
+        uneven.iter_mut().for_each(|c| *c /= total);
+        for c in [first, vec![1.0 / k as f64; k], uneven] {
+            let model = base.with_distribution(shares(&c, NullBasis::Eq13)).unwrap();
+            let mut d = ClosedChainData::new(&model);
+            for (q, qd) in &states {
+                let tau = rng.vector(model.dof(), -20.0, 20.0);
+                forward_dynamics(&model, &mut d, q, qd, &tau).unwrap();
+                let what = |x: &str| format!("{names:?} shares {c:?}: {x}");
+                let motion = &d.dist.phi * d.y;
+                let internal = &d.dist.psi * &d.eps;
+                assert!(d.wrenches.norm() > 1.0, "{}", what("the wrenches are not trivial"));
+                assert_close(&what("ΦY"), d.motion_wrenches.as_slice(), motion.as_slice(), 1e-12);
+                assert_close(&what("Ψε"), d.internal_wrenches.as_slice(), internal.as_slice(), 1e-12);
+                assert_close(&what("f"), d.wrenches.as_slice(), (motion + internal).as_slice(), 1e-12);
+            }
+        }
+    }
+}

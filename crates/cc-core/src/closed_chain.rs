@@ -279,11 +279,11 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
     arm_terms_and_assembly(model, data, q, qd, true);
 }
 
-/// [`joint_space_model`] for an integrator stage, which needs `q̈` only: when the closed forms
-/// cover the distribution (load shares with Ψ of eq. 13, as the simulator's truth), the
-/// matrices `L, Φ, Ψ` and their rates in `data.dist` are not formed (they keep an earlier
-/// state's); the object twist is.
-pub(crate) fn joint_space_model_for_accelerations(
+/// [`joint_space_model`] without the matrices the closed forms make unnecessary: when they
+/// cover the distribution ([`load_shares_with_eq13`], as the simulator's truth), `L, Φ, Ψ` and
+/// their rates in `data.dist` are not formed (they keep an earlier state's); the object twist
+/// is. Everything [`solve_after_model`] and [`solve_accelerations_after_model`] read is.
+pub(crate) fn joint_space_model_lean(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
     q: &[f64],
@@ -329,11 +329,58 @@ fn arm_terms(arm: &ArmModel, ad: &mut ArmData, qi: &[f64], qdi: &[f64]) {
 /// equal to `model.arms()[i]` at the same `(q, q̇)` — another chain's data at the same state
 /// (the simulation loop shares the controller's with the truth, which differ in the payload
 /// and the load distribution only).
+/// Lean as [`joint_space_model_lean`].
 pub(crate) fn joint_space_model_from_arms(model: &ClosedChainModel, data: &mut ClosedChainData, arms: &[ArmData]) {
     for (dst, src) in data.arms.iter_mut().zip(arms) {
         dst.copy_from(src);
     }
-    assemble_after_arms(model, data, true);
+    assemble_after_arms(model, data, false);
+}
+
+/// The shares `c` when the distribution is load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28) with Ψ of
+/// eq. (13) and no post-multiplier: the distributions whose products with `J`, `Y` and `ε`
+/// have closed forms through `L_i⁻¹` (decided by the definition, not by the numbers).
+pub(crate) fn load_shares_with_eq13(spec: &DistributionSpec) -> Option<&[f64]> {
+    match &spec.phi {
+        LoadDistribution::Shares(c) if spec.psi == NullBasis::Eq13 && spec.psi_post.is_none() => Some(c),
+        _ => None,
+    }
+}
+
+/// `L_i⁻¹ [f; n] = [f; n + ʷr_i × f]` (eq. 8): the wrench `w` at the object's CoM moved to tool
+/// point i (`ʷr_i` from the tool point to the CoM), times `scale`.
+#[inline(always)]
+pub(crate) fn com_wrench_at_tool(w: &[f64], r: &Vector3<f64>, scale: f64) -> [f64; 6] {
+    let (f, n) = (&w[..3], &w[3..6]);
+    let rxf = [r.y * f[2] - r.z * f[1], r.z * f[0] - r.x * f[2], r.x * f[1] - r.y * f[0]];
+    [
+        scale * f[0],
+        scale * f[1],
+        scale * f[2],
+        scale * (n[0] + rxf[0]),
+        scale * (n[1] + rxf[1]),
+        scale * (n[2] + rxf[2]),
+    ]
+}
+
+/// `ΦY` (6k) for load shares `c`: `c_i L_i⁻¹ Y` per arm (eq. 14, 25–28).
+pub(crate) fn shares_motion_wrenches(c: &[f64], grasp: &[GraspState], y: &Vector6<f64>, out: &mut DVector<f64>) {
+    for ((block, gi), ci) in out.as_mut_slice().chunks_exact_mut(6).zip(grasp).zip(c) {
+        block.copy_from_slice(&com_wrench_at_tool(y.as_slice(), &gi.r_world, *ci));
+    }
+}
+
+/// `Ψε` (6k) for Ψ of eq. (13): `L_{j+1}⁻¹ ε_j` on arm j+1 and `−L_1⁻¹ Σ_j ε_j` on arm 1.
+fn eq13_internal_wrenches(grasp: &[GraspState], eps: &DVector<f64>, out: &mut DVector<f64>) {
+    let mut sum = [0.0; 6];
+    let out = out.as_mut_slice();
+    for (j, e) in eps.as_slice().chunks_exact(6).enumerate() {
+        for (s, v) in sum.iter_mut().zip(e) {
+            *s += v;
+        }
+        out[6 * (j + 1)..6 * (j + 2)].copy_from_slice(&com_wrench_at_tool(e, &grasp[j + 1].r_world, 1.0));
+    }
+    out[..6].copy_from_slice(&com_wrench_at_tool(&sum, &grasp[0].r_world, -1.0));
 }
 
 /// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
@@ -362,9 +409,9 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
         LoadDistribution::Shares(c) => Some(c.as_slice()),
         _ => None,
     };
-    match shares {
+    match load_shares_with_eq13(&model.distribution) {
         // The object twist Σ c_i L_i⁻ᵀ [v_i; ω_i] (eq. 36) is all the closed forms need.
-        Some(c) if psi_eq13 && !matrices => {
+        Some(c) if !matrices => {
             let mut nu = [0.0; 6];
             for (gi, ci) in data.grasp.iter().zip(c) {
                 for (x, v) in nu.iter_mut().zip(com_point_twist(gi.twist.as_slice(), &gi.r_world)) {
@@ -582,8 +629,16 @@ pub fn solve_after_model(
     acc.gemv(1.0, &data.phi_t_j, &data.qdd, 1.0);
     data.object_acceleration = acc;
     data.y = data.lambda * acc + data.y_bias;
-    data.motion_wrenches.gemv(1.0, &data.dist.phi, &data.y, 0.0);
-    data.internal_wrenches.gemv(1.0, &data.dist.psi, &data.eps, 0.0);
+    match load_shares_with_eq13(&model.distribution) {
+        Some(c) => {
+            shares_motion_wrenches(c, &data.grasp, &data.y, &mut data.motion_wrenches);
+            eq13_internal_wrenches(&data.grasp, &data.eps, &mut data.internal_wrenches);
+        }
+        None => {
+            data.motion_wrenches.gemv(1.0, &data.dist.phi, &data.y, 0.0);
+            data.internal_wrenches.gemv(1.0, &data.dist.psi, &data.eps, 0.0);
+        }
+    }
     data.wrenches.copy_from(&data.motion_wrenches);
     data.wrenches += &data.internal_wrenches;
     Ok(())

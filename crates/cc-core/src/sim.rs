@@ -20,8 +20,8 @@ use nalgebra::{DVector, DVectorView, Vector3};
 use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
 use crate::algo::kinematics::forward_kinematics_unchecked;
 use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_for_accelerations,
-    joint_space_model_from_arms, solve_accelerations_after_model, solve_after_model,
+    ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_from_arms, joint_space_model_lean,
+    shares_motion_wrenches, solve_accelerations_after_model, solve_after_model,
 };
 use crate::data::ArmData;
 use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
@@ -251,7 +251,10 @@ impl Simulator {
     ///   (eq. 7–8). It is the chain's own ε only when the chain uses that same distribution;
     ///   `ε = M f` for the chain's `M` follows from `wrenches`;
     /// - `a`, `d`, `chol_d`, `d_inv_at`, `chol_schur`, `schur_condition_estimate`: of the
-    ///   truth's Φ and Ψ.
+    ///   truth's Φ and Ψ;
+    /// - of `dist`, only the object twist: the truth's products with Φ and Ψ have closed forms
+    ///   through `L_i⁻¹`, so its `L`, `Φ`, `Ψ` and their rates are not formed (run
+    ///   [`crate::closed_chain::joint_space_model`] on [`Simulator::truth`] for them).
     ///
     /// After [`Simulator::step`], `qdd`, `eps` and the joint-space model are those of the last
     /// integration stage (other fields keep the last evaluation's); call
@@ -292,8 +295,13 @@ impl Simulator {
     /// `Φ_user` of the chain's own distribution at the current grasp geometry.
     fn split_wrenches(&mut self) {
         let d = &mut self.data;
-        distribution::evaluate(&self.split, &d.grasp, &d.object_pose.rotation, &mut self.split_data);
-        d.motion_wrenches.gemv(1.0, &self.split_data.phi, &d.y, 0.0);
+        if let LoadDistribution::Shares(c) = &self.split.phi {
+            // Φ_user,i = c_i L_i⁻¹ (eq. 25–28): no need to form Φ.
+            shares_motion_wrenches(c, &d.grasp, &d.y, &mut d.motion_wrenches);
+        } else {
+            distribution::evaluate(&self.split, &d.grasp, &d.object_pose.rotation, &mut self.split_data);
+            d.motion_wrenches.gemv(1.0, &self.split_data.phi, &d.y, 0.0);
+        }
         d.internal_wrenches.copy_from(&d.wrenches);
         d.internal_wrenches -= &d.motion_wrenches;
     }
@@ -535,8 +543,7 @@ fn accelerations(
     let (q, qd, arms) = state;
     match arms {
         Some(arms) => joint_space_model_from_arms(model, data, arms),
-        None if !full => joint_space_model_for_accelerations(model, data, q, qd)?,
-        None => joint_space_model(model, data, q, qd)?,
+        None => joint_space_model_lean(model, data, q, qd)?,
     }
     if let Some((w0, zeta)) = baumgarte {
         grasp_error_vector(model, data, err);
