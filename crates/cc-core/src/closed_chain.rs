@@ -624,7 +624,27 @@ pub fn solve_after_model(
             *x -= v * e;
         }
     }
-    // Object acceleration, Y, and the wrenches f = ΦY + Ψε (eq. 14).
+    wrenches_after_solve(model, data);
+    Ok(())
+}
+
+/// [`solve_accelerations_after_model`], then the condition estimate, the object acceleration,
+/// `Y` and the wrenches as [`solve_after_model`] fills them: everything but `D⁻¹Aᵀ` (the
+/// simulator's evaluation at a control step).
+pub(crate) fn solve_with_wrenches_after_model(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    tau: &[f64],
+) -> Result<(), DynamicsError> {
+    solve_accelerations_after_model(model, data, tau)?;
+    data.schur_condition_estimate = cholesky_condition_estimate(&data.chol_schur);
+    wrenches_after_solve(model, data);
+    Ok(())
+}
+
+/// The object acceleration `ΦᵀJq̈ + bias`, `Y = Λ ν̇ + y_bias` and the wrenches `f = ΦY + Ψε`
+/// (eq. 14) with their two parts, after `qdd` and `eps` are solved.
+fn wrenches_after_solve(model: &ClosedChainModel, data: &mut ClosedChainData) {
     let mut acc = data.object_bias;
     acc.gemv(1.0, &data.phi_t_j, &data.qdd, 1.0);
     data.object_acceleration = acc;
@@ -641,7 +661,6 @@ pub fn solve_after_model(
     }
     data.wrenches.copy_from(&data.motion_wrenches);
     data.wrenches += &data.internal_wrenches;
-    Ok(())
 }
 
 /// Eq. (48)–(50) reduced to what an integrator needs, after [`joint_space_model`]: `qdd` and

@@ -21,7 +21,7 @@ use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_afte
 use crate::algo::kinematics::forward_kinematics_unchecked;
 use crate::closed_chain::{
     ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_from_arms, joint_space_model_lean,
-    shares_motion_wrenches, solve_accelerations_after_model, solve_after_model,
+    shares_motion_wrenches, solve_accelerations_after_model, solve_after_model, solve_with_wrenches_after_model,
 };
 use crate::data::ArmData;
 use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
@@ -250,8 +250,9 @@ impl Simulator {
     ///   and Ψ of eq. 13), i.e. `ε_j = L_{j+1} f_{c,j+1}`: arm j+1's wrench moved to the CoM
     ///   (eq. 7–8). It is the chain's own ε only when the chain uses that same distribution;
     ///   `ε = M f` for the chain's `M` follows from `wrenches`;
-    /// - `a`, `d`, `chol_d`, `d_inv_at`, `chol_schur`, `schur_condition_estimate`: of the
-    ///   truth's Φ and Ψ;
+    /// - `a`, `d`, `chol_d`, `chol_schur`, `schur_condition_estimate`: of the truth's Φ and Ψ
+    ///   (`d_inv_at` is not formed: [`crate::closed_chain::forward_dynamics`] on
+    ///   [`Simulator::truth`] fills it);
     /// - of `dist`, only the object twist: the truth's products with Φ and Ψ have closed forms
     ///   through `L_i⁻¹`, so its `L`, `Φ`, `Ψ` and their rates are not formed (run
     ///   [`crate::closed_chain::joint_space_model`] on [`Simulator::truth`] for them).
@@ -529,7 +530,7 @@ impl Simulator {
 }
 
 /// `q̈` and ε at `(q, q̇, τ)` with Baumgarte stabilisation, into `data`; with `full` also
-/// everything [`solve_after_model`] fills (wrenches, `D⁻¹Aᵀ`, conditioning). `state` is
+/// the wrenches and the conditioning (all [`solve_after_model`] fills but `D⁻¹Aᵀ`). `state` is
 /// `(q, q̇, per-arm terms at them if already computed)`.
 fn accelerations(
     model: &ClosedChainModel,
@@ -551,7 +552,11 @@ fn accelerations(
         data.adot_qdot.gemv(2.0 * zeta * w0, &data.a, &DVectorView::from_slice(qd, qd.len()), 1.0);
         data.adot_qdot.axpy(w0 * w0, err, 1.0);
     }
-    if full { solve_after_model(model, data, tau) } else { solve_accelerations_after_model(model, data, tau) }
+    if full {
+        solve_with_wrenches_after_model(model, data, tau)
+    } else {
+        solve_accelerations_after_model(model, data, tau)
+    }
 }
 
 /// Fills the Cholesky factors and `D⁻¹Aᵀ` at `(q, q̇)` for the projections, by running the
