@@ -460,14 +460,11 @@ impl Simulator {
     fn rk4(&mut self, tau: &[f64], h: f64) -> Result<(), DynamicsError> {
         let weights = [0.0, 0.5, 0.5, 1.0];
         for s in 0..4 {
-            // Stage state (q + w h k_q, q̇ + w h k_v) in one pass per vector.
-            let w = weights[s] * h;
-            for (i, (qt, vt)) in self.q_tmp.iter_mut().zip(self.v_tmp.iter_mut()).enumerate() {
-                (*qt, *vt) = if s > 0 {
-                    (self.q[i] + w * self.k_q[s - 1][i], self.qd[i] + w * self.k_v[s - 1][i])
-                } else {
-                    (self.q[i], self.qd[i])
-                };
+            self.q_tmp.copy_from(&self.q);
+            self.v_tmp.copy_from(&self.qd);
+            if s > 0 {
+                self.q_tmp.axpy(weights[s] * h, &self.k_q[s - 1], 1.0);
+                self.v_tmp.axpy(weights[s] * h, &self.k_v[s - 1], 1.0);
             }
             if s > 0 || !self.can_reuse(tau) {
                 self.accelerations_at(true, tau)?;
@@ -475,12 +472,11 @@ impl Simulator {
             self.k_q[s].copy_from(&self.v_tmp);
             self.k_v[s].copy_from(&self.data.qdd);
         }
-        // x += h/6 k₀ + h/3 k₁ + h/3 k₂ + h/6 k₃, added left to right.
-        let (a, b) = (h / 6.0, h / 3.0);
         for (x, k) in [(&mut self.q, &self.k_q), (&mut self.qd, &self.k_v)] {
-            for (i, xi) in x.iter_mut().enumerate() {
-                *xi = (((*xi + a * k[0][i]) + b * k[1][i]) + b * k[2][i]) + a * k[3][i];
-            }
+            x.axpy(h / 6.0, &k[0], 1.0);
+            x.axpy(h / 3.0, &k[1], 1.0);
+            x.axpy(h / 3.0, &k[2], 1.0);
+            x.axpy(h / 6.0, &k[3], 1.0);
         }
         Ok(())
     }
