@@ -5,6 +5,8 @@
 //!   contact wrenches and their motion / internal split, with stabilisation);
 //! - `sim_step`: one [`Simulator::step`] without a preceding evaluation (all RK4 stages);
 //! - `evaluate+step`: both, as the run loop calls them (the first stage reuses the evaluation);
+//! - `control_step`: one [`Controller::step_with`] at the same state, with the measured wrist
+//!   wrenches (the PI term) as the run loop calls it;
 //! - `run`: the whole default run without a log (its wall time, and the real-time factor).
 //!
 //!   cargo run --release -p cc-benches --example sim_calls [-- COUNT]
@@ -56,8 +58,24 @@ fn main() {
         black_box(sim.evaluate(black_box(tau)).is_ok());
         black_box(sim.step(black_box(tau)).is_ok());
     });
+    let mut probe = start.clone();
+    probe.evaluate(tau).expect("evaluation at the initial state");
+    let wrenches = probe.data().wrenches.clone();
+    let ctl = timed(count, |_| {
+        let r = ctrl.step_with(
+            black_box(&sc.q0),
+            &qd0,
+            &reference,
+            InternalForceReference::Eps(&eps_d),
+            Some(wrenches.as_slice()),
+            sc.sim.dt,
+        );
+        black_box(r.is_ok());
+    });
     println!("{:<16} {:>10} {:>10}", "call", "min", "median");
-    for (name, (min, median)) in [("sim_evaluate", ev), ("sim_step", st), ("evaluate+step", both)] {
+    for (name, (min, median)) in
+        [("sim_evaluate", ev), ("sim_step", st), ("evaluate+step", both), ("control_step", ctl)]
+    {
         println!("{name:<16} {min:>10.1} {median:>10.1}");
     }
     let stop = AtomicBool::new(false);
