@@ -329,6 +329,21 @@ fn arm_terms(arm: &ArmModel, ad: &mut ArmData, qi: &[f64], qdi: &[f64]) {
 /// equal to `model.arms()[i]` at the same `(q, q̇)` — another chain's data at the same state
 /// (the simulation loop shares the controller's with the truth, which differ in the payload
 /// and the load distribution only).
+/// [`joint_space_model_lean`] with `L` (eq. 8) formed: what the controller's reduced model
+/// reads (`M` from `L` for load shares with Ψ of eq. 13).
+pub(crate) fn joint_space_model_for_control(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    q: &[f64],
+    qd: &[f64],
+) -> Result<(), InputError> {
+    checked_model(model, data, q, qd, false)?;
+    if load_shares_with_eq13(&model.distribution).is_some() {
+        crate::distribution::fill_l(&data.grasp, &mut data.dist);
+    }
+    Ok(())
+}
+
 /// Lean as [`joint_space_model_lean`].
 pub(crate) fn joint_space_model_from_arms(model: &ClosedChainModel, data: &mut ClosedChainData, arms: &[ArmData]) {
     for (dst, src) in data.arms.iter_mut().zip(arms) {

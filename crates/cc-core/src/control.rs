@@ -12,7 +12,7 @@
 
 use nalgebra::{DVector, Vector6};
 
-use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model};
+use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model_for_control};
 use crate::error::{DynamicsError, InputError, check_vector};
 use crate::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use crate::trajectory::ObjectReference;
@@ -155,7 +155,10 @@ impl Controller {
         self.integral.fill(0.0);
         self.pv.reset();
     }
-    /// The joint-space model at the last step (D, C, A, Φ, …).
+    /// The joint-space model at the last step (D, C, A, ΦᵀJ, L, …). For load shares with Ψ of
+    /// eq. (13) the control law needs no Φ, Ψ or their rates (closed forms through `L_i⁻¹`),
+    /// and `dist` holds only `L` and the object twist; run
+    /// [`crate::closed_chain::joint_space_model`] for the rest.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }
@@ -222,7 +225,7 @@ impl Controller {
         if let Some(f) = measured_wrenches {
             check_vector("measured_wrenches", f, 6 * self.model.k())?;
         }
-        joint_space_model(&self.model, &mut self.chain, q, qd)?;
+        joint_space_model_for_control(&self.model, &mut self.chain, q, qd)?;
         reduced_after_model(&self.model, &self.chain, &mut self.pv, &mut self.red, qd)?;
 
         // Object servo: PD in SE(3) with feedforward.

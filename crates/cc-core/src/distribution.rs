@@ -262,8 +262,8 @@ fn lower_block(a: f64, x: &Matrix3<f64>, b: f64) -> Matrix6<f64> {
 /// Every product with `L_i = [[I, 0], [E_i, I]]`, `L_i⁻¹` or `L̇_i` is written out in 3×3 blocks
 /// (eq. 8): `E_i = −[ʷr_i]×`, `L_i⁻¹ = [[I, 0], [[ʷr_i]×, I]]`, `L̇_i = [[0, 0], [−[ʷṙ_i]×, 0]]`.
 pub fn evaluate(spec: &DistributionSpec, g: &[GraspState], r_o: &Matrix3<f64>, d: &mut DistributionData) {
+    fill_l(g, d);
     for (i, gi) in g.iter().enumerate() {
-        put6(&mut d.l, 0, 6 * i, &lower_block(1.0, &-skew(&gi.r_world), 1.0));
         put6(&mut d.l_dot, 0, 6 * i, &lower_block(0.0, &-skew(&gi.r_dot()), 0.0));
     }
     match &spec.psi_post {
@@ -311,6 +311,13 @@ pub fn evaluate(spec: &DistributionSpec, g: &[GraspState], r_o: &Matrix3<f64>, d
             gemm_small(&mut d.phi_dot, -1.0, &d.psi_dot, beta, 1.0);
             object_twist(g, d);
         }
+    }
+}
+
+/// `L = [L_1 … L_k]` (6×6k, eq. 8) alone, into `d.l`.
+pub(crate) fn fill_l(g: &[GraspState], d: &mut DistributionData) {
+    for (i, gi) in g.iter().enumerate() {
+        put6(&mut d.l, 0, 6 * i, &lower_block(1.0, &-skew(&gi.r_world), 1.0));
     }
 }
 
