@@ -684,6 +684,7 @@ fn wrenches_after_solve(model: &ClosedChainModel, data: &mut ClosedChainData) {
 ///
 /// With `D = LLᵀ`, `Y = L⁻¹Aᵀ` and `y = L⁻¹(τ − C − H_m q̇ − H_v)` from the forward sweep,
 /// `ε = (YᵀY)⁻¹(Yᵀy + Ȧq̇)` and `q̈ = L⁻ᵀ(y − Yε)`: one back substitution instead of 6(k−1)+1.
+#[inline(always)]
 pub(crate) fn solve_accelerations_after_model(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
