@@ -292,3 +292,25 @@ fn a_grasp_past_its_limit_stops_the_step_with_step_time_and_reason() {
         Simulator::new(&model, &q, &qd, opts).unwrap().step(&tau).unwrap();
     }
 }
+
+/// At a wrist singularity of arm 1 (the UR5's wrist 2 at 0 aligns the axes of wrists 1 and 3, so
+/// J_1w has rank 5) the controller reports the singular Jacobian of that arm, naming it, instead
+/// of returning torques built from a meaningless J⁺; away from it the same state works.
+#[test]
+fn a_singular_arm_jacobian_is_reported_by_the_controller() {
+    let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
+    let mut ctrl = Controller::new(model.clone(), ControllerOptions::default()).unwrap();
+    let reference = ObjectReference {
+        pose: nominal_object_pose(),
+        twist: nalgebra::Vector6::zeros(),
+        acceleration: nalgebra::Vector6::zeros(),
+    };
+    let (n, c) = (model.dof(), model.constraint_dim());
+    let mut q = nominal_configuration(&model);
+    let (qd, eps_d) = (vec![0.0; n], vec![0.0; c]);
+    assert!(ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).is_ok(), "the nominal configuration is regular");
+    q[4] = 0.0;
+    let err = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap_err();
+    assert!(matches!(err, cc_core::DynamicsError::SingularJacobian { arm: 0 }), "{err:?}");
+    assert!(err.to_string().contains("arm 0") && err.to_string().contains("singular"), "{err}");
+}
