@@ -324,11 +324,6 @@ fn arm_terms(arm: &ArmModel, ad: &mut ArmData, qi: &[f64], qdi: &[f64]) {
     jacobian::jdot_qdot_from_velocity_pass(arm, ad, true);
 }
 
-/// The joint-space model at `(q, q̇)` with each arm's terms copied from `arms` instead of
-/// computed: `arms[i]` must hold [`joint_space_model`]'s per-arm results for an arm model
-/// equal to `model.arms()[i]` at the same `(q, q̇)` — another chain's data at the same state
-/// (the simulation loop shares the controller's with the truth, which differ in the payload
-/// and the load distribution only).
 /// [`joint_space_model_lean`] with `L` (eq. 8) formed: what the controller's reduced model
 /// reads (`M` from `L` for load shares with Ψ of eq. 13).
 pub(crate) fn joint_space_model_for_control(
@@ -344,7 +339,11 @@ pub(crate) fn joint_space_model_for_control(
     Ok(())
 }
 
-/// Lean as [`joint_space_model_lean`].
+/// The joint-space model at `(q, q̇)` with each arm's terms copied from `arms` instead of
+/// computed: `arms[i]` must hold [`joint_space_model`]'s per-arm results for an arm model
+/// equal to `model.arms()[i]` at the same `(q, q̇)` — another chain's data at the same state
+/// (the simulation loop shares the controller's with the truth, which differ in the payload
+/// and the load distribution only). Lean as [`joint_space_model_lean`].
 pub(crate) fn joint_space_model_from_arms(model: &ClosedChainModel, data: &mut ClosedChainData, arms: &[ArmData]) {
     for (dst, src) in data.arms.iter_mut().zip(arms) {
         dst.copy_from(src);
@@ -365,7 +364,7 @@ pub(crate) fn load_shares_with_eq13(spec: &DistributionSpec) -> Option<&[f64]> {
 /// `L_i⁻¹ [f; n] = [f; n + ʷr_i × f]` (eq. 8): the wrench `w` at the object's CoM moved to tool
 /// point i (`ʷr_i` from the tool point to the CoM), times `scale`.
 #[inline(always)]
-pub(crate) fn com_wrench_at_tool(w: &[f64], r: &Vector3<f64>, scale: f64) -> [f64; 6] {
+fn com_wrench_at_tool(w: &[f64], r: &Vector3<f64>, scale: f64) -> [f64; 6] {
     let (f, n) = (&w[..3], &w[3..6]);
     let rxf = [r.y * f[2] - r.z * f[1], r.z * f[0] - r.x * f[2], r.x * f[1] - r.y * f[0]];
     [
