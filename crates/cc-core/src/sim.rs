@@ -578,7 +578,8 @@ fn prepare_projection(
 /// `e_j = [p_obj(j+1) − p_obj(1); log(R_obj(j+1) R_obj(1)ᵀ)]` stacked (6(k−1)), after
 /// [`joint_space_model`].
 pub fn grasp_error_vector(model: &ClosedChainModel, data: &ClosedChainData, out: &mut DVector<f64>) {
-    let x1 = data.arms[0].o_m_tool.compose(&model.grasps()[0].x_tool_object);
+    // The object pose implied by arm 1 is the model's object pose.
+    let x1 = data.object_pose;
     for j in 1..model.k() {
         let xj = data.arms[j].o_m_tool.compose(&model.grasps()[j].x_tool_object);
         let e = x1.error_to(&xj);
