@@ -332,7 +332,7 @@ pub(crate) fn joint_space_model_for_control(
     q: &[f64],
     qd: &[f64],
 ) -> Result<(), InputError> {
-    checked_model(model, data, q, qd, false)?;
+    joint_space_model_lean(model, data, q, qd)?;
     if load_shares_with_eq13(&model.distribution).is_some() {
         crate::distribution::fill_l(&data.grasp, &mut data.dist);
     }
