@@ -65,6 +65,44 @@ fn perfect_model_decouples_exactly() {
     }
 }
 
+/// The integration stages' `q̈` and `ε` (the truth solved arm by arm) equal the evaluation's
+/// (eq. 48–50 through the assembled `D` and `A`) and, without stabilisation,
+/// [`forward_dynamics`] on the truth: two and three arms, the carrying arm first with 6 or 7
+/// joints, at states off the grasp (perturbed `q`) with `q̇` not in null(A). One
+/// semi-implicit Euler step from a state without an evaluation runs exactly one stage there,
+/// and leaves its `q̈` and `ε` in `data()`.
+#[test]
+fn integration_stages_solve_the_evaluations_equations() {
+    let mut rng = Rng::new(77);
+    for names in [vec!["ur5", "panda"], vec!["panda", "ur5"], vec!["ur5", "panda", "panda"]] {
+        let model = chain_of(&names, DistributionSpec::example2(vec![1.0 / names.len() as f64; names.len()]));
+        let n = model.dof();
+        for (q, qd) in random_states(&model, 3, 78) {
+            let q: Vec<f64> = q.iter().map(|x| x + rng.uniform(-2e-3, 2e-3)).collect();
+            let qd: Vec<f64> = qd.iter().map(|x| x + rng.uniform(-0.05, 0.05)).collect();
+            let tau = rng.vector(n, -20.0, 20.0);
+            for baumgarte in [None, Some((20.0, 1.0))] {
+                let options =
+                    SimOptions { integrator: Integrator::SemiImplicitEuler, baumgarte, ..SimOptions::default() };
+                let mut evaluated = Simulator::new(&model, &q, &qd, options).unwrap();
+                let mut staged = evaluated.clone();
+                evaluated.evaluate(&tau).unwrap();
+                staged.step(&tau).unwrap();
+                let what = format!("{names:?}, Baumgarte {baumgarte:?}");
+                let (e, s) = (evaluated.data(), staged.data());
+                assert_close(&format!("{what}: stage q̈"), s.qdd.as_slice(), e.qdd.as_slice(), 1e-10);
+                assert_close(&format!("{what}: stage ε"), s.eps.as_slice(), e.eps.as_slice(), 1e-10);
+                if baumgarte.is_none() {
+                    let mut fd = ClosedChainData::new(staged.truth());
+                    forward_dynamics(staged.truth(), &mut fd, &q, &qd, &tau).unwrap();
+                    assert_close(&format!("{what}: q̈ of eq. 48"), s.qdd.as_slice(), fd.qdd.as_slice(), 1e-10);
+                    assert_close(&format!("{what}: ε of eq. 50"), s.eps.as_slice(), fd.eps.as_slice(), 1e-10);
+                }
+            }
+        }
+    }
+}
+
 fn carry_path() -> MinimumJerk {
     let start = nominal_object_pose();
     let a = Se3::new(

@@ -316,7 +316,7 @@ fn arm_terms_and_assembly(model: &ClosedChainModel, data: &mut ClosedChainData, 
 
 /// One arm's terms of the joint-space model at `(q_i, q̇_i)`: forward kinematics with world
 /// inertias, `D_i` (CRBA), `J_iw`, `C_i` (RNEA at `q̈ = 0`, with gravity) and `J̇_i q̇_i`.
-fn arm_terms(arm: &ArmModel, ad: &mut ArmData, qi: &[f64], qdi: &[f64]) {
+pub(crate) fn arm_terms(arm: &ArmModel, ad: &mut ArmData, qi: &[f64], qdi: &[f64]) {
     forward_kinematics_with_inertias(arm, ad, qi);
     crba_after_fk(arm, ad);
     jacobian::jacobian_after_fk(arm, ad);
@@ -568,7 +568,7 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
 /// `L_i⁻ᵀ [v; ω] = [v − ʷr_i × ω; ω]` (eq. 8) for a column `[v; ω]` of `J_iw`: the twist of the
 /// object's CoM point carried rigidly by tool i (`ʷr_i` from the tool point to the CoM).
 #[inline(always)]
-fn com_point_twist(jc: &[f64], r: &Vector3<f64>) -> [f64; 6] {
+pub(crate) fn com_point_twist(jc: &[f64], r: &Vector3<f64>) -> [f64; 6] {
     let (v, w) = (&jc[..3], &jc[3..6]);
     let rxw = [r.y * w[2] - r.z * w[1], r.z * w[0] - r.x * w[2], r.x * w[1] - r.y * w[0]];
     [v[0] - rxw[0], v[1] - rxw[1], v[2] - rxw[2], w[0], w[1], w[2]]
@@ -578,7 +578,7 @@ fn com_point_twist(jc: &[f64], r: &Vector3<f64>) -> [f64; 6] {
 /// tool twist `[v; ω]`, `ʷṙ_i = ω × ʷr_i` (eq. 8; `d/dt L_i⁻¹ = [[0, 0], [[ʷṙ_i]×, 0]]`): the
 /// acceleration at `q̈ = 0` of the CoM point carried by tool i.
 #[inline(always)]
-fn com_point_bias(jd: &Vector6<f64>, t: &Vector6<f64>, r: &Vector3<f64>) -> [f64; 6] {
+pub(crate) fn com_point_bias(jd: &Vector6<f64>, t: &Vector6<f64>, r: &Vector3<f64>) -> [f64; 6] {
     let (a, alpha) = (jd.fixed_rows::<3>(0), jd.fixed_rows::<3>(3));
     let w = t.fixed_rows::<3>(3).into_owned();
     let r_dot = w.cross(r);

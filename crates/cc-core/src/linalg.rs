@@ -88,7 +88,14 @@ macro_rules! by_block {
 /// (0: fail only on a pivot that is not positive, as nalgebra's `cholesky()` does).
 pub fn cholesky_slice(s: &mut [f64], n: usize, tolerance: f64) -> Result<(), usize> {
     let scale = max_diagonal(s, n, n);
-    by_size!(n, cholesky_dense(s, n, tolerance * scale))
+    cholesky_slice_with_threshold(s, n, tolerance * scale)
+}
+
+/// [`cholesky_slice`] with an absolute pivot threshold: a pivot fails when it is not above
+/// `threshold` (the caller scales it, e.g. by the largest diagonal entry of a block-diagonal
+/// matrix of which `s` is one block).
+pub fn cholesky_slice_with_threshold(s: &mut [f64], n: usize, threshold: f64) -> Result<(), usize> {
+    by_size!(n, cholesky_dense(s, n, threshold))
 }
 
 /// [`cholesky_slice`] on the n×n diagonal block of a column-major matrix with leading dimension
@@ -151,6 +158,28 @@ fn cholesky_kernel<const N: usize, const LD: usize>(
         }
     }
     Ok(())
+}
+
+/// `G = BᵀB` (m×m, both triangles, column-major) for the column-major n×m `b`: the Gram matrix
+/// of its columns, each entry one dot product of length n (fixed at compile time for the sizes
+/// of [`by_size`]).
+pub fn gram(b: &[f64], n: usize, m: usize, g: &mut [f64]) {
+    by_size!(n, gram_kernel(b, n, m, g))
+}
+
+#[inline(always)]
+fn gram_kernel<const N: usize>(b: &[f64], n: usize, m: usize, g: &mut [f64]) {
+    let n = if N == 0 { n } else { N };
+    let (b, g) = (&b[..n * m], &mut g[..m * m]);
+    for c in 0..m {
+        let b_c = &b[c * n..c * n + n];
+        for r in c..m {
+            let b_r = &b[r * n..r * n + n];
+            let v = b_c.iter().zip(b_r).fold(0.0, |acc, (x, y)| acc + x * y);
+            g[c * m + r] = v;
+            g[r * m + c] = v;
+        }
+    }
 }
 
 /// Solves `L y = b` in place (forward substitution, `L` the lower triangle of column-major `l`,
@@ -476,6 +505,19 @@ mod tests {
         };
         let b = DMatrix::from_fn(n, n, |_, _| next());
         &b * b.transpose() + DMatrix::identity(n, n) * n as f64
+    }
+
+    /// `gram` is `BᵀB` for the specialised row counts and the general path.
+    #[test]
+    fn gram_is_b_transpose_b_for_every_size() {
+        for n in 1..=22 {
+            let b = spd(n.max(7), n as u64).view((0, 0), (n, 7)).into_owned();
+            let mut g = [0.0; 49];
+            gram(b.as_slice(), n, 7, &mut g);
+            let want = b.transpose() * &b;
+            let err = (DMatrix::from_column_slice(7, 7, &g) - &want).amax();
+            assert!(err < 1e-13 * want.amax(), "n = {n}: BᵀB error {err:e}");
+        }
     }
 
     /// Every size, the specialised ones (6, 7, 12–14, 18–21) and the general path alike:

@@ -12,8 +12,9 @@
 //! factored per arm (see [`crate::block_structure`]).
 //!
 //! The motion-inducing / internal split of the wrenches is the chain's own distribution's
-//! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step. The integration
-//! stages compute `q̈` alone.
+//! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step, through the assembled
+//! joint-space model. The integration stages compute `q̈` and ε alone, arm by arm, without
+//! assembling `D` and `A` (`stage.rs`: the same equations, equal to rounding).
 
 use nalgebra::{DVector, DVectorView, Vector3};
 
@@ -21,12 +22,16 @@ use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_afte
 use crate::algo::kinematics::forward_kinematics_unchecked;
 use crate::closed_chain::{
     ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_from_arms, joint_space_model_lean,
-    shares_motion_wrenches, solve_accelerations_after_model, solve_after_model, solve_with_wrenches_after_model,
+    shares_motion_wrenches, solve_after_model, solve_with_wrenches_after_model,
 };
 use crate::data::ArmData;
 use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::linalg::cholesky_solve_in_place;
+
+mod stage;
+
+use stage::StageDynamics;
 
 /// Fixed-step integrators.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,6 +163,8 @@ pub struct Simulator {
     fresh: bool,
     err: DVector<f64>,
     corr: DVector<f64>,
+    /// The truth's `q̈` arm by arm, for the integration stages.
+    stage: StageDynamics,
 }
 
 impl Simulator {
@@ -184,6 +191,7 @@ impl Simulator {
         let z = || DVector::zeros(n);
         let mut sim = Self {
             data: ClosedChainData::new(&truth),
+            stage: StageDynamics::new(&truth),
             truth,
             split,
             split_data,
@@ -257,9 +265,9 @@ impl Simulator {
     ///   through `L_i⁻¹`, so its `L`, `Φ`, `Ψ` and their rates are not formed (run
     ///   [`crate::closed_chain::joint_space_model`] on [`Simulator::truth`] for them).
     ///
-    /// After [`Simulator::step`], `qdd`, `eps` and the joint-space model are those of the last
-    /// integration stage (other fields keep the last evaluation's); call
-    /// [`Simulator::evaluate`] to refresh at the current state.
+    /// After [`Simulator::step`], `qdd`, `eps`, the per-arm terms (`arms`), `grasp` and
+    /// `object_pose` are those of the last integration stage; the other fields keep the last
+    /// evaluation's. Call [`Simulator::evaluate`] to refresh at the current state.
     pub fn data(&self) -> &ClosedChainData {
         &self.data
     }
@@ -277,14 +285,13 @@ impl Simulator {
     pub(crate) fn evaluate_sharing(&mut self, tau: &[f64], arms: Option<&[ArmData]>) -> Result<(), DynamicsError> {
         check_vector("tau", tau, self.truth.dof())?;
         self.forget_evaluation();
-        accelerations(
+        evaluation(
             &self.truth,
             &mut self.data,
             (self.q.as_slice(), self.qd.as_slice(), arms),
             tau,
             self.options.baumgarte,
             &mut self.err,
-            true,
         )?;
         self.split_wrenches();
         self.evaluated_tau.copy_from_slice(tau);
@@ -311,14 +318,13 @@ impl Simulator {
     /// stage state `(q_tmp, v_tmp)`, into `data` (the integrator's fast path: no wrenches).
     fn accelerations_at(&mut self, stage: bool, tau: &[f64]) -> Result<(), DynamicsError> {
         let (q, qd) = if stage { (&self.q_tmp, &self.v_tmp) } else { (&self.q, &self.qd) };
-        accelerations(
+        self.stage.accelerations(
             &self.truth,
             &mut self.data,
-            (q.as_slice(), qd.as_slice(), None),
+            (q.as_slice(), qd.as_slice()),
             tau,
             self.options.baumgarte,
             &mut self.err,
-            false,
         )
     }
 
@@ -529,17 +535,16 @@ impl Simulator {
     }
 }
 
-/// `q̈` and ε at `(q, q̇, τ)` with Baumgarte stabilisation, into `data`; with `full` also
-/// the wrenches and the conditioning (all [`solve_after_model`] fills but `D⁻¹Aᵀ`). `state` is
-/// `(q, q̇, per-arm terms at them if already computed)`.
-fn accelerations(
+/// `q̈`, ε, the wrenches and the conditioning at `(q, q̇, τ)` with Baumgarte stabilisation,
+/// into `data` (all [`solve_after_model`] fills but `D⁻¹Aᵀ`): [`Simulator::evaluate`]. `state`
+/// is `(q, q̇, per-arm terms at them if already computed)`.
+fn evaluation(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
     state: (&[f64], &[f64], Option<&[ArmData]>),
     tau: &[f64],
     baumgarte: Option<(f64, f64)>,
     err: &mut DVector<f64>,
-    full: bool,
 ) -> Result<(), DynamicsError> {
     let (q, qd, arms) = state;
     match arms {
@@ -552,11 +557,7 @@ fn accelerations(
         data.adot_qdot.gemv(2.0 * zeta * w0, &data.a, &DVectorView::from_slice(qd, qd.len()), 1.0);
         data.adot_qdot.axpy(w0 * w0, err, 1.0);
     }
-    if full {
-        solve_with_wrenches_after_model(model, data, tau)
-    } else {
-        solve_accelerations_after_model(model, data, tau)
-    }
+    solve_with_wrenches_after_model(model, data, tau)
 }
 
 /// Fills the Cholesky factors and `D⁻¹Aᵀ` at `(q, q̇)` for the projections, by running the
