@@ -2,9 +2,9 @@
 //! perfect model, tracking, force feedback under payload error, energy conservation of the
 //! passive chain, the integrator's order, and grasp stabilisation.
 
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
+use cc_core::closed_chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
 use cc_core::control::{Controller, ControllerOptions, Gains};
-use cc_core::sim::{Integrator, SimError, SimOptions, Simulator};
+use cc_core::sim::{Integrator, SimError, SimOptions, Simulator, grasp_error_vector};
 use cc_core::spatial::rotation_about;
 use cc_core::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::{ClosedChainModel, DistributionSpec, RigidObject, Se3};
@@ -65,14 +65,15 @@ fn perfect_model_decouples_exactly() {
     }
 }
 
-/// The integration stages' `q̈` and `ε` (the truth solved arm by arm) equal the evaluation's
-/// (eq. 48–50 through the assembled `D` and `A`) and, without stabilisation,
-/// [`forward_dynamics`] on the truth: two and three arms, the carrying arm first with 6 or 7
-/// joints, at states off the grasp (perturbed `q`) with `q̇` not in null(A). One
-/// semi-implicit Euler step from a state without an evaluation runs exactly one stage there,
-/// and leaves its `q̈` and `ε` in `data()`.
+/// The simulator solves eq. (48)–(50) arm by arm, without assembling `D` and `A`: its `q̈` and
+/// `ε` — of an evaluation and of an integration stage — equal [`solve_after_model`] on the
+/// assembled joint-space model of the truth, with the Baumgarte terms added to `Ȧq̇` by hand,
+/// and its `A q̇` the assembled `A` times `q̇`. Two and three arms, the carrying arm first with
+/// 6 or 7 joints, at states off the grasp (perturbed `q`) with `q̇` not in null(A). One
+/// semi-implicit Euler step from a state without an evaluation runs exactly one stage there and
+/// leaves its `q̈` and `ε` in `data()`.
 #[test]
-fn integration_stages_solve_the_evaluations_equations() {
+fn the_simulator_solves_the_assembled_equations() {
     let mut rng = Rng::new(77);
     for names in [vec!["ur5", "panda"], vec!["panda", "ur5"], vec!["ur5", "panda", "panda"]] {
         let model = chain_of(&names, DistributionSpec::example2(vec![1.0 / names.len() as f64; names.len()]));
@@ -88,16 +89,30 @@ fn integration_stages_solve_the_evaluations_equations() {
                 let mut staged = evaluated.clone();
                 evaluated.evaluate(&tau).unwrap();
                 staged.step(&tau).unwrap();
-                let what = format!("{names:?}, Baumgarte {baumgarte:?}");
-                let (e, s) = (evaluated.data(), staged.data());
-                assert_close(&format!("{what}: stage q̈"), s.qdd.as_slice(), e.qdd.as_slice(), 1e-10);
-                assert_close(&format!("{what}: stage ε"), s.eps.as_slice(), e.eps.as_slice(), 1e-10);
-                if baumgarte.is_none() {
-                    let mut fd = ClosedChainData::new(staged.truth());
-                    forward_dynamics(staged.truth(), &mut fd, &q, &qd, &tau).unwrap();
-                    assert_close(&format!("{what}: q̈ of eq. 48"), s.qdd.as_slice(), fd.qdd.as_slice(), 1e-10);
-                    assert_close(&format!("{what}: ε of eq. 50"), s.eps.as_slice(), fd.eps.as_slice(), 1e-10);
+                // The reference: the assembled model of the truth, Baumgarte by hand.
+                let truth = evaluated.truth();
+                let mut fd = ClosedChainData::new(truth);
+                joint_space_model(truth, &mut fd, &q, &qd).unwrap();
+                let a_qdot = &fd.a * DVector::from_column_slice(&qd);
+                if let Some((w0, zeta)) = baumgarte {
+                    let mut e = DVector::zeros(truth.constraint_dim());
+                    grasp_error_vector(truth, &fd, &mut e);
+                    fd.adot_qdot += a_qdot.scale(2.0 * zeta * w0) + e.scale(w0 * w0);
                 }
+                solve_after_model(truth, &mut fd, &tau).unwrap();
+                let what = format!("{names:?}, Baumgarte {baumgarte:?}");
+                for (how, sim) in [("evaluation", &evaluated), ("stage", &staged)] {
+                    let s = sim.data();
+                    assert_close(&format!("{what}: {how} q̈"), s.qdd.as_slice(), fd.qdd.as_slice(), 1e-10);
+                    assert_close(&format!("{what}: {how} ε"), s.eps.as_slice(), fd.eps.as_slice(), 1e-10);
+                    let rate = sim.constraint_rate_of_last_evaluation();
+                    assert_close(&format!("{what}: {how} A q̇"), rate, a_qdot.as_slice(), 1e-12);
+                }
+                let s = evaluated.data();
+                assert_close(&format!("{what}: f"), s.wrenches.as_slice(), fd.wrenches.as_slice(), 1e-10);
+                assert_close(&format!("{what}: Y"), s.y.as_slice(), fd.y.as_slice(), 1e-10);
+                let (c1, c2) = (s.schur_condition_estimate, fd.schur_condition_estimate);
+                assert!((c1 - c2).abs() <= 1e-8 * c2, "{what}: condition estimate {c1} vs {c2}");
             }
         }
     }

@@ -339,18 +339,6 @@ pub(crate) fn joint_space_model_for_control(
     Ok(())
 }
 
-/// The joint-space model at `(q, q̇)` with each arm's terms copied from `arms` instead of
-/// computed: `arms[i]` must hold [`joint_space_model`]'s per-arm results for an arm model
-/// equal to `model.arms()[i]` at the same `(q, q̇)` — another chain's data at the same state
-/// (the simulation loop shares the controller's with the truth, which differ in the payload
-/// and the load distribution only). Lean as [`joint_space_model_lean`].
-pub(crate) fn joint_space_model_from_arms(model: &ClosedChainModel, data: &mut ClosedChainData, arms: &[ArmData]) {
-    for (dst, src) in data.arms.iter_mut().zip(arms) {
-        dst.copy_from(src);
-    }
-    assemble_after_arms(model, data, false);
-}
-
 /// The shares `c` when the distribution is load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28) with Ψ of
 /// eq. (13) and no post-multiplier: the distributions whose products with `J`, `Y` and `ε`
 /// have closed forms through `L_i⁻¹` (decided by the definition, not by the numbers).
@@ -385,7 +373,7 @@ pub(crate) fn shares_motion_wrenches(c: &[f64], grasp: &[GraspState], y: &Vector
 }
 
 /// `Ψε` (6k) for Ψ of eq. (13): `L_{j+1}⁻¹ ε_j` on arm j+1 and `−L_1⁻¹ Σ_j ε_j` on arm 1.
-fn eq13_internal_wrenches(grasp: &[GraspState], eps: &DVector<f64>, out: &mut DVector<f64>) {
+pub(crate) fn eq13_internal_wrenches(grasp: &[GraspState], eps: &DVector<f64>, out: &mut DVector<f64>) {
     let mut sum = [0.0; 6];
     let out = out.as_mut_slice();
     for (j, e) in eps.as_slice().chunks_exact(6).enumerate() {
@@ -642,20 +630,6 @@ pub fn solve_after_model(
     Ok(())
 }
 
-/// [`solve_accelerations_after_model`], then the condition estimate, the object acceleration,
-/// `Y` and the wrenches as [`solve_after_model`] fills them: everything but `D⁻¹Aᵀ` (the
-/// simulator's evaluation at a control step).
-pub(crate) fn solve_with_wrenches_after_model(
-    model: &ClosedChainModel,
-    data: &mut ClosedChainData,
-    tau: &[f64],
-) -> Result<(), DynamicsError> {
-    solve_accelerations_after_model(model, data, tau)?;
-    data.schur_condition_estimate = cholesky_condition_estimate(&data.chol_schur);
-    wrenches_after_solve(model, data);
-    Ok(())
-}
-
 /// The object acceleration `ΦᵀJq̈ + bias`, `Y = Λ ν̇ + y_bias` and the wrenches `f = ΦY + Ψε`
 /// (eq. 14) with their two parts, after `qdd` and `eps` are solved.
 fn wrenches_after_solve(model: &ClosedChainModel, data: &mut ClosedChainData) {
@@ -675,35 +649,6 @@ fn wrenches_after_solve(model: &ClosedChainModel, data: &mut ClosedChainData) {
     }
     data.wrenches.copy_from(&data.motion_wrenches);
     data.wrenches += &data.internal_wrenches;
-}
-
-/// Eq. (48)–(50) reduced to what an integrator needs, after [`joint_space_model`]: `qdd` and
-/// `eps` (equal to [`solve_after_model`]'s to rounding), and the factors `chol_d`, `chol_schur`.
-/// Left stale: `D⁻¹Aᵀ`, the condition estimate, the object acceleration, `Y`, the wrenches.
-///
-/// With `D = LLᵀ`, `Y = L⁻¹Aᵀ` and `y = L⁻¹(τ − C − H_m q̇ − H_v)` from the forward sweep,
-/// `ε = (YᵀY)⁻¹(Yᵀy + Ȧq̇)` and `q̈ = L⁻ᵀ(y − Yε)`: one back substitution instead of 6(k−1)+1.
-#[inline(always)]
-pub(crate) fn solve_accelerations_after_model(
-    model: &ClosedChainModel,
-    data: &mut ClosedChainData,
-    tau: &[f64],
-) -> Result<(), DynamicsError> {
-    let (n, m) = (model.dof, model.constraint_dim());
-    factor_and_forward(model, data, tau)?;
-    cholesky_in_place(&mut data.chol_schur).map_err(|pivot| DynamicsError::SingularConstraint { pivot })?;
-    cholesky_solve_slice(data.chol_schur.as_slice(), m, data.r.as_mut_slice());
-    data.eps.as_mut_slice().copy_from_slice(data.r.as_slice());
-    let w = data.work.as_slice();
-    let qdd = data.qdd.as_mut_slice();
-    qdd.copy_from_slice(&w[n * m..]);
-    for (col, e) in w[..n * m].chunks_exact(n).zip(data.eps.iter()) {
-        for (x, v) in qdd.iter_mut().zip(col) {
-            *x -= v * e;
-        }
-    }
-    model.structure.back_many(data.chol_d.as_slice(), qdd, 1);
-    Ok(())
 }
 
 /// The common first half of the solves: `chol_d` ← the Cholesky factor of `D`; `work` ←

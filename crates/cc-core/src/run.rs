@@ -263,15 +263,7 @@ fn run_inner(
         if let Some(s) = sink.as_mut() {
             if step % log_every == 0 {
                 sim.update_frame_poses();
-                let a_qdot = {
-                    let mut r = 0.0;
-                    let a = &sim.data().a;
-                    for row in 0..a.nrows() {
-                        let v: f64 = (0..n).map(|col| a[(row, col)] * qd[col]).sum();
-                        r += v * v;
-                    }
-                    r.sqrt()
-                };
+                let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
                 let sample = Sample {
                     time: t,
                     q: q.as_slice(),

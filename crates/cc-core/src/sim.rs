@@ -8,21 +8,20 @@
 //! `e_j = [p_obj(j+1) − p_obj(1); log(R_obj(j+1) R_obj(1)ᵀ)]` (object pose implied by arm j+1
 //! minus that implied by arm 1). Baumgarte replaces eq. (47) by
 //! `A q̈ + Ȧ q̇ = −2ζω₀ A q̇ − ω₀² e`. With Example 1, `ΦᵀJ` has zero columns for arms 2…k, so
-//! `D = blockdiag(D_1 + J_1ᵀL_1⁻ᵀΛL_1⁻¹J_1, D_2, …, D_k)` (eq. 43) is block-diagonal and is
-//! factored per arm (see [`crate::block_structure`]).
+//! `D = blockdiag(D_1 + J_1ᵀL_1⁻ᵀΛL_1⁻¹J_1, D_2, …, D_k)` (eq. 43) is block-diagonal, and every
+//! evaluation solves eq. (48)–(50) arm by arm without assembling `D` or `A` (`sim/stage.rs`;
+//! equal to [`crate::closed_chain::forward_dynamics`] on the truth to rounding).
 //!
 //! The motion-inducing / internal split of the wrenches is the chain's own distribution's
-//! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step, through the assembled
-//! joint-space model. The integration stages compute `q̈` and ε alone, arm by arm, without
-//! assembling `D` and `A` (`stage.rs`: the same equations, equal to rounding).
+//! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step. The integration
+//! stages compute `q̈` and ε alone.
 
-use nalgebra::{DVector, DVectorView, Vector3};
+use nalgebra::{DVector, Vector3};
 
 use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
 use crate::algo::kinematics::forward_kinematics_unchecked;
 use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, joint_space_model, joint_space_model_from_arms, joint_space_model_lean,
-    shares_motion_wrenches, solve_after_model, solve_with_wrenches_after_model,
+    ClosedChainData, ClosedChainModel, joint_space_model, shares_motion_wrenches, solve_after_model,
 };
 use crate::data::ArmData;
 use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
@@ -246,8 +245,8 @@ impl Simulator {
     pub fn steps(&self) -> usize {
         self.steps
     }
-    /// The truth's joint-space model ([`Simulator::truth`]: Example 1's Φ, Ψ of eq. 13) and
-    /// forward-dynamics results of the last [`Simulator::evaluate`]:
+    /// The truth's ([`Simulator::truth`]: Example 1's Φ, Ψ of eq. 13) forward-dynamics results
+    /// of the last [`Simulator::evaluate`]:
     ///
     /// - `qdd`, `wrenches` (the true `f_ci`, 6k), `y` (`= L f`), `object_acceleration`: physical,
     ///   independent of the distribution;
@@ -258,16 +257,19 @@ impl Simulator {
     ///   and Ψ of eq. 13), i.e. `ε_j = L_{j+1} f_{c,j+1}`: arm j+1's wrench moved to the CoM
     ///   (eq. 7–8). It is the chain's own ε only when the chain uses that same distribution;
     ///   `ε = M f` for the chain's `M` follows from `wrenches`;
-    /// - `a`, `d`, `chol_d`, `chol_schur`, `schur_condition_estimate`: of the truth's Φ and Ψ
-    ///   (`d_inv_at` is not formed: [`crate::closed_chain::forward_dynamics`] on
-    ///   [`Simulator::truth`] fills it);
-    /// - of `dist`, only the object twist: the truth's products with Φ and Ψ have closed forms
-    ///   through `L_i⁻¹`, so its `L`, `Φ`, `Ψ` and their rates are not formed (run
-    ///   [`crate::closed_chain::joint_space_model`] on [`Simulator::truth`] for them).
+    /// - `chol_schur` (the Cholesky factor of `A D⁻¹ Aᵀ`) and `schur_condition_estimate`;
+    /// - the per-arm terms (`arms`), `grasp`, `object_pose`, `k_c`, `lambda` and, of `dist`, the
+    ///   object twist.
     ///
-    /// After [`Simulator::step`], `qdd`, `eps`, the per-arm terms (`arms`), `grasp` and
-    /// `object_pose` are those of the last integration stage; the other fields keep the last
-    /// evaluation's. Call [`Simulator::evaluate`] to refresh at the current state.
+    /// The evaluation solves eq. (48) arm by arm (`D` is block-diagonal for the truth), so the
+    /// assembled matrices — `d`, `a`, `c`, `phi_t_j`, the `H` terms, `chol_d`, `d_inv_at` — and
+    /// `L`, `Φ`, `Ψ` are not formed: [`crate::closed_chain::forward_dynamics`] on
+    /// [`Simulator::truth`] fills them (with the same `q̈` and ε to rounding).
+    /// [`Simulator::constraint_rate_of_last_evaluation`] gives `A q̇`.
+    ///
+    /// After [`Simulator::step`], `qdd`, `eps`, the per-arm terms, `grasp`, `object_pose`, `k_c`,
+    /// `lambda` and the object twist are those of the last integration stage; the other fields
+    /// keep the last evaluation's. Call [`Simulator::evaluate`] to refresh at the current state.
     pub fn data(&self) -> &ClosedChainData {
         &self.data
     }
@@ -285,14 +287,22 @@ impl Simulator {
     pub(crate) fn evaluate_sharing(&mut self, tau: &[f64], arms: Option<&[ArmData]>) -> Result<(), DynamicsError> {
         check_vector("tau", tau, self.truth.dof())?;
         self.forget_evaluation();
-        evaluation(
-            &self.truth,
-            &mut self.data,
-            (self.q.as_slice(), self.qd.as_slice(), arms),
-            tau,
-            self.options.baumgarte,
-            &mut self.err,
-        )?;
+        match arms {
+            Some(arms) => {
+                for (dst, src) in self.data.arms.iter_mut().zip(arms) {
+                    dst.copy_from(src);
+                }
+                self.stage.accelerations_after_arms(
+                    &self.truth,
+                    &mut self.data,
+                    tau,
+                    self.options.baumgarte,
+                    &mut self.err,
+                )?;
+            }
+            None => self.accelerations_at(false, tau)?,
+        }
+        self.stage.wrenches(&mut self.data);
         self.split_wrenches();
         self.evaluated_tau.copy_from_slice(tau);
         self.fresh = true;
@@ -388,6 +398,13 @@ impl Simulator {
             Some(_) => grasp_error_from_vector(&self.err),
             None => grasp_error_of(&self.truth, &self.data),
         }
+    }
+
+    /// `A q̇` (6(k−1), eq. 38) at the state of the last evaluation (as
+    /// [`Simulator::grasp_error_of_last_evaluation`]): with the truth's Ψ of eq. (13), the rate
+    /// of the grasp error, `[v; ω]` of the object as carried by arm j+1 minus as carried by arm 1.
+    pub fn constraint_rate_of_last_evaluation(&self) -> &[f64] {
+        self.stage.a_qdot()
     }
 
     /// `E − E(0) − ∫τᵀq̇` from the state of the last [`Simulator::evaluate`] (no extra dynamics
@@ -535,31 +552,6 @@ impl Simulator {
     }
 }
 
-/// `q̈`, ε, the wrenches and the conditioning at `(q, q̇, τ)` with Baumgarte stabilisation,
-/// into `data` (all [`solve_after_model`] fills but `D⁻¹Aᵀ`): [`Simulator::evaluate`]. `state`
-/// is `(q, q̇, per-arm terms at them if already computed)`.
-fn evaluation(
-    model: &ClosedChainModel,
-    data: &mut ClosedChainData,
-    state: (&[f64], &[f64], Option<&[ArmData]>),
-    tau: &[f64],
-    baumgarte: Option<(f64, f64)>,
-    err: &mut DVector<f64>,
-) -> Result<(), DynamicsError> {
-    let (q, qd, arms) = state;
-    match arms {
-        Some(arms) => joint_space_model_from_arms(model, data, arms),
-        None => joint_space_model_lean(model, data, q, qd)?,
-    }
-    if let Some((w0, zeta)) = baumgarte {
-        grasp_error_vector(model, data, err);
-        // Ȧq̇ → Ȧq̇ + 2ζω₀ Aq̇ + ω₀² e
-        data.adot_qdot.gemv(2.0 * zeta * w0, &data.a, &DVectorView::from_slice(qd, qd.len()), 1.0);
-        data.adot_qdot.axpy(w0 * w0, err, 1.0);
-    }
-    solve_with_wrenches_after_model(model, data, tau)
-}
-
 /// Fills the Cholesky factors and `D⁻¹Aᵀ` at `(q, q̇)` for the projections, by running the
 /// solver with `τ = C + H_m q̇ + H_v` (`scratch`, length N).
 fn prepare_projection(
@@ -660,11 +652,13 @@ mod tests {
                 ("wrenches", &a.wrenches, &b.wrenches),
                 ("motion_wrenches", &a.motion_wrenches, &b.motion_wrenches),
                 ("eps", &a.eps, &b.eps),
-                ("c", &a.c, &b.c),
+                ("internal_wrenches", &a.internal_wrenches, &b.internal_wrenches),
             ] {
                 assert_eq!(x.as_slice(), y.as_slice(), "{what} at step {step}");
             }
-            assert_eq!(a.d.as_slice(), b.d.as_slice(), "D at step {step}");
+            assert_eq!(a.y, b.y, "Y at step {step}");
+            assert_eq!(a.chol_schur.as_slice(), b.chol_schur.as_slice(), "factor of AD⁻¹Aᵀ at step {step}");
+            assert_eq!(own.constraint_rate_of_last_evaluation(), shared.constraint_rate_of_last_evaluation());
             own.step(tau.as_slice()).unwrap();
             shared.step(tau.as_slice()).unwrap();
             assert_eq!(own.q().as_slice(), shared.q().as_slice(), "q after step {step}");

@@ -1,4 +1,5 @@
-//! `q̈` and `ε` of eq. (48) for the simulator's truth, arm by arm: the integrator's stages.
+//! `q̈`, `ε` and the wrenches of eq. (48) for the simulator's truth, arm by arm: every
+//! evaluation of the simulator ([`super::Simulator::evaluate`] and the integration stages).
 //!
 //! The truth uses Example 1's `Φ = [L_1⁻¹; 0; …; 0]` (eq. 24) and Ψ of eq. (13). With
 //! `U_i = L_i⁻ᵀ J_iw` (6×N_i, eq. 8: the twist of the object's CoM point carried by tool i per
@@ -19,11 +20,14 @@
 
 use nalgebra::DVector;
 
-use crate::closed_chain::{ClosedChainData, ClosedChainModel, arm_terms, com_point_bias, com_point_twist};
+use crate::closed_chain::{
+    ClosedChainData, ClosedChainModel, arm_terms, com_point_bias, com_point_twist, eq13_internal_wrenches,
+    shares_motion_wrenches,
+};
 use crate::error::{DynamicsError, check_vector};
 use crate::linalg::{
-    PIVOT_TOLERANCE, back_substitute, cholesky_slice, cholesky_slice_with_threshold, cholesky_solve_many,
-    cholesky_solve_slice, dot6, gram,
+    PIVOT_TOLERANCE, back_substitute, cholesky_condition_estimate, cholesky_slice, cholesky_slice_with_threshold,
+    cholesky_solve_many, cholesky_solve_slice, dot6, gram,
 };
 
 use super::grasp_error_vector;
@@ -42,6 +46,12 @@ pub(crate) struct StageDynamics {
     gram: Vec<[f64; 49]>,
     /// `r`, overwritten by `ε`.
     r: Vec<f64>,
+    /// `A q̇` (6(k−1)).
+    a_qdot: Vec<f64>,
+    /// `y_bias = [−m_c g; Ω_c K_c ω_c]` (eq. 5).
+    y_bias: nalgebra::Vector6<f64>,
+    /// The truth's load shares `[1, 0, …, 0]` (Example 1, eq. 24).
+    carrier: Vec<f64>,
     /// The columns of `U_1` (6 each).
     u1: Vec<[f64; 6]>,
     /// Per arm: `U_i q̇_i` (the CoM point's twist carried by tool i) and `w_i`.
@@ -61,6 +71,9 @@ impl StageDynamics {
             schur: vec![0.0; m * m],
             gram: vec![[0.0; 49]; k],
             u1: vec![[0.0; 6]; dofs[0]],
+            a_qdot: vec![0.0; m],
+            y_bias: nalgebra::Vector6::zeros(),
+            carrier: (0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect(),
             r: vec![0.0; m],
             twist: vec![[0.0; 6]; k],
             bias: vec![[0.0; 6]; k],
@@ -69,7 +82,8 @@ impl StageDynamics {
 
     /// `q̈` and `ε` (into `data.qdd`, `data.eps`) at `(q, q̇, τ)`, with Baumgarte `(ω₀, ζ)`
     /// (`Ȧq̇ → Ȧq̇ + 2ζω₀ Aq̇ + ω₀² e`, `e` into `err`). Also fills the per-arm terms, the grasp
-    /// geometry and the object pose of `data`; its other fields are left as they were.
+    /// geometry, the object pose, twist and `K_c`, `Λ` of `data`; its other fields are left as
+    /// they were.
     pub(crate) fn accelerations(
         &mut self,
         truth: &ClosedChainModel,
@@ -86,17 +100,63 @@ impl StageDynamics {
             let (off, n) = (truth.offset(i), arm.dof());
             arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
         }
+        self.accelerations_after_arms(truth, data, tau, baumgarte, err)
+    }
+
+    /// [`StageDynamics::accelerations`] with the per-arm terms already in `data.arms`.
+    pub(crate) fn accelerations_after_arms(
+        &mut self,
+        truth: &ClosedChainModel,
+        data: &mut ClosedChainData,
+        tau: &[f64],
+        baumgarte: Option<(f64, f64)>,
+        err: &mut DVector<f64>,
+    ) -> Result<(), DynamicsError> {
         self.assemble(truth, data, tau);
+        for (j, a) in self.a_qdot.chunks_exact_mut(6).enumerate() {
+            for (x, v) in a.iter_mut().enumerate() {
+                *v = self.twist[j + 1][x] - self.twist[0][x];
+            }
+        }
         if let Some((w0, zeta)) = baumgarte {
             grasp_error_vector(truth, data, err);
-            for (j, (r, e)) in self.r.chunks_exact_mut(6).zip(err.as_slice().chunks_exact(6)).enumerate() {
+            for ((r, e), a) in
+                self.r.chunks_exact_mut(6).zip(err.as_slice().chunks_exact(6)).zip(self.a_qdot.chunks_exact(6))
+            {
                 for x in 0..6 {
-                    let a_qdot = self.twist[j + 1][x] - self.twist[0][x];
-                    r[x] += 2.0 * zeta * w0 * a_qdot + w0 * w0 * e[x];
+                    r[x] += 2.0 * zeta * w0 * a[x] + w0 * w0 * e[x];
                 }
             }
         }
         self.solve(truth, data)
+    }
+
+    /// `A q̇` (6(k−1)) of the last [`StageDynamics::accelerations`]: with Ψ of eq. (13), the rate
+    /// of the grasp error.
+    pub(crate) fn a_qdot(&self) -> &[f64] {
+        &self.a_qdot
+    }
+
+    /// After [`StageDynamics::accelerations`]: the object acceleration `U_1q̈_1 + w_1`,
+    /// `Y = Λ ν̇ + y_bias` (eq. 5), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
+    /// the truth's Φ and Ψ (`L_1⁻¹Y` on arm 1; `−L_1⁻¹Σε_j` on arm 1 and `L_{j+1}⁻¹ε_j`), the
+    /// Cholesky factor of `AD⁻¹Aᵀ` (`chol_schur`) and its condition estimate.
+    pub(crate) fn wrenches(&self, data: &mut ClosedChainData) {
+        let n1 = self.u1.len();
+        let mut acc = nalgebra::Vector6::from_column_slice(&self.bias[0]);
+        for (u_c, qdd) in self.u1.iter().zip(&data.qdd.as_slice()[..n1]) {
+            for (a, u) in acc.iter_mut().zip(u_c) {
+                *a += u * qdd;
+            }
+        }
+        data.object_acceleration = acc;
+        data.y = data.lambda * acc + self.y_bias;
+        shares_motion_wrenches(&self.carrier, &data.grasp, &data.y, &mut data.motion_wrenches);
+        eq13_internal_wrenches(&data.grasp, &data.eps, &mut data.internal_wrenches);
+        data.wrenches.copy_from(&data.motion_wrenches);
+        data.wrenches += &data.internal_wrenches;
+        data.chol_schur.as_mut_slice().copy_from_slice(&self.schur);
+        data.schur_condition_estimate = cholesky_condition_estimate(&data.chol_schur);
     }
 
     /// The per-arm blocks `D_1 + U_1ᵀΛU_1`, `D_i`, `[U_iᵀ, b_i]`, and `r ← Ȧq̇`.
@@ -130,6 +190,10 @@ impl StageDynamics {
         let omega = nalgebra::Vector3::new(self.twist[0][3], self.twist[0][4], self.twist[0][5]);
         let gyro = omega.cross(&(k_c * omega));
         let g = -truth.gravity() * m_c;
+        self.y_bias = nalgebra::Vector6::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
+        data.dist.object_twist = nalgebra::Vector6::from_column_slice(&self.twist[0]);
+        data.k_c = k_c;
+        data.lambda = object.lambda(&k_c);
         let alpha = nalgebra::Vector3::new(self.bias[0][3], self.bias[0][4], self.bias[0][5]);
         let k_alpha = k_c * alpha;
         let w1 = &self.bias[0];
