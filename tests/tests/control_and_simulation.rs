@@ -4,6 +4,7 @@
 
 use cc_core::closed_chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
 use cc_core::control::{Controller, ControllerOptions, Gains};
+use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_core::sim::{Integrator, SimError, SimOptions, Simulator, grasp_error_vector};
 use cc_core::spatial::rotation_about;
 use cc_core::trajectory::{MinimumJerk, ObjectReference};
@@ -114,6 +115,60 @@ fn the_simulator_solves_the_assembled_equations() {
                 let (c1, c2) = (s.schur_condition_estimate, fd.schur_condition_estimate);
                 assert!((c1 - c2).abs() <= 1e-8 * c2, "{what}: condition estimate {c1} vs {c2}");
             }
+        }
+    }
+}
+
+/// The controller applies `Γ` and `Υ` without forming them (through the Cholesky factor of
+/// `J_iJ_iᵀ`): its `B`, `Ḃq̇`, `ν`, `M` and bias equal [`reduced_after_model`]'s, and its torque
+/// eq. (66)–(67) with that `Γ`: `C + H_v + H_m q̇ + D(Γτ_pˢ − bias) + Aᵀτ_fˢ`. Along a short
+/// sequence of states both track their null-space bases from the same first one; five chains,
+/// three distributions.
+#[test]
+fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
+    let mut rng = Rng::new(91);
+    for (names, spec) in [
+        (vec!["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5])),
+        (vec!["panda", "panda"], DistributionSpec::example3()),
+        (vec!["panda", "ur5"], DistributionSpec::example1(2)),
+        (vec!["ur5", "panda", "panda"], DistributionSpec::example2(vec![0.2, 0.3, 0.5])),
+        (vec!["panda", "ur5", "panda"], DistributionSpec::example3()),
+    ] {
+        let model = chain_of(&names, spec);
+        let options = ControllerOptions {
+            gains: Gains { k_posture: 5.0, ..Gains::default() },
+            posture: Some(vec![0.1; model.dof()]),
+            ..Default::default()
+        };
+        let mut ctrl = Controller::new(model.clone(), options.clone()).unwrap();
+        let mut pv = ObjectTwist::new(&model);
+        let (q0, qd) = random_states(&model, 1, 92).remove(0);
+        for k in 0..4 {
+            let q: Vec<f64> = q0.iter().zip(&qd).map(|(x, v)| x + 0.02 * k as f64 * v).collect();
+            let reference = ObjectReference {
+                pose: Se3::new(rotation_about(&Vector3::z(), 0.1), Vector3::new(0.01, 0.02, 0.47)),
+                twist: nalgebra::Vector6::from_vec(rng.vector(6, -0.2, 0.2)),
+                acceleration: nalgebra::Vector6::from_vec(rng.vector(6, -1.0, 1.0)),
+            };
+            let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
+            let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
+            let chain = ctrl.chain_data();
+            let mut want = ReducedData::new(&model);
+            reduced_after_model(&model, chain, &mut pv, &mut want, &qd).unwrap();
+            let got = ctrl.reduced_data();
+            let what = format!("{names:?} {:?}, state {k}", model.distribution().phi);
+            for (x, a, b) in [
+                ("B", got.b.as_slice(), want.b.as_slice()),
+                ("Ḃq̇", got.bdot_qdot.as_slice(), want.bdot_qdot.as_slice()),
+                ("ν", got.nu.as_slice(), want.nu.as_slice()),
+                ("M", got.m.as_slice(), want.m.as_slice()),
+                ("(ΥȦ + ΓḂ)q̇", got.bias.as_slice(), want.bias.as_slice()),
+            ] {
+                assert_close(&format!("{what}: {x}"), a, b, 1e-10);
+            }
+            let w = &want.gamma * ctrl.tau_p() - &want.bias;
+            let expected = &chain.c + &chain.hv + &chain.hm_qdot + &chain.d * w + chain.a.transpose() * ctrl.tau_f();
+            assert_close(&format!("{what}: τ (eq. 66–67)"), tau.as_slice(), expected.as_slice(), 1e-10);
         }
     }
 }

@@ -14,7 +14,7 @@ use nalgebra::{DVector, Vector6};
 
 use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model_for_control};
 use crate::error::{DynamicsError, InputError, check_vector};
-use crate::reduced::{ObjectTwist, ReducedData, reduced_after_model};
+use crate::reduced::{ObjectTwist, ReducedData, gamma_products, reduced_for_control};
 use crate::trajectory::ObjectReference;
 
 /// Gains of the servo laws (per unit of mass-normalised acceleration: the controller already
@@ -162,7 +162,10 @@ impl Controller {
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }
-    /// The reduced model at the last step (B, Γ, Υ, ν, …).
+    /// The reduced model at the last step: `B`, `Ḃq̇`, `ν`, `M` and the bias `(ΥȦ + ΓḂ)q̇`.
+    /// The step applies `Γ` and `Υ` arm by arm (through the Cholesky factor of `J_iwJ_iwᵀ`)
+    /// without forming them, so `gamma` and `upsilon` are not filled here: run
+    /// [`crate::reduced::reduced_after_model`] on [`Controller::chain_data`] for them.
     pub fn reduced_data(&self) -> &ReducedData {
         &self.red
     }
@@ -226,7 +229,7 @@ impl Controller {
             check_vector("measured_wrenches", f, 6 * self.model.k())?;
         }
         joint_space_model_for_control(&self.model, &mut self.chain, q, qd)?;
-        reduced_after_model(&self.model, &self.chain, &mut self.pv, &mut self.red, qd)?;
+        reduced_for_control(&self.model, &self.chain, &mut self.pv, &mut self.red, qd)?;
 
         // Object servo: PD in SE(3) with feedforward.
         let g = &self.options.gains;
@@ -272,8 +275,7 @@ impl Controller {
             self.tau_f[r] = cmd;
         }
         // τ = C + H_v + H_m q̇ + D(Γτ_p − (ΥȦ + ΓḂ)q̇) + Aᵀτ_f   (eq. 66–67)
-        self.w.copy_from(&self.red.bias);
-        self.w.gemv(1.0, &self.red.gamma, &self.tau_p, -1.0);
+        gamma_products(&self.model, &self.chain, &self.pv, &mut self.red, &self.tau_p, &mut self.w);
         self.tau.copy_from(&self.chain.c);
         self.tau += &self.chain.hv;
         self.tau += &self.chain.hm_qdot;

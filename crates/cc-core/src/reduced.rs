@@ -17,6 +17,10 @@ use crate::linalg::{
     cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, dot6, invert_in_place,
 };
 
+mod for_control;
+
+pub(crate) use for_control::{gamma_products, reduced_for_control};
+
 /// A choice of pseudovelocities `ν = B(q) q̇` (eq. 52), `p = N − 6(k−1)` of them.
 pub trait Pseudovelocity {
     /// Writes `B` (p×N) into `red.b` and `Ḃq̇` (p) into `red.bdot_qdot` for the state whose
@@ -106,6 +110,9 @@ pub struct ObjectTwist {
     pub j_pinv: Vec<DMatrix<f64>>,
     jdot: Vec<Matrix6xX<f64>>,
     scratch: Vec<DVector<f64>>,
+    /// Per arm: the Cholesky factor of `J_iw J_iwᵀ` (6×6, column-major), for the control path
+    /// (`for_control.rs`), which applies `J⁺` instead of forming it.
+    jjt: Vec<[f64; 36]>,
     initialized: bool,
 }
 
@@ -118,6 +125,7 @@ impl ObjectTwist {
             j_pinv: arms.iter().map(|a| DMatrix::zeros(a.dof(), 6)).collect(),
             jdot: arms.iter().map(|a| Matrix6xX::zeros(a.dof())).collect(),
             scratch: arms.iter().map(|a| DVector::zeros(a.dof())).collect(),
+            jjt: vec![[0.0; 36]; arms.len()],
             initialized: false,
         }
     }

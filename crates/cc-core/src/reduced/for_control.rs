@@ -1,0 +1,193 @@
+//! The reduced model as the control law reads it (eq. 66–67): `B`, `Ḃq̇`, `ν` and `M` formed,
+//! `Γ` and `Υ` applied, not formed.
+//!
+//! With [`ObjectTwist`], `Γ = [J⁺Lᵀ, N]` and `Υ = J⁺Mᵀ` with the block-diagonal
+//! `J⁺ = Jᵀ(JJᵀ)⁻¹` (see the parent module). The law needs them only in
+//! `Γτ_pˢ − (ΥȦ + ΓḂ)q̇`; per arm that is `J_i⁺ x_i + N_i z_i` for 6-vectors `x_i` and the arm's
+//! self-motion rows `z_i`, and `J_i⁺ x = J_iᵀ (J_iJ_iᵀ)⁻¹ x` is one solve with the Cholesky factor
+//! of the 6×6 `J_iJ_iᵀ` (as are the `J⁺` products of the null-space tracking and of `Ḃq̇`).
+//! That replaces the explicit `(J_iJ_iᵀ)⁻¹`, `J_i⁺`, `Γ` (N×p) and `Υ` (N×6(k−1)) and their
+//! products: the numbers are those of [`super::reduced_after_model`] to rounding.
+
+use nalgebra::{DVector, Matrix6xX, Vector6};
+
+use super::{ObjectTwist, ReducedData, shares_m_matrix};
+use crate::algo::jacobian::jacobian_time_derivative_after_velocities;
+use crate::closed_chain::{ClosedChainData, ClosedChainModel};
+use crate::distribution::m_matrix_into;
+use crate::error::DynamicsError;
+use crate::linalg::{cholesky_slice, cholesky_solve_many, cholesky_solve_slice, dot6};
+
+/// The singularity test of [`ObjectTwist`]'s `J⁺`: `J_iJ_iᵀ` is singular to working precision
+/// when the squared ratio of the largest to the smallest diagonal entry of its Cholesky factor
+/// (a lower bound of its condition number) reaches this.
+const JJT_CONDITION_LIMIT: f64 = 1e12;
+
+impl ObjectTwist {
+    /// The Cholesky factor of `J_iJ_iᵀ` (6×6) into `self.jjt[i]`; `SingularJacobian` when it is
+    /// not positive definite or its condition estimate reaches [`JJT_CONDITION_LIMIT`].
+    fn factor_jjt(&mut self, i: usize, j: &Matrix6xX<f64>) -> Result<(), DynamicsError> {
+        let l = &mut self.jjt[i];
+        l.fill(0.0);
+        for col in j.as_slice().chunks_exact(6) {
+            for b in 0..6 {
+                for a in b..6 {
+                    l[b * 6 + a] += col[a] * col[b];
+                }
+            }
+        }
+        cholesky_slice(l, 6, 0.0).map_err(|_| DynamicsError::SingularJacobian { arm: i })?;
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for k in 0..6 {
+            lo = lo.min(l[k * 6 + k]);
+            hi = hi.max(l[k * 6 + k]);
+        }
+        if !((hi / lo).powi(2) < JJT_CONDITION_LIMIT) {
+            return Err(DynamicsError::SingularJacobian { arm: i });
+        }
+        Ok(())
+    }
+
+    /// `(J_iJ_iᵀ)⁻¹ x` for the `m` columns of the column-major 6×m `x`, in place.
+    fn jjt_solve(&self, i: usize, x: &mut [f64], m: usize) {
+        cholesky_solve_many(&self.jjt[i], 6, x, m, false);
+    }
+
+    /// [`ObjectTwist::track`] with `J⁺(J n_c)` by a solve.
+    fn track_by_solves(&mut self, i: usize, j: &Matrix6xX<f64>) -> bool {
+        let n = j.ncols();
+        for c in 0..self.null[i].ncols() {
+            // w = (I − J⁺J) n_c = n_c − Jᵀ (JJᵀ)⁻¹ (J n_c)
+            let mut jn = Vector6::zeros();
+            for r in 0..n {
+                jn += j.column(r) * self.null[i][(r, c)];
+            }
+            cholesky_solve_slice(&self.jjt[i], 6, jn.as_mut_slice());
+            let (nb, w) = (&mut self.null[i], &mut self.scratch[i]);
+            for (r, x) in w.iter_mut().enumerate() {
+                *x = nb[(r, c)] - dot6(j.column(r).as_slice(), jn.as_slice());
+            }
+            for prev in 0..c {
+                let d = nb.column(prev).dot(w);
+                w.axpy(-d, &nb.column(prev), 1.0);
+            }
+            let norm = w.norm();
+            if !(norm > 0.5) {
+                return false;
+            }
+            w.unscale_mut(norm);
+            nb.column_mut(c).copy_from(w);
+        }
+        true
+    }
+}
+
+/// `B`, `Ḃq̇`, `ν = Bq̇` and `M` into `red` for the state whose joint-space model is in `chain`
+/// (as [`super::reduced_after_model`] fills them; `Γ`, `Υ` and the bias are left to
+/// [`gamma_products`]). Fails as it does on a singular arm Jacobian.
+pub(crate) fn reduced_for_control(
+    model: &ClosedChainModel,
+    chain: &ClosedChainData,
+    pv: &mut ObjectTwist,
+    red: &mut ReducedData,
+    qd: &[f64],
+) -> Result<(), DynamicsError> {
+    let p = red.b.nrows();
+    let b = red.b.as_mut_slice();
+    b.fill(0.0);
+    for (col, src) in b.chunks_exact_mut(p).zip(chain.phi_t_j.as_slice().chunks_exact(6)) {
+        col[..6].copy_from_slice(src);
+    }
+    red.bdot_qdot.as_mut_slice()[..6].copy_from_slice(chain.object_bias.as_slice());
+    let qdv = nalgebra::DVectorView::from_slice(qd, qd.len());
+    red.nu.rows_mut(0, 6).gemv(1.0, &chain.phi_t_j, &qdv, 0.0);
+    let mut row = 6;
+    for (i, arm) in model.arms().iter().enumerate() {
+        let j = &chain.arms[i].jacobian;
+        pv.factor_jjt(i, j)?;
+        let r = arm.dof() - 6;
+        if r == 0 {
+            continue;
+        }
+        if !pv.initialized || !pv.track_by_solves(i, j) {
+            pv.fresh_basis(i, j);
+        }
+        let off = model.offset(i);
+        let qdi = &qd[off..off + arm.dof()];
+        let nb = &pv.null[i];
+        let b = red.b.as_mut_slice();
+        for (c, n_c) in nb.as_slice().chunks_exact(arm.dof()).enumerate() {
+            for (k, v) in n_c.iter().enumerate() {
+                b[(off + k) * p + row + c] = *v;
+            }
+            red.nu[row + c] = n_c.iter().zip(qdi).map(|(x, y)| x * y).sum();
+        }
+        // Ṅᵀq̇ = −Nᵀ J̇ᵀ J⁺ᵀ q̇, J⁺ᵀq̇ = (JJᵀ)⁻¹ J q̇ (the tool twist).
+        jacobian_time_derivative_after_velocities(arm, &chain.arms[i], &mut pv.jdot[i]);
+        let mut y = chain.arms[i].tool_twist;
+        pv.jjt_solve(i, y.as_mut_slice(), 1);
+        let w = &mut pv.scratch[i];
+        w.gemv_tr(1.0, &pv.jdot[i], &y, 0.0);
+        for c in 0..r {
+            red.bdot_qdot[row + c] = -pv.null[i].column(c).dot(w);
+        }
+        row += r;
+    }
+    pv.initialized = true;
+    if let Some(ci) = &red.shares_inverse {
+        shares_m_matrix(ci, &chain.dist.l, &mut red.m);
+    } else {
+        m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
+            .map_err(|column| DynamicsError::SingularU { column })?;
+    }
+    Ok(())
+}
+
+/// After [`reduced_for_control`]: the bias `(ΥȦ + ΓḂ)q̇` into `red.bias` and `Γτ_p − bias` into
+/// `w` (N), arm by arm: `J_i⁺[L_iᵀ x_obj + M_iᵀ y] + N_i x_i,null` with `J_i⁺` applied by one
+/// two-column solve (`x = Ḃq̇`, `y = Ȧq̇` for the bias; `x = τ_p`, `y = 0` for `Γτ_p`).
+pub(crate) fn gamma_products(
+    model: &ClosedChainModel,
+    chain: &ClosedChainData,
+    pv: &ObjectTwist,
+    red: &mut ReducedData,
+    tau_p: &DVector<f64>,
+    w: &mut DVector<f64>,
+) {
+    let (c, m_rows) = (model.constraint_dim(), red.m.nrows());
+    let m = red.m.as_slice();
+    let mut row = 6;
+    for (i, arm) in model.arms().iter().enumerate() {
+        let (off, n) = (model.offset(i), arm.dof());
+        let r_i = chain.grasp[i].r_world;
+        // Column 0: L_iᵀ(Ḃq̇)_obj + M_iᵀȦq̇; column 1: L_iᵀ τ_p,obj. L_iᵀ[u; v] = [u + r_i × v; v].
+        let mut x = [0.0; 12];
+        for (col, src) in [red.bdot_qdot.as_slice(), tau_p.as_slice()].into_iter().enumerate() {
+            let (u, v) =
+                (nalgebra::Vector3::new(src[0], src[1], src[2]), nalgebra::Vector3::new(src[3], src[4], src[5]));
+            let top = u + r_i.cross(&v);
+            x[6 * col..6 * col + 6].copy_from_slice(&[top.x, top.y, top.z, v.x, v.y, v.z]);
+        }
+        for q in 0..6 {
+            let m_col = &m[(6 * i + q) * m_rows..(6 * i + q) * m_rows + c];
+            x[q] += m_col.iter().zip(chain.adot_qdot.iter()).map(|(a, b)| a * b).sum::<f64>();
+        }
+        pv.jjt_solve(i, &mut x, 2);
+        let js = chain.arms[i].jacobian.as_slice();
+        for (k, jk) in js.chunks_exact(6).enumerate() {
+            red.bias[off + k] = dot6(jk, &x[..6]);
+            w[off + k] = dot6(jk, &x[6..]);
+        }
+        for (cn, n_c) in pv.null[i].as_slice().chunks_exact(n).enumerate() {
+            let (zb, zt) = (red.bdot_qdot[row + cn], tau_p[row + cn]);
+            for (k, v) in n_c.iter().enumerate() {
+                red.bias[off + k] += v * zb;
+                w[off + k] += v * zt;
+            }
+        }
+        row += n - 6;
+    }
+    for (x, b) in w.iter_mut().zip(red.bias.iter()) {
+        *x -= b;
+    }
+}
