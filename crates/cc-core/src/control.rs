@@ -13,6 +13,7 @@
 use nalgebra::{DVector, Vector6};
 
 use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model_for_control};
+use crate::data::ArmData;
 use crate::error::{DynamicsError, InputError, check_vector};
 use crate::reduced::{ObjectTwist, ReducedData, gamma_products, reduced_for_control};
 use crate::trajectory::ObjectReference;
@@ -161,6 +162,12 @@ impl Controller {
     /// [`crate::closed_chain::joint_space_model`] for the rest.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
+    }
+    /// The per-arm workspaces of the last step, lent to the simulator's evaluation at the same
+    /// state, which exchanges them for its own (the run loop): every step recomputes all the
+    /// per-arm terms it reads, so what comes back needs no care.
+    pub(crate) fn arms_mut(&mut self) -> &mut Vec<ArmData> {
+        &mut self.chain.arms
     }
     /// The reduced model at the last step: `B`, `Ḃq̇`, `ν`, `M` and the bias `(ΥȦ + ΓḂ)q̇`.
     /// The step applies `Γ` and `Υ` arm by arm (through the Cholesky factor of `J_iwJ_iwᵀ`)

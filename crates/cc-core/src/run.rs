@@ -220,7 +220,7 @@ fn run_inner(
         tau.copy_from(cmd);
         let step_ns = t0.elapsed().as_nanos() as f64;
         // The truth at this state and torque: the wrist sensors, the log.
-        let arms = if share_arms { Some(ctrl.chain_data().arms.as_slice()) } else { None };
+        let arms = if share_arms { Some(ctrl.arms_mut()) } else { None };
         sim.evaluate_sharing(tau.as_slice(), arms).map_err(|e| format!("dynamics failed at t = {t:.4} s: {e}"))?;
         measured.copy_from(&sim.data().wrenches);
         have_measurement = true;

@@ -282,16 +282,20 @@ impl Simulator {
     }
 
     /// [`Simulator::evaluate`] with the per-arm terms (kinematics, `D_i`, `C_i`, `J_iw`,
-    /// `J̇_iq̇_i`) taken from `arms` when given: another chain's data for equal arm models at
-    /// the current state (the run loop passes the controller's).
-    pub(crate) fn evaluate_sharing(&mut self, tau: &[f64], arms: Option<&[ArmData]>) -> Result<(), DynamicsError> {
+    /// `J̇_iq̇_i`) taken from `arms` when given: another chain's per-arm workspaces for equal arm
+    /// models at the current state (the run loop passes the controller's). They are exchanged
+    /// with this simulator's, not copied: afterwards `arms` holds the simulator's previous ones
+    /// (of its last integration stage), which their owner must recompute before reading.
+    pub(crate) fn evaluate_sharing(
+        &mut self,
+        tau: &[f64],
+        arms: Option<&mut Vec<ArmData>>,
+    ) -> Result<(), DynamicsError> {
         check_vector("tau", tau, self.truth.dof())?;
         self.forget_evaluation();
         match arms {
             Some(arms) => {
-                for (dst, src) in self.data.arms.iter_mut().zip(arms) {
-                    dst.copy_from(src);
-                }
+                std::mem::swap(&mut self.data.arms, arms);
                 self.stage.accelerations_after_arms(
                     &self.truth,
                     &mut self.data,
@@ -645,7 +649,7 @@ mod tests {
             let eps = InternalForceReference::Eps(&eps_d);
             let tau = ctrl.step_with(q.as_slice(), qd.as_slice(), &reference, eps, None, sc.sim.dt).unwrap().clone();
             own.evaluate(tau.as_slice()).unwrap();
-            shared.evaluate_sharing(tau.as_slice(), Some(&ctrl.chain_data().arms)).unwrap();
+            shared.evaluate_sharing(tau.as_slice(), Some(ctrl.arms_mut())).unwrap();
             let (a, b) = (own.data(), shared.data());
             for (what, x, y) in [
                 ("qdd", &a.qdd, &b.qdd),
