@@ -95,7 +95,7 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, SyncSender};
+use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
@@ -151,10 +151,17 @@ pub(crate) const GRASP_SCALARS: [(&str, &str); 10] = [
     ("internal_moment_norm", "‖n‖ of the internal part at this grasp, N·m"),
 ];
 
-/// Instants handed to the writer thread at once (one wake-up of the thread per batch).
-const BATCH: usize = 8;
+/// Instants handed to the writer thread at once: few, so that little is left to encode when the
+/// run ends (handing a batch over costs no system call, see [`POLL`]).
+const BATCH: usize = 2;
 /// Full batches that may wait for the writer thread; beyond that, `record` waits.
-const QUEUE: usize = 4;
+const QUEUE: usize = 16;
+/// How long the writer thread sleeps when no batch is waiting. It polls instead of blocking on
+/// the queue, so that handing a batch over never has to wake it (a system call on the
+/// simulation's side, about as costly as copying the batch); finishing wakes it at once.
+const POLL: std::time::Duration = std::time::Duration::from_micros(100);
+/// Empty polls in a row (20 ms) after which the writer thread blocks on the queue instead.
+const IDLE_POLLS: u32 = 200;
 
 /// Up to [`BATCH`] instants; the batches go back and forth between the two threads.
 #[derive(Debug)]
@@ -241,7 +248,18 @@ impl McapLog {
         let path = path.as_ref().to_path_buf();
         let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", path.display());
         let layout = Layout::new(model).map_err(|e| fail("cannot encode the model's names", &e))?;
-        let file = File::create(&path).map_err(|e| fail("cannot create the file", &e))?;
+        // A new file rather than a truncated one (as linkers write their output): ext4 flushes a
+        // truncated-and-rewritten file to disk when it is closed (`auto_da_alloc`), a third of a
+        // millisecond at the end of every run. A symbolic link is written through, as before.
+        let replaced = std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file())
+            && std::fs::remove_file(&path).is_ok();
+        let file = match replaced {
+            true => {
+                std::fs::OpenOptions::new().write(true).create_new(true).open(&path).or_else(|_| File::create(&path))
+            }
+            false => File::create(&path),
+        }
+        .map_err(|e| fail("cannot create the file", &e))?;
         // zstd level 1 on the writer thread alone: smaller and faster than the default level
         // with zstd's own worker threads, which would compete with the simulation for cores.
         let mut writer = mcap::WriteOptions::new()
@@ -380,6 +398,9 @@ impl SampleSink for McapLog {
             let _ = queue.send(batch);
         }
         drop(queue);
+        if let Some(worker) = &self.worker {
+            worker.thread().unpark();
+        }
         let finished = match self.worker.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
             Some(Err(_)) => Err(format!("MCAP log {}: the writer thread panicked", self.path.display())),
@@ -417,7 +438,23 @@ impl Writer {
         recycle: &SyncSender<Box<Batch>>,
         failure: &Failure,
     ) -> Result<(), String> {
-        for mut batch in batches {
+        let mut idle = 0;
+        loop {
+            let mut batch = match batches.try_recv() {
+                Ok(batch) => batch,
+                Err(TryRecvError::Empty) if idle < IDLE_POLLS => {
+                    idle += 1;
+                    std::thread::park_timeout(POLL);
+                    continue;
+                }
+                // Nothing for a while (no simulation running): block until the next batch.
+                Err(TryRecvError::Empty) => match batches.recv() {
+                    Ok(batch) => batch,
+                    Err(_) => break,
+                },
+                Err(TryRecvError::Disconnected) => break,
+            };
+            idle = 0;
             for snapshot in &batch.instants[..batch.len] {
                 if !failure.broken.load(Ordering::Acquire) {
                     self.write(layout, snapshot, failure);
