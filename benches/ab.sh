@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A/B timing of the default scenario's calls (the cc-benches example sim_calls: Simulator::evaluate,
-# Simulator::step, both, the control step, the whole run without a log) between a base revision
+# Simulator::step, both, the control step, the whole run without and with the log) between a base revision
 # and the working tree.
 #
 #   benches/ab.sh [BASE_REV] [ROUNDS]      (defaults: HEAD, 5)
@@ -39,7 +39,8 @@ done
 # Lines: "<side> <call> <min> <median>" and "<side> run (no log): <ms> ms min, ...".
 awk '
   $2 == "call" { next }
-  $2 == "run" { key = "run (no log), ms"; v = $5 } 
+  $2 == "run" && $3 == "(no" { key = "run (no log), ms"; v = $5 }
+  $2 == "run" && $3 == "(log):" { key = "run (log), ms"; v = $4 }
   $2 != "run" { key = $2 " (min ns)"; v = $3 }
   { if (!(key in seen)) { order[++n] = key; seen[key] = 1 }
     k = $1 SUBSEP key

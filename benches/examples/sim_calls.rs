@@ -7,7 +7,8 @@
 //! - `evaluate+step`: both, as the run loop calls them (the first stage reuses the evaluation);
 //! - `control_step`: one [`Controller::step_with`] at the same state, with the measured wrist
 //!   wrenches (the PI term) as the run loop calls it;
-//! - `run`: the whole default run without a log (its wall time, and the real-time factor).
+//! - `run`: the whole default run without a log and with the MCAP log (to a temporary file), as
+//!   `closedchain simulate` writes it (wall time, real-time factor).
 //!
 //!   cargo run --release -p cc-benches --example sim_calls [-- COUNT]
 //!
@@ -19,6 +20,7 @@ use std::sync::atomic::AtomicBool;
 
 use cc_benches::timed;
 use cc_core::control::{Controller, InternalForceReference};
+use cc_core::log::McapLog;
 use cc_core::run::run;
 use cc_core::scenario::Scenario;
 use cc_core::sim::Simulator;
@@ -93,4 +95,19 @@ fn main() {
         sc.duration / walls[0],
         sc.duration
     );
+    // The same with the MCAP log, as `closedchain simulate` writes it (to a temporary file).
+    let path = std::env::temp_dir().join(format!("closedchain-sim-calls-{}.mcap", std::process::id()));
+    let attachments: Vec<(String, Vec<u8>)> =
+        sc.urdfs.iter().map(|(name, text)| (name.clone(), text.as_bytes().to_vec())).collect();
+    let mut walls: Vec<f64> = (0..5)
+        .map(|_| {
+            let mut log = McapLog::create(&path, &sc.truth, &sc.text, &attachments).expect("the log opens");
+            let s = run(&sc, None, Some(&mut log), &stop, &mut |_| {});
+            assert!(s.stopped.is_none(), "the default run stopped: {:?}", s.stopped);
+            s.wall_time
+        })
+        .collect();
+    let _ = std::fs::remove_file(&path);
+    walls.sort_by(f64::total_cmp);
+    println!("run (log): {:.1} ms min, {:.0}× real time", walls[0] * 1e3, sc.duration / walls[0]);
 }
