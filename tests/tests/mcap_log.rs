@@ -451,12 +451,16 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
     let err = log.record(model, &s).unwrap_err();
     assert!(err.contains("/object") && err.contains("pose_error[4]"), "{err}");
 
+    // A body pose: the log places the frames from them; the first transform it spoils is that
+    // of the first link on the body.
     let mut truth = instants[2].truth.clone();
-    truth.arms[1].frame_poses[3].translation.y = f64::NAN;
+    truth.arms[1].o_m_i[3].translation.y = f64::NAN;
     let mut s = instants[2].sample();
     s.truth = &truth;
     let err = log.record(model, &s).unwrap_err();
-    let link = format!("arm2/{}", model.arms()[1].frames()[3].name);
+    let frames = model.arms()[1].frames();
+    let on_body = frames.iter().position(|f| f.body == Some(3)).expect("a link on body 3");
+    let link = format!("arm2/{}", frames[on_body].name);
     assert!(err.contains("/tf") && err.contains(&link) && err.contains("translation"), "{err}");
 
     let mut s = instants[2].sample();

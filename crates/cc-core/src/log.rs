@@ -374,7 +374,10 @@ impl SampleSink for McapLog {
         let snapshot = &mut batch.instants[batch.len];
         snapshot.copy_from(sample, ns);
         if !snapshot.all_finite()
-            && let Err(e) = self.check.encode(&self.layout, snapshot)
+            && let Err(e) = {
+                snapshot.place_frames(&self.layout);
+                self.check.encode(&self.layout, snapshot)
+            }
         {
             self.filling = Some(batch);
             return Err(here(e));
@@ -455,8 +458,9 @@ impl Writer {
                 Err(TryRecvError::Disconnected) => break,
             };
             idle = 0;
-            for snapshot in &batch.instants[..batch.len] {
+            for snapshot in &mut batch.instants[..batch.len] {
                 if !failure.broken.load(Ordering::Acquire) {
+                    snapshot.place_frames(layout);
                     self.write(layout, snapshot, failure);
                 }
             }

@@ -262,7 +262,6 @@ fn run_inner(
 
         if let Some(s) = sink.as_mut() {
             if step % log_every == 0 {
-                sim.update_frame_poses();
                 let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
                 let sample = Sample {
                     time: t,

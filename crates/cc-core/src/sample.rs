@@ -41,7 +41,8 @@ pub struct Sample<'a> {
     /// Torques applied to the truth (after saturation) (N).
     pub tau_applied: &'a [f64],
     /// The truth's state: object pose and twist, true wrenches (total, motion, internal), and
-    /// each arm's frame poses (`arms[i].frame_poses`, updated).
+    /// each arm's body and tool poses (`arms[i].o_m_i`, `o_m_tool`; a sink places the frames
+    /// from them, e.g. by [`crate::algo::kinematics::update_frame_poses`]).
     pub truth: &'a ClosedChainData,
     /// The object reference at this time.
     pub reference: &'a ObjectReference,

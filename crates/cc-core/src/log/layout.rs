@@ -36,6 +36,12 @@ pub(super) struct Layout {
     pub k: usize,
     pub dof: usize,
     pub frames_per_arm: Vec<usize>,
+    /// Per arm: each frame's body (`None`: the base) and placement in it, and the base pose —
+    /// what the writer thread needs to place the frames from the body poses.
+    pub frame_placements: Vec<Vec<(Option<usize>, Se3)>>,
+    pub base_poses: Vec<Se3>,
+    /// Per arm: the number of bodies (joints).
+    pub bodies_per_arm: Vec<usize>,
     /// `["arm1/…", …]`, pre-encoded.
     pub joint_names: Vec<u8>,
     pub joint_labels: Vec<String>,
@@ -134,6 +140,13 @@ impl Layout {
             k: model.k(),
             dof: model.dof(),
             frames_per_arm: model.arms().iter().map(|a| a.frames().len()).collect(),
+            frame_placements: model
+                .arms()
+                .iter()
+                .map(|a| a.frames().iter().map(|f| (f.body, f.placement)).collect())
+                .collect(),
+            base_poses: model.arms().iter().map(|a| *a.base_pose()).collect(),
+            bodies_per_arm: model.arms().iter().map(|a| a.dof()).collect(),
             joint_names,
             joint_labels,
             transforms,
@@ -177,12 +190,9 @@ impl Layout {
                 return Err(format!("sample.{what} has length {got}, expected {want}"));
             }
         }
-        for (i, (arm, &nf)) in s.truth.arms.iter().zip(&self.frames_per_arm).enumerate() {
-            if arm.frame_poses.len() != nf {
-                return Err(format!(
-                    "sample.truth.arms[{i}].frame_poses has length {}, expected {nf}",
-                    arm.frame_poses.len()
-                ));
+        for (i, (arm, &nb)) in s.truth.arms.iter().zip(&self.bodies_per_arm).enumerate() {
+            if arm.o_m_i.len() != nb {
+                return Err(format!("sample.truth.arms[{i}].o_m_i has length {}, expected {nb}", arm.o_m_i.len()));
             }
         }
         Ok(())

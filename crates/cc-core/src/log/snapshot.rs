@@ -20,7 +20,10 @@ pub(super) struct Snapshot {
     pub qd: Vec<f64>,
     pub tau_commanded: Vec<f64>,
     pub tau_applied: Vec<f64>,
-    /// Per arm: the world poses of its frames (`ArmData::frame_poses`).
+    /// Per arm: the world poses of its bodies (`ArmData::o_m_i`), copied from the sample.
+    pub body_poses: Vec<Vec<Se3>>,
+    /// Per arm: the world poses of its frames, placed from `body_poses` by
+    /// [`Snapshot::place_frames`] on the writer thread.
     pub frame_poses: Vec<Vec<Se3>>,
     /// Per arm: the tool point `ʷp_tool`, m (tails of the force arrows).
     pub tool_points: Vec<Vector3<f64>>,
@@ -51,6 +54,7 @@ impl Snapshot {
             qd: vec![0.0; n],
             tau_commanded: vec![0.0; n],
             tau_applied: vec![0.0; n],
+            body_poses: layout.bodies_per_arm.iter().map(|&b| vec![Se3::identity(); b]).collect(),
             frame_poses: layout.frames_per_arm.iter().map(|&f| vec![Se3::identity(); f]).collect(),
             tool_points: vec![Vector3::zeros(); k],
             object_pose: Se3::identity(),
@@ -74,8 +78,8 @@ impl Snapshot {
         self.qd.copy_from_slice(s.qd);
         self.tau_commanded.copy_from_slice(s.tau_commanded);
         self.tau_applied.copy_from_slice(s.tau_applied);
-        for ((poses, point), arm) in self.frame_poses.iter_mut().zip(&mut self.tool_points).zip(&s.truth.arms) {
-            poses.copy_from_slice(&arm.frame_poses);
+        for ((poses, point), arm) in self.body_poses.iter_mut().zip(&mut self.tool_points).zip(&s.truth.arms) {
+            poses.copy_from_slice(&arm.o_m_i);
             *point = arm.o_m_tool.translation;
         }
         self.object_pose = s.truth.object_pose;
@@ -88,6 +92,18 @@ impl Snapshot {
         self.eps.copy_from_slice(s.eps);
         self.eps_desired.copy_from_slice(s.eps_desired);
         self.diagnostics = s.diagnostics;
+    }
+
+    /// The frame poses from the body poses: `X_W_body · placement` (`X_W_base` for frames on
+    /// the base), as [`crate::algo::kinematics::update_frame_poses`] places them.
+    pub fn place_frames(&mut self, layout: &Layout) {
+        for (((frames, bodies), placements), base) in
+            self.frame_poses.iter_mut().zip(&self.body_poses).zip(&layout.frame_placements).zip(&layout.base_poses)
+        {
+            for (x, (body, placement)) in frames.iter_mut().zip(placements) {
+                *x = body.map_or(*base, |b| bodies[b]).compose(placement);
+            }
+        }
     }
 
     /// True when every number is finite — then every message of the instant can be written
@@ -122,7 +138,7 @@ impl Snapshot {
         ];
         vectors.iter().all(|v| v.iter().all(|x| x.is_finite()))
             && self.tool_points.iter().all(|p| p.iter().all(|x| x.is_finite()))
-            && self.frame_poses.iter().flatten().all(se3)
+            && self.body_poses.iter().flatten().all(se3)
             && se3(&self.object_pose)
             && se3(&self.reference.pose)
     }
