@@ -33,7 +33,24 @@ pub fn rotation_about(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
 }
 
 /// SO(3) logarithm: the rotation vector `θ·u` of `r` (‖θ‖ ≤ π).
+///
+/// Below π/2 (`tr R > 1`) from `w = vee(R − Rᵀ)/2 = sin θ · u` and `cos θ = (tr R − 1)/2`:
+/// `θ·u = w · θ/sin θ`, with `θ/sin θ = asin(s)/s ≈ 1 + s²/6 + 3s⁴/40` for `s = ‖w‖ < 10⁻⁴`
+/// (error below `s⁶`), else `atan2(s, cos θ)/s` — well conditioned there, and cheap for the
+/// small rotations of grasp and tracking errors. At larger angles through the unit quaternion.
 pub fn log_so3(r: &Matrix3<f64>) -> Vector3<f64> {
+    let w = Vector3::new(r[(2, 1)] - r[(1, 2)], r[(0, 2)] - r[(2, 0)], r[(1, 0)] - r[(0, 1)]) * 0.5;
+    let cos = 0.5 * (r[(0, 0)] + r[(1, 1)] + r[(2, 2)] - 1.0);
+    if cos > 0.0 {
+        let s2 = w.norm_squared();
+        let scale = if s2 < 1e-8 {
+            1.0 + s2 / 6.0 + 0.075 * s2 * s2
+        } else {
+            let s = s2.sqrt();
+            s.atan2(cos) / s
+        };
+        return w * scale;
+    }
     let rot = Rotation3::from_matrix_unchecked(*r);
     UnitQuaternion::from_rotation_matrix(&rot).scaled_axis()
 }
@@ -336,4 +353,33 @@ pub fn unit(v: &Vector3<f64>) -> Option<Unit<Vector3<f64>>> {
         return None;
     }
     Unit::try_new(*v, 1e-12)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `log_so3(rotation_about(u, θ)) = θu` on both sides of the series' and of the quaternion
+    /// path's thresholds, and equal to the quaternion path (the definition) everywhere.
+    #[test]
+    fn log_so3_inverts_rodrigues_at_every_angle() {
+        let axes = [Vector3::new(0.3, -0.5, 0.8).normalize(), Vector3::x(), Vector3::new(-1.0, 2.0, 0.5).normalize()];
+        let half_pi = std::f64::consts::FRAC_PI_2;
+        let angles =
+            [0.0, 1e-12, 3e-7, 9.9e-5, 1.01e-4, 1e-3, 0.3, 1.0, half_pi - 1e-9, half_pi + 1e-9, 2.5, 3.1, 3.14159];
+        for u in &axes {
+            for &theta in &angles {
+                let r = rotation_about(u, theta);
+                let got = log_so3(&r);
+                let want = u * theta;
+                assert!((got - want).amax() < 2e-15 * theta.max(1.0), "θ = {theta}: {got:?} vs {want:?}");
+                let reference =
+                    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r)).scaled_axis();
+                assert!(
+                    (got - reference).amax() < 2e-15 * theta.max(1.0),
+                    "θ = {theta}: {got:?} vs quaternion {reference:?}"
+                );
+            }
+        }
+    }
 }
