@@ -84,18 +84,20 @@ def test_simulate_many_uses_each_scenarios_own_duration_by_default(scenario):
 def test_simulate_many_is_faster_than_a_loop_on_the_cores(scenario):
     if (os.cpu_count() or 1) < 2:
         pytest.skip("needs 2 cores")
-    runs = [scenario] * 4
+    # Eight whole default runs (≈ 30 ms each): long enough that starting the pool's threads and
+    # collecting the results do not hide the speed-up of running two at a time.
+    runs = [scenario] * 8
     loop_times, many_times = [], []
     for _ in range(3):  # best of 3: the machine is shared
         t0 = time.perf_counter()
         for s in runs:
-            cc.simulate(s, duration=2.0)
+            cc.simulate(s)
         loop_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
-        simulate_many(runs, duration=2.0)
+        simulate_many(runs)
         many_times.append(time.perf_counter() - t0)
     speed_up = min(loop_times) / min(many_times)
-    print(f"\nsimulate_many speed-up over a loop of simulate (4 runs of 2 s, best of 3): {speed_up:.2f}×")
+    print(f"\nsimulate_many speed-up over a loop of simulate (8 default runs, best of 3): {speed_up:.2f}×")
     if speed_up <= 1.2:
         # Two plain processes side by side show what the machine gives right now; on a shared
         # machine whose second core is taken, no thread pool can be faster, so say so and skip.

@@ -10,7 +10,7 @@
 //! Nᵀ(q_posture − q)`; `τ_fˢ = ε_d + K_f,p (ε_d − ε_m) + K_f,i ∫(ε_d − ε_m) dt` with `ε_m = M f_m` the
 //! internal-force coordinates of the measured wrist wrenches (the PI terms are optional).
 
-use nalgebra::{DVector, Vector6};
+use nalgebra::{DVector, DVectorView, Vector6};
 
 use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model_for_control};
 use crate::data::ArmData;
@@ -260,16 +260,12 @@ impl Controller {
         match internal {
             InternalForceReference::Eps(e) => self.eps_desired.copy_from_slice(e),
             InternalForceReference::Wrenches(f) => {
-                for r in 0..c {
-                    self.eps_desired[r] = (0..f.len()).map(|k| self.red.m[(r, k)] * f[k]).sum();
-                }
+                self.eps_desired.gemv(1.0, &self.red.m, &DVectorView::from_slice(f, f.len()), 0.0);
             }
         }
         self.eps_measured.fill(0.0);
         if let Some(f) = measured_wrenches {
-            for r in 0..c {
-                self.eps_measured[r] = (0..f.len()).map(|k| self.red.m[(r, k)] * f[k]).sum();
-            }
+            self.eps_measured.gemv(1.0, &self.red.m, &DVectorView::from_slice(f, f.len()), 0.0);
         }
         for r in 0..c {
             let mut cmd = self.eps_desired[r];
