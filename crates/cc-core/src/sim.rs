@@ -159,6 +159,8 @@ pub struct Simulator {
     q_start: DVector<f64>,
     /// `τ` of the last [`Simulator::evaluate`] while `data.qdd` still belongs to the current state.
     evaluated_tau: DVector<f64>,
+    /// `q̇` of the state the per-arm terms in `data` belong to (the last evaluation or stage).
+    evaluated_qd: DVector<f64>,
     fresh: bool,
     err: DVector<f64>,
     corr: DVector<f64>,
@@ -207,6 +209,7 @@ impl Simulator {
             v_tmp: z(),
             q_start: z(),
             evaluated_tau: z(),
+            evaluated_qd: z(),
             fresh: false,
             err: DVector::zeros(c),
             corr: DVector::zeros(c),
@@ -296,6 +299,7 @@ impl Simulator {
         match arms {
             Some(arms) => {
                 std::mem::swap(&mut self.data.arms, arms);
+                self.evaluated_qd.copy_from(&self.qd);
                 self.stage.accelerations_after_arms(
                     &self.truth,
                     &mut self.data,
@@ -332,6 +336,7 @@ impl Simulator {
     /// stage state `(q_tmp, v_tmp)`, into `data` (the integrator's fast path: no wrenches).
     fn accelerations_at(&mut self, stage: bool, tau: &[f64]) -> Result<(), DynamicsError> {
         let (q, qd) = if stage { (&self.q_tmp, &self.v_tmp) } else { (&self.q, &self.qd) };
+        self.evaluated_qd.copy_from(qd);
         self.stage.accelerations(
             &self.truth,
             &mut self.data,
@@ -414,7 +419,7 @@ impl Simulator {
     /// `E − E(0) − ∫τᵀq̇` from the state of the last [`Simulator::evaluate`] (no extra dynamics
     /// evaluation), and `E` itself, J.
     pub fn energy_balance_of_last_evaluation(&self) -> (f64, f64) {
-        let e = mechanical_energy(&self.truth, &self.data);
+        let e = mechanical_energy_from_mass_matrices(&self.truth, &self.data, self.evaluated_qd.as_slice());
         (e - self.energy0 - self.work, e)
     }
 
@@ -614,6 +619,33 @@ pub fn mechanical_energy(model: &ClosedChainModel, data: &ClosedChainData) -> f6
     for (arm, ad) in model.arms().iter().zip(&data.arms) {
         e += kinetic_energy_after_velocities(ad) + potential_energy_after_fk(arm, ad);
     }
+    e + object_energy(model, data)
+}
+
+/// [`mechanical_energy`] from each arm's `D_i` and the joint rates `qd` (N) of the state the
+/// per-arm terms belong to: `T_i = ½ q̇_iᵀ D_i q̇_i`, and `V_i = −g · Σ_k m_k c_k` from the first
+/// moments of the world inertias (equal to rounding; ≈ 5× cheaper than the sums over bodies).
+fn mechanical_energy_from_mass_matrices(model: &ClosedChainModel, data: &ClosedChainData, qd: &[f64]) -> f64 {
+    let mut e = 0.0;
+    for (i, ad) in data.arms.iter().enumerate() {
+        let n = ad.mass_matrix.nrows();
+        let qd_i = &qd[model.offset(i)..model.offset(i) + n];
+        let twice_t: f64 = ad
+            .mass_matrix
+            .as_slice()
+            .chunks_exact(n)
+            .zip(qd_i)
+            .map(|(col, v)| v * col.iter().zip(qd_i).map(|(m, w)| m * w).sum::<f64>())
+            .sum();
+        let first_moment = ad.inertia.iter().fold(Vector3::zeros(), |acc, x| acc + x.h);
+        e += 0.5 * twice_t - model.gravity().dot(&first_moment);
+    }
+    e + object_energy(model, data)
+}
+
+/// `T + V` of the object from its twist, pose and `K_c` in `data`, J.
+fn object_energy(model: &ClosedChainModel, data: &ClosedChainData) -> f64 {
+    let mut e = 0.0;
     let obj = model.object();
     let nu = &data.dist.object_twist;
     let v = nu.fixed_rows::<3>(0).into_owned();
@@ -629,6 +661,35 @@ mod tests {
     use super::*;
     use crate::control::{Controller, InternalForceReference};
     use crate::scenario::Scenario;
+
+    /// The energy of the last evaluation (from `D_i` and `q̇`) equals [`Simulator::energy`]
+    /// (sums over the bodies at the current state), after evaluations and after RK4 steps
+    /// (whose last stage the per-arm terms then belong to), along a controlled run.
+    #[test]
+    fn the_energy_of_the_last_evaluation_is_the_mechanical_energy() {
+        let sc = Scenario::default_scenario().unwrap();
+        let qd0 = vec![0.0; sc.truth.dof()];
+        let mut sim = Simulator::new(&sc.truth, &sc.q0, &qd0, sc.sim).unwrap();
+        let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone()).unwrap();
+        let eps_d = vec![5.0; sc.truth.constraint_dim()];
+        for step in 0..200 {
+            let (q, qd) = (sim.q().clone(), sim.qd().clone());
+            let reference = sc.trajectory.sample(sim.time());
+            let eps = InternalForceReference::Eps(&eps_d);
+            let tau = ctrl.step_with(q.as_slice(), qd.as_slice(), &reference, eps, None, sc.sim.dt).unwrap().clone();
+            sim.evaluate(tau.as_slice()).unwrap();
+            let (_, e) = sim.energy_balance_of_last_evaluation();
+            let want = sim.clone().energy();
+            assert!((e - want).abs() <= 1e-12 * want.abs().max(1.0), "step {step}: {e} vs {want}");
+            sim.step(tau.as_slice()).unwrap();
+            // After the step the per-arm terms are the last RK4 stage's, at (q_tmp, v_tmp).
+            let (_, e) = sim.energy_balance_of_last_evaluation();
+            let mut at_stage = sim.clone();
+            at_stage.reset(sim.q_tmp.as_slice(), sim.v_tmp.as_slice()).unwrap();
+            let want = at_stage.energy();
+            assert!((e - want).abs() <= 1e-12 * want.abs().max(1.0), "after step {step}: {e} vs {want}");
+        }
+    }
 
     /// The truth evaluated with the controller's per-arm terms equals its own evaluation, bit
     /// for bit, along a short controlled run of the default scenario.
