@@ -270,9 +270,9 @@ impl Simulator {
     /// [`Simulator::truth`] fills them (with the same `q̈` and ε to rounding).
     /// [`Simulator::constraint_rate_of_last_evaluation`] gives `A q̇`.
     ///
-    /// After [`Simulator::step`], `qdd`, `eps`, the per-arm terms, `grasp`, `object_pose`, `k_c`,
-    /// `lambda` and the object twist are those of the last integration stage; the other fields
-    /// keep the last evaluation's. Call [`Simulator::evaluate`] to refresh at the current state.
+    /// After [`Simulator::step`], `qdd`, `eps`, the per-arm terms, `grasp`, `object_pose`, `k_c`
+    /// and the object twist are those of the last integration stage; the other fields keep the
+    /// last evaluation's. Call [`Simulator::evaluate`] to refresh at the current state.
     pub fn data(&self) -> &ClosedChainData {
         &self.data
     }
@@ -310,7 +310,7 @@ impl Simulator {
             }
             None => self.accelerations_at(false, tau)?,
         }
-        self.stage.wrenches(&mut self.data);
+        self.stage.wrenches(&self.truth, &mut self.data);
         self.split_wrenches();
         self.evaluated_tau.copy_from_slice(tau);
         self.fresh = true;

@@ -82,7 +82,7 @@ impl StageDynamics {
 
     /// `q̈` and `ε` (into `data.qdd`, `data.eps`) at `(q, q̇, τ)`, with Baumgarte `(ω₀, ζ)`
     /// (`Ȧq̇ → Ȧq̇ + 2ζω₀ Aq̇ + ω₀² e`, `e` into `err`). Also fills the per-arm terms, the grasp
-    /// geometry, the object pose, twist and `K_c`, `Λ` of `data`; its other fields are left as
+    /// geometry, the object pose, twist and `K_c` of `data`; its other fields are left as
     /// they were.
     pub(crate) fn accelerations(
         &mut self,
@@ -141,7 +141,7 @@ impl StageDynamics {
     /// `Y = Λ ν̇ + y_bias` (eq. 5), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
     /// the truth's Φ and Ψ (`L_1⁻¹Y` on arm 1; `−L_1⁻¹Σε_j` on arm 1 and `L_{j+1}⁻¹ε_j`), the
     /// Cholesky factor of `AD⁻¹Aᵀ` (`chol_schur`) and its condition estimate.
-    pub(crate) fn wrenches(&self, data: &mut ClosedChainData) {
+    pub(crate) fn wrenches(&self, truth: &ClosedChainModel, data: &mut ClosedChainData) {
         let n1 = self.u1.len();
         let mut acc = nalgebra::Vector6::from_column_slice(&self.bias[0]);
         for (u_c, qdd) in self.u1.iter().zip(&data.qdd.as_slice()[..n1]) {
@@ -150,6 +150,7 @@ impl StageDynamics {
             }
         }
         data.object_acceleration = acc;
+        data.lambda = truth.object().lambda(&data.k_c);
         data.y = data.lambda * acc + self.y_bias;
         shares_motion_wrenches(&self.carrier, &data.grasp, &data.y, &mut data.motion_wrenches);
         eq13_internal_wrenches(&data.grasp, &data.eps, &mut data.internal_wrenches);
@@ -193,7 +194,6 @@ impl StageDynamics {
         self.y_bias = nalgebra::Vector6::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
         data.dist.object_twist = nalgebra::Vector6::from_column_slice(&self.twist[0]);
         data.k_c = k_c;
-        data.lambda = object.lambda(&k_c);
         let alpha = nalgebra::Vector3::new(self.bias[0][3], self.bias[0][4], self.bias[0][5]);
         let k_alpha = k_c * alpha;
         let w1 = &self.bias[0];
@@ -247,17 +247,18 @@ impl StageDynamics {
         // A D⁻¹ Aᵀ = Y_1ᵀY_1 in every block, plus Y_{j+1}ᵀY_{j+1} on the diagonal blocks;
         // r_j += Y_{j+1}ᵀy_{j+1} − Y_1ᵀy_1.
         let g1 = &self.gram[0];
-        for (col, s_col) in self.schur.chunks_exact_mut(m).enumerate() {
-            for (row, x) in s_col.iter_mut().enumerate() {
-                *x = g1[(col % 6) * 7 + row % 6];
-            }
-        }
-        for (j, g) in self.gram[1..].iter().enumerate() {
-            for a in 0..6 {
-                for b in 0..6 {
-                    self.schur[(6 * j + b) * m + 6 * j + a] += g[b * 7 + a];
+        for (bc, block_col) in self.schur.chunks_exact_mut(6 * m).enumerate() {
+            let g = &self.gram[bc + 1];
+            for (b, col) in block_col.chunks_exact_mut(m).enumerate() {
+                for (br, block) in col.chunks_exact_mut(6).enumerate() {
+                    let diagonal = br == bc;
+                    for (a, x) in block.iter_mut().enumerate() {
+                        *x = g1[b * 7 + a] + if diagonal { g[b * 7 + a] } else { 0.0 };
+                    }
                 }
-                self.r[6 * j + a] += g[6 * 7 + a] - g1[6 * 7 + a];
+            }
+            for a in 0..6 {
+                self.r[6 * bc + a] += g[6 * 7 + a] - g1[6 * 7 + a];
             }
         }
         cholesky_slice(&mut self.schur, m, PIVOT_TOLERANCE)
