@@ -135,29 +135,39 @@ fn human_size(bytes: u64) -> String {
     format!("{value:.1} {unit}, {bytes} bytes")
 }
 
-/// A one-line progress bar on stderr, redrawn with `\r`.
+/// A one-line progress bar on stderr, redrawn with `\r` at most every [`ProgressBar::PERIOD_S`]
+/// (a run of the default scenario takes about 30 ms: redrawing at each of the run's 100
+/// progress calls would cost the terminal more than the bar tells).
 struct ProgressBar {
     enabled: bool,
     duration: f64,
     start: Instant,
+    /// Wall time of the last redraw, s since `start` (negative: none yet).
+    last: f64,
     /// Characters of the line on screen (0: none).
     drawn: usize,
 }
 
 impl ProgressBar {
     const WIDTH: usize = 30;
+    const PERIOD_S: f64 = 0.05;
 
     fn new(enabled: bool, duration: f64) -> Self {
-        Self { enabled, duration, start: Instant::now(), drawn: 0 }
+        Self { enabled, duration, start: Instant::now(), last: f64::NEG_INFINITY, drawn: 0 }
     }
 
-    /// Draws the bar at `fraction` (0–1) of the run.
+    /// Draws the bar at `fraction` (0–1) of the run, unless it was drawn less than
+    /// [`ProgressBar::PERIOD_S`] ago.
     fn draw(&mut self, fraction: f64) {
         if !self.enabled {
             return;
         }
         let f = fraction.clamp(0.0, 1.0);
         let elapsed = self.start.elapsed().as_secs_f64();
+        if elapsed - self.last < Self::PERIOD_S {
+            return;
+        }
+        self.last = elapsed;
         let line = bar_line(f, self.duration, elapsed);
         // Pad over a longer previous line.
         let _ = write!(std::io::stderr(), "\r{line:<width$}", width = self.drawn);
