@@ -189,16 +189,9 @@ impl ObjectTwist {
             }
             w.copy_from(&nb.column(c));
             w.gemv(-1.0, jp, &jn, 1.0);
-            for prev in 0..c {
-                let d = nb.column(prev).dot(w);
-                w.axpy(-d, &nb.column(prev), 1.0);
-            }
-            let norm = w.norm();
-            if !(norm > 0.5) {
+            if !replace_orthonormalised(nb, c, w) {
                 return false;
             }
-            w.unscale_mut(norm);
-            nb.column_mut(c).copy_from(w);
         }
         true
     }
@@ -224,6 +217,46 @@ impl ObjectTwist {
     }
 }
 
+/// `B = [ΦᵀJ; 0]` and `Ḃq̇ = [ΦᵀJ̇q̇ + Φ̇ᵀJq̇; …]`: the object rows of the built-in
+/// pseudovelocities (eq. 36, 41), the self-motion rows of `B` zeroed for [`null_rows`].
+fn object_rows(chain: &ClosedChainData, red: &mut ReducedData) {
+    let p = red.b.nrows();
+    let b = red.b.as_mut_slice();
+    b.fill(0.0);
+    for (col, src) in b.chunks_exact_mut(p).zip(chain.phi_t_j.as_slice().chunks_exact(6)) {
+        col[..6].copy_from_slice(src);
+    }
+    red.bdot_qdot.as_mut_slice()[..6].copy_from_slice(chain.object_bias.as_slice());
+}
+
+/// Rows `row..row + r` of `B`: `N_iᵀ` (`nb`, N_i×r) on the arm's joints `off..off + N_i`.
+fn null_rows(red: &mut ReducedData, nb: &DMatrix<f64>, off: usize, row: usize) {
+    let p = red.b.nrows();
+    let b = red.b.as_mut_slice();
+    for (c, n_c) in nb.as_slice().chunks_exact(nb.nrows()).enumerate() {
+        for (k, v) in n_c.iter().enumerate() {
+            b[(off + k) * p + row + c] = *v;
+        }
+    }
+}
+
+/// Column `c` of the basis `nb` ← `w` made orthogonal to columns `0..c` (modified Gram–Schmidt)
+/// and normalised; `false` (column `c` unchanged) when less than half of `w` is left, i.e. the
+/// tracked basis lost a direction and must be picked afresh.
+fn replace_orthonormalised(nb: &mut DMatrix<f64>, c: usize, w: &mut DVector<f64>) -> bool {
+    for prev in 0..c {
+        let d = nb.column(prev).dot(w);
+        w.axpy(-d, &nb.column(prev), 1.0);
+    }
+    let norm = w.norm();
+    if !(norm > 0.5) {
+        return false;
+    }
+    w.unscale_mut(norm);
+    nb.column_mut(c).copy_from(w);
+    true
+}
+
 impl Pseudovelocity for ObjectTwist {
     fn evaluate(
         &mut self,
@@ -232,14 +265,7 @@ impl Pseudovelocity for ObjectTwist {
         qd: &[f64],
         red: &mut ReducedData,
     ) -> Result<(), DynamicsError> {
-        // B = [ΦᵀJ; Nᵀ rows]: the first six rows of each column from ΦᵀJ, the rest set below.
-        let p = red.b.nrows();
-        let b = red.b.as_mut_slice();
-        b.fill(0.0);
-        for (col, src) in b.chunks_exact_mut(p).zip(chain.phi_t_j.as_slice().chunks_exact(6)) {
-            col[..6].copy_from_slice(src);
-        }
-        red.bdot_qdot.as_mut_slice()[..6].copy_from_slice(chain.object_bias.as_slice());
+        object_rows(chain, red);
         let mut row = 6;
         for (i, arm) in model.arms().iter().enumerate() {
             let j = &chain.arms[i].jacobian;
@@ -253,12 +279,7 @@ impl Pseudovelocity for ObjectTwist {
             }
             let off = model.offset(i);
             let nb = &self.null[i];
-            let b = red.b.as_mut_slice();
-            for (c, n_c) in nb.as_slice().chunks_exact(arm.dof()).enumerate() {
-                for (k, v) in n_c.iter().enumerate() {
-                    b[(off + k) * p + row + c] = *v;
-                }
-            }
+            null_rows(red, nb, off, row);
             // Ṅᵀq̇ = −Nᵀ J̇ᵀ J⁺ᵀ q̇
             jacobian_time_derivative_after_velocities(arm, &chain.arms[i], &mut self.jdot[i]);
             let qdi = nalgebra::DVectorView::from_slice(&qd[off..off + arm.dof()], arm.dof());

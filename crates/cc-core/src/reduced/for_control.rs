@@ -11,7 +11,7 @@
 
 use nalgebra::{DVector, Matrix6xX, Vector6};
 
-use super::{ObjectTwist, ReducedData, shares_m_matrix};
+use super::{ObjectTwist, ReducedData, null_rows, object_rows, replace_orthonormalised, shares_m_matrix};
 use crate::algo::jacobian::jacobian_time_derivative_after_velocities;
 use crate::closed_chain::{ClosedChainData, ClosedChainModel};
 use crate::distribution::m_matrix_into;
@@ -67,16 +67,9 @@ impl ObjectTwist {
             for (r, x) in w.iter_mut().enumerate() {
                 *x = nb[(r, c)] - dot6(j.column(r).as_slice(), jn.as_slice());
             }
-            for prev in 0..c {
-                let d = nb.column(prev).dot(w);
-                w.axpy(-d, &nb.column(prev), 1.0);
-            }
-            let norm = w.norm();
-            if !(norm > 0.5) {
+            if !replace_orthonormalised(nb, c, w) {
                 return false;
             }
-            w.unscale_mut(norm);
-            nb.column_mut(c).copy_from(w);
         }
         true
     }
@@ -92,13 +85,7 @@ pub(crate) fn reduced_for_control(
     red: &mut ReducedData,
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    let p = red.b.nrows();
-    let b = red.b.as_mut_slice();
-    b.fill(0.0);
-    for (col, src) in b.chunks_exact_mut(p).zip(chain.phi_t_j.as_slice().chunks_exact(6)) {
-        col[..6].copy_from_slice(src);
-    }
-    red.bdot_qdot.as_mut_slice()[..6].copy_from_slice(chain.object_bias.as_slice());
+    object_rows(chain, red);
     let qdv = nalgebra::DVectorView::from_slice(qd, qd.len());
     red.nu.rows_mut(0, 6).gemv(1.0, &chain.phi_t_j, &qdv, 0.0);
     let mut row = 6;
@@ -115,11 +102,8 @@ pub(crate) fn reduced_for_control(
         let off = model.offset(i);
         let qdi = &qd[off..off + arm.dof()];
         let nb = &pv.null[i];
-        let b = red.b.as_mut_slice();
+        null_rows(red, nb, off, row);
         for (c, n_c) in nb.as_slice().chunks_exact(arm.dof()).enumerate() {
-            for (k, v) in n_c.iter().enumerate() {
-                b[(off + k) * p + row + c] = *v;
-            }
             red.nu[row + c] = n_c.iter().zip(qdi).map(|(x, y)| x * y).sum();
         }
         // Ṅᵀq̇ = −Nᵀ J̇ᵀ J⁺ᵀ q̇, J⁺ᵀq̇ = (JJᵀ)⁻¹ J q̇ (the tool twist).
