@@ -282,7 +282,7 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
 /// [`joint_space_model`] without the matrices the closed forms make unnecessary: when they
 /// cover the distribution ([`load_shares_with_eq13`], as the simulator's truth), `L, Φ, Ψ` and
 /// their rates in `data.dist` are not formed (they keep an earlier state's); the object twist
-/// is. Everything [`solve_after_model`] and [`solve_accelerations_after_model`] read is.
+/// is. Everything [`solve_after_model`] reads is.
 pub(crate) fn joint_space_model_lean(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,

@@ -161,8 +161,8 @@ fn cholesky_kernel<const N: usize, const LD: usize>(
 }
 
 /// `G = BᵀB` (m×m, both triangles, column-major) for the column-major n×m `b`: the Gram matrix
-/// of its columns, each entry one dot product of length n (fixed at compile time for the sizes
-/// of [`by_size`]).
+/// of its columns, each entry one dot product of length n (fixed at compile time for the arm
+/// and Schur sizes, as for the factorisations).
 pub fn gram(b: &[f64], n: usize, m: usize, g: &mut [f64]) {
     by_size!(n, gram_kernel(b, n, m, g))
 }

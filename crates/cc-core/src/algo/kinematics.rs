@@ -89,7 +89,7 @@ pub fn forward_kinematics_unchecked(model: &ArmModel, data: &mut ArmData, q: &[f
         parent = x;
     }
     let tool = model.tool();
-    data.o_m_tool = frame_parent(model, data, tool.body).compose(&tool.placement);
+    data.o_m_tool = frame_pose(&data.o_m_i, model.base_pose(), tool.body, &tool.placement);
     data.inertia_current = false;
 }
 
@@ -148,10 +148,13 @@ fn world_inertia(body: &Inertia, diagonal: bool, x: &Se3) -> SpatialInertia {
     SpatialInertia { mass: m, h: mc, i_o: Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz) }
 }
 
-fn frame_parent(model: &ArmModel, data: &ArmData, body: Option<usize>) -> Se3 {
+/// `X_W_frame = X_W_body · placement` for a frame fixed to `body` (`X_W_base` for `None`), from
+/// the body poses `o_m_i`.
+#[inline]
+pub(crate) fn frame_pose(o_m_i: &[Se3], base: &Se3, body: Option<usize>, placement: &Se3) -> Se3 {
     match body {
-        Some(b) => data.o_m_i[b],
-        None => *model.base_pose(),
+        Some(b) => o_m_i[b].compose(placement),
+        None => base.compose(placement),
     }
 }
 
@@ -159,7 +162,7 @@ fn frame_parent(model: &ArmModel, data: &ArmData, body: Option<usize>) -> Se3 {
 /// in `data.frame_poses`, in [`ArmModel::frames`] order.
 pub fn update_frame_poses(model: &ArmModel, data: &mut ArmData) {
     for (k, f) in model.frames().iter().enumerate() {
-        data.frame_poses[k] = frame_parent(model, data, f.body).compose(&f.placement);
+        data.frame_poses[k] = frame_pose(&data.o_m_i, model.base_pose(), f.body, &f.placement);
     }
 }
 

@@ -4,6 +4,7 @@
 use nalgebra::{DVector, Vector3, Vector6};
 
 use super::layout::Layout;
+use crate::algo::kinematics::frame_pose;
 use crate::sample::{Diagnostics, Sample};
 use crate::spatial::Se3;
 use crate::trajectory::ObjectReference;
@@ -101,7 +102,7 @@ impl Snapshot {
             self.frame_poses.iter_mut().zip(&self.body_poses).zip(&layout.frame_placements).zip(&layout.base_poses)
         {
             for (x, (body, placement)) in frames.iter_mut().zip(placements) {
-                *x = body.map_or(*base, |b| bodies[b]).compose(placement);
+                *x = frame_pose(bodies, base, *body, placement);
             }
         }
     }

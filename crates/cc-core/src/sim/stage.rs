@@ -48,8 +48,6 @@ pub(crate) struct StageDynamics {
     r: Vec<f64>,
     /// `A q̇` (6(k−1)).
     a_qdot: Vec<f64>,
-    /// `y_bias = [−m_c g; Ω_c K_c ω_c]` (eq. 5).
-    y_bias: nalgebra::Vector6<f64>,
     /// The truth's load shares `[1, 0, …, 0]` (Example 1, eq. 24).
     carrier: Vec<f64>,
     /// The columns of `U_1` (6 each).
@@ -72,7 +70,6 @@ impl StageDynamics {
             gram: vec![[0.0; 49]; k],
             u1: vec![[0.0; 6]; dofs[0]],
             a_qdot: vec![0.0; m],
-            y_bias: nalgebra::Vector6::zeros(),
             carrier: (0..k).map(|i| if i == 0 { 1.0 } else { 0.0 }).collect(),
             r: vec![0.0; m],
             twist: vec![[0.0; 6]; k],
@@ -138,7 +135,7 @@ impl StageDynamics {
     }
 
     /// After [`StageDynamics::accelerations`]: the object acceleration `U_1q̈_1 + w_1`,
-    /// `Y = Λ ν̇ + y_bias` (eq. 5), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
+    /// `Y = Λ ν̇ + [−m_c g; Ω_c K_c ω_c]` (eq. 5, [`crate::object::RigidObject::y`]), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
     /// the truth's Φ and Ψ (`L_1⁻¹Y` on arm 1; `−L_1⁻¹Σε_j` on arm 1 and `L_{j+1}⁻¹ε_j`), the
     /// Cholesky factor of `AD⁻¹Aᵀ` (`chol_schur`) and its condition estimate.
     pub(crate) fn wrenches(&self, truth: &ClosedChainModel, data: &mut ClosedChainData) {
@@ -150,8 +147,10 @@ impl StageDynamics {
             }
         }
         data.object_acceleration = acc;
-        data.lambda = truth.object().lambda(&data.k_c);
-        data.y = data.lambda * acc + self.y_bias;
+        let object = truth.object();
+        data.lambda = object.lambda(&data.k_c);
+        let omega = data.dist.object_twist.fixed_rows::<3>(3).into_owned();
+        data.y = object.y(&data.k_c, &acc, &omega, truth.gravity());
         shares_motion_wrenches(&self.carrier, &data.grasp, &data.y, &mut data.motion_wrenches);
         eq13_internal_wrenches(&data.grasp, &data.eps, &mut data.internal_wrenches);
         data.wrenches.copy_from(&data.motion_wrenches);
@@ -188,23 +187,12 @@ impl StageDynamics {
         // Arm 1 carries the object: D_1 + U_1ᵀΛU_1 and b_1 − U_1ᵀ(Λw_1 + y_bias), Λ = blockdiag(m_c I, K_c).
         let object = truth.object();
         let (m_c, k_c) = (object.mass(), object.world_inertia(&data.object_pose.rotation));
-        let omega = nalgebra::Vector3::new(self.twist[0][3], self.twist[0][4], self.twist[0][5]);
-        let gyro = omega.cross(&(k_c * omega));
-        let g = -truth.gravity() * m_c;
-        self.y_bias = nalgebra::Vector6::new(g.x, g.y, g.z, gyro.x, gyro.y, gyro.z);
         data.dist.object_twist = nalgebra::Vector6::from_column_slice(&self.twist[0]);
         data.k_c = k_c;
-        let alpha = nalgebra::Vector3::new(self.bias[0][3], self.bias[0][4], self.bias[0][5]);
-        let k_alpha = k_c * alpha;
-        let w1 = &self.bias[0];
-        let load = [
-            m_c * w1[0] + g.x,
-            m_c * w1[1] + g.y,
-            m_c * w1[2] + g.z,
-            k_alpha.x + gyro.x,
-            k_alpha.y + gyro.y,
-            k_alpha.z + gyro.z,
-        ];
+        // Λw_1 + y_bias = Y at the object acceleration w_1 (eq. 5).
+        let w1 = nalgebra::Vector6::from_column_slice(&self.bias[0]);
+        let omega = data.dist.object_twist.fixed_rows::<3>(3).into_owned();
+        let load = object.y(&k_c, &w1, &omega, truth.gravity());
         let n1 = self.u1.len();
         let b1 = &mut self.sweep[0][6 * n1..];
         let d1 = &mut self.factor[0];
@@ -212,7 +200,7 @@ impl StageDynamics {
         for (c, u_c) in self.u1.iter().enumerate() {
             let k_u = k_c * nalgebra::Vector3::new(u_c[3], u_c[4], u_c[5]);
             let lu = [m_c * u_c[0], m_c * u_c[1], m_c * u_c[2], k_u.x, k_u.y, k_u.z];
-            b1[c] -= dot6(u_c, &load);
+            b1[c] -= dot6(u_c, load.as_slice());
             for (d, u_r) in d1[c * n1 + c..c * n1 + n1].iter_mut().zip(&self.u1[c..]) {
                 *d += dot6(u_r, &lu);
             }
