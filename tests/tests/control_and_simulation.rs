@@ -152,7 +152,11 @@ fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
             };
             let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
             let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
-            let chain = ctrl.chain_data();
+            // The assembled model at the same state, independently of the controller's lean one
+            // (which does not form D).
+            let mut full = ClosedChainData::new(&model);
+            joint_space_model(&model, &mut full, &q, &qd).unwrap();
+            let chain = &full;
             let mut want = ReducedData::new(&model);
             reduced_after_model(&model, chain, &mut pv, &mut want, &qd).unwrap();
             let got = ctrl.reduced_data();

@@ -279,10 +279,11 @@ fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainD
     arm_terms_and_assembly(model, data, q, qd, true);
 }
 
-/// [`joint_space_model`] without the matrices the closed forms make unnecessary: when they
-/// cover the distribution ([`load_shares_with_eq13`], as the simulator's truth), `L, Φ, Ψ` and
-/// their rates in `data.dist` are not formed (they keep an earlier state's); the object twist
-/// is. Everything [`solve_after_model`] reads is.
+/// [`joint_space_model`] without the matrices the control law does without: `D` is not
+/// assembled (`data.d` keeps an earlier state's; [`add_mass_matrix_times`] applies it from its
+/// terms), and when the closed forms cover the distribution ([`load_shares_with_eq13`]), `L, Φ,
+/// Ψ` and their rates in `data.dist` are not formed either (they keep an earlier state's); the
+/// object twist is.
 pub(crate) fn joint_space_model_lean(
     model: &ClosedChainModel,
     data: &mut ClosedChainData,
@@ -387,14 +388,18 @@ pub(crate) fn eq13_internal_wrenches(grasp: &[GraspState], eps: &DVector<f64>, o
 
 /// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
 /// geometry, `L, Φ, Ψ` and their rates (unless `matrices` is false and the closed forms below
-/// cover the distribution), `D, C, H_m q̇, H_v, A, Ȧq̇`.
+/// cover the distribution), `D` (unless `matrices` is false), `C, H_m q̇, H_v, A, Ȧq̇`.
 fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, matrices: bool) {
     let m = model.constraint_dim();
-    data.d.as_mut_slice().fill(0.0);
+    if matrices {
+        data.d.as_mut_slice().fill(0.0);
+    }
     for (i, arm) in model.arms.iter().enumerate() {
         let (off, n) = (model.offsets[i], arm.dof());
         let ad = &data.arms[i];
-        put_block(&mut data.d, off, off, ad.mass_matrix.as_slice(), n);
+        if matrices {
+            put_block(&mut data.d, off, off, ad.mass_matrix.as_slice(), n);
+        }
         data.c.as_mut_slice()[off..off + n].copy_from_slice(ad.tau.as_slice());
         put_block(&mut data.j, 6 * i, off, ad.jacobian.as_slice(), 6);
         data.j_qdot.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(ad.tool_twist.as_slice());
@@ -429,7 +434,6 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
     // column c of arm i's block of ΦᵀJ is Φ_iᵀ J_i,c; of A = ΨᵀJ, the dot products of Ψ_i's
     // columns with J_i,c. An arm with Φ_i ≡ 0 (model.structure) has zero columns in ΦᵀJ and adds
     // nothing to the bias.
-    let n = model.dof;
     let rows = 6 * model.k();
     let mut bias = Vector6::zeros();
     data.adot_qdot.fill(0.0);
@@ -534,8 +538,17 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
         data.hm_qdot[c] = dot6(p_c, lambda_bias.as_slice());
         data.hv[c] = dot6(p_c, data.y_bias.as_slice());
     }
-    // The rank-6 term, upper triangle column by column with Λ = blockdiag(m_c I, K_c), then the
-    // mirror.
+    if matrices {
+        add_object_term(model, data);
+    }
+}
+
+/// `D += JᵀΦ Λ ΦᵀJ` (eq. 43) on the coupled joints: the upper triangle column by column with
+/// `Λ = blockdiag(m_c I, K_c)`, then the mirror.
+fn add_object_term(model: &ClosedChainModel, data: &mut ClosedChainData) {
+    let (c0, c1) = model.structure.coupled();
+    let n = model.dof;
+    let ptj = data.phi_t_j.as_slice();
     let m_c = model.object.mass();
     let d = data.d.as_mut_slice();
     for c in c0..c1 {
@@ -550,6 +563,36 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
         for r in c0..c {
             d[r * n + c] = d[c * n + r];
         }
+    }
+}
+
+/// `out += D w` (N) without `D` formed: `blockdiag(D_i) w + JᵀΦ Λ (ΦᵀJ w)` (eq. 43), with the
+/// per-arm `D_i`, `ΦᵀJ` (6×N) and `K_c` of the last assembly of `data` (any of them: the lean
+/// one the controller runs does not form `D`). `Λ = blockdiag(m_c I, K_c)`; the rank-6 term
+/// acts on the coupled joints only, as in the assembled `D`.
+pub(crate) fn add_mass_matrix_times(model: &ClosedChainModel, data: &ClosedChainData, w: &[f64], out: &mut [f64]) {
+    for (i, ad) in data.arms.iter().enumerate() {
+        let (off, n) = (model.offsets[i], ad.mass_matrix.nrows());
+        let (wi, oi) = (&w[off..off + n], &mut out[off..off + n]);
+        for (col, wc) in ad.mass_matrix.as_slice().chunks_exact(n).zip(wi) {
+            for (o, d) in oi.iter_mut().zip(col) {
+                *o += d * wc;
+            }
+        }
+    }
+    let (c0, c1) = model.structure.coupled();
+    let ptj = data.phi_t_j.as_slice();
+    let mut x = [0.0; 6];
+    for (p_c, wc) in ptj[6 * c0..6 * c1].chunks_exact(6).zip(&w[c0..c1]) {
+        for (a, p) in x.iter_mut().zip(p_c) {
+            *a += p * wc;
+        }
+    }
+    let m_c = model.object.mass();
+    let bottom = data.k_c * Vector3::new(x[3], x[4], x[5]);
+    let g = [m_c * x[0], m_c * x[1], m_c * x[2], bottom.x, bottom.y, bottom.z];
+    for (o, p_c) in out[c0..c1].iter_mut().zip(ptj[6 * c0..6 * c1].chunks_exact(6)) {
+        *o += dot6(p_c, &g);
     }
 }
 
@@ -710,4 +753,50 @@ pub fn eps_eq50(data: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
     let mut r = &data.a * rhs + &data.adot_qdot;
     cholesky_solve_in_place(&data.chol_schur, &mut r);
     r
+}
+
+#[cfg(all(test, feature = "scenario"))]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// `D w` applied from its terms by [`add_mass_matrix_times`] after the lean assembly (which
+    /// does not form `D`) equals the assembled `D` times `w`, for distributions whose rank-6 term
+    /// couples all joints or only arm 1's (Example 1), at states off the default's.
+    #[test]
+    fn d_applied_from_its_terms_equals_the_assembled_d() {
+        let sc = Scenario::default_scenario().unwrap();
+        let t = &sc.truth;
+        let beta = DMatrix::from_fn(6, 6, |r, c| if c == r { 0.5 } else { 0.01 * (r + 2 * c) as f64 });
+        for spec in [
+            DistributionSpec::example1(2),
+            DistributionSpec::example2(vec![0.3, 0.7]),
+            DistributionSpec::example3(),
+            DistributionSpec::beta(beta),
+        ] {
+            let what = format!("{:?}", spec.phi);
+            let model =
+                ClosedChainModel::new(t.arms().to_vec(), t.object().clone(), t.grasps().to_vec(), *t.gravity(), spec)
+                    .unwrap();
+            let n = model.dof();
+            let (mut full, mut lean) = (ClosedChainData::new(&model), ClosedChainData::new(&model));
+            for k in 0..3 {
+                let q: Vec<f64> = sc.q0.iter().enumerate().map(|(i, x)| x + 0.05 * ((i + k) as f64).sin()).collect();
+                let qd: Vec<f64> = (0..n).map(|i| 0.3 * ((2 * i + k) as f64).cos()).collect();
+                let w: Vec<f64> = (0..n).map(|i| 1.0 + 0.7 * ((3 * i + k) as f64).sin()).collect();
+                joint_space_model(&model, &mut full, &q, &qd).unwrap();
+                joint_space_model_lean(&model, &mut lean, &q, &qd).unwrap();
+                let want = &full.d * DVector::from_column_slice(&w);
+                let mut got = vec![0.5; n];
+                add_mass_matrix_times(&model, &lean, &w, &mut got);
+                for (i, (g, x)) in got.iter().zip(want.iter()).enumerate() {
+                    assert!(
+                        (g - 0.5 - x).abs() <= 1e-12 * x.abs().max(1.0),
+                        "{what}, state {k}, row {i}: {g} − 0.5 vs {x}"
+                    );
+                }
+            }
+        }
+    }
 }

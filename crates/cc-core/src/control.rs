@@ -12,7 +12,7 @@
 
 use nalgebra::{DVector, DVectorView, Vector6};
 
-use crate::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model_for_control};
+use crate::closed_chain::{ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model_for_control};
 use crate::data::ArmData;
 use crate::error::{DynamicsError, InputError, check_vector};
 use crate::reduced::{ObjectTwist, ReducedData, gamma_products, reduced_for_control};
@@ -156,10 +156,11 @@ impl Controller {
         self.integral.fill(0.0);
         self.pv.reset();
     }
-    /// The joint-space model at the last step (D, C, A, ΦᵀJ, L, …). For load shares with Ψ of
-    /// eq. (13) the control law needs no Φ, Ψ or their rates (closed forms through `L_i⁻¹`),
-    /// and `dist` holds only `L` and the object twist; run
-    /// [`crate::closed_chain::joint_space_model`] for the rest.
+    /// The joint-space model at the last step (C, H_m q̇, H_v, A, Ȧq̇, ΦᵀJ, L, the per-arm
+    /// terms, …). The law applies `D` as `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms, so
+    /// `d` is not filled; for load shares with Ψ of eq. (13) it needs no Φ, Ψ or their rates
+    /// either (closed forms through `L_i⁻¹`), and `dist` holds only `L` and the object twist.
+    /// Run [`crate::closed_chain::joint_space_model`] for the rest.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }
@@ -282,7 +283,7 @@ impl Controller {
         self.tau.copy_from(&self.chain.c);
         self.tau += &self.chain.hv;
         self.tau += &self.chain.hm_qdot;
-        self.tau.gemv(1.0, &self.chain.d, &self.w, 1.0);
+        add_mass_matrix_times(&self.model, &self.chain, self.w.as_slice(), self.tau.as_mut_slice());
         self.tau.gemv_tr(1.0, &self.chain.a, &self.tau_f, 1.0);
 
         self.tau_unsaturated.copy_from(&self.tau);
