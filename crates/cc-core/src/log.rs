@@ -316,6 +316,9 @@ impl McapLog {
                 .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
                 .map_err(|e| fail(&format!("cannot write the channel {topic}"), &e))?;
         }
+        // The schemas and channels are compressed now, in a chunk of their own, rather than
+        // with the last messages when the run is over (where the simulation waits for it).
+        writer.flush().map_err(|e| fail("cannot write the schemas and channels", &e))?;
         let layout = Arc::new(layout);
         let (queue, batches) = mpsc::sync_channel(QUEUE);
         let (recycle, recycled) = mpsc::sync_channel(QUEUE + 2);
