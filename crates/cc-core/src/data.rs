@@ -43,6 +43,8 @@ pub struct ArmData {
     pub frame_poses: Vec<Se3>,
     /// `inertia` belongs to the last forward kinematics.
     pub(crate) inertia_current: bool,
+    /// `(sin q_i, cos q_i)` of the last forward kinematics (scratch).
+    pub(crate) sin_cos: Vec<(f64, f64)>,
 }
 
 impl ArmData {
@@ -65,6 +67,7 @@ impl ArmData {
             tool_twist: Vector6::zeros(),
             frame_poses: vec![Se3::identity(); model.frames().len()],
             inertia_current: false,
+            sin_cos: vec![(0.0, 1.0); n],
         }
     }
 
@@ -91,5 +94,6 @@ impl ArmData {
         self.tool_twist = other.tool_twist;
         copy(&mut self.frame_poses, &other.frame_poses);
         self.inertia_current = other.inertia_current;
+        copy(&mut self.sin_cos, &other.sin_cos);
     }
 }

@@ -54,6 +54,7 @@ pub mod scenario;
 pub mod sim;
 pub mod spatial;
 pub mod trajectory;
+pub(crate) mod trig;
 #[cfg(feature = "urdf")]
 pub mod urdf;
 

@@ -28,6 +28,12 @@ pub fn rotation_from_rpy(rpy: [f64; 3]) -> Matrix3<f64> {
 #[inline]
 pub fn rotation_about(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     let (s, c) = angle.sin_cos();
+    rotation_about_sin_cos(axis, s, c)
+}
+
+/// [`rotation_about`] from `(sin θ, cos θ)`.
+#[inline]
+pub(crate) fn rotation_about_sin_cos(axis: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let k = skew(axis);
     Matrix3::identity() + k * s + k * k * (1.0 - c)
 }

@@ -8,7 +8,8 @@ use nalgebra::{Matrix3, Vector3};
 use crate::data::ArmData;
 use crate::error::{InputError, check_vector};
 use crate::model::{ArmModel, AxisKind, JointKind, PlacementRotation};
-use crate::spatial::{Inertia, Motion, Se3, SpatialInertia, rotation_about};
+use crate::spatial::{Inertia, Motion, Se3, SpatialInertia, rotation_about_sin_cos};
+use crate::trig::sin_cos_batch;
 
 /// Computes `X_W_i` for each body, `X_W_tool` and the joint motion subspaces `S_i` for `q`
 /// (length N). Results in `data.o_m_i`, `data.o_m_tool`, `data.s`.
@@ -22,11 +23,10 @@ pub fn forward_kinematics(model: &ArmModel, data: &mut ArmData, q: &[f64]) -> Re
     Ok(())
 }
 
-/// `R · R_axis(θ)` for a rotation `θ` about a coordinate axis: two columns of `r` mixed by
-/// `cos θ`, `sin θ` (12 flops instead of a Rodrigues matrix and a 3×3 product).
+/// `R · R_axis(θ)` for a rotation `θ` about a coordinate axis, from `(s, c) = (sin θ, cos θ)`:
+/// two columns of `r` mixed (12 flops instead of a Rodrigues matrix and a 3×3 product).
 #[inline(always)]
-fn rotate_about_coordinate_axis(r: &Matrix3<f64>, axis: usize, theta: f64) -> Matrix3<f64> {
-    let (s, c) = theta.sin_cos();
+fn rotate_about_coordinate_axis(r: &Matrix3<f64>, axis: usize, (s, c): (f64, f64)) -> Matrix3<f64> {
     // Rotation about axis k mixes the two other columns (i, j) in cyclic order (k, i, j):
     // new_i = c·col_i + s·col_j, new_j = −s·col_i + c·col_j.
     let (i, j) = match axis {
@@ -43,10 +43,12 @@ fn rotate_about_coordinate_axis(r: &Matrix3<f64>, axis: usize, theta: f64) -> Ma
 
 /// [`forward_kinematics`] without the input checks (`q.len() == N` is still required).
 pub fn forward_kinematics_unchecked(model: &ArmModel, data: &mut ArmData, q: &[f64]) {
+    // Every joint's (sin q_i, cos q_i) at once (prismatic joints' unused): one branch-free loop.
+    sin_cos_batch(q, &mut data.sin_cos);
     let mut parent = *model.base_pose();
     let joints = model.joints().iter().zip(model.axis_kinds()).zip(model.placement_rotations());
-    for ((((joint, kind), placement), &qi), (x_out, s_out)) in
-        joints.zip(q).zip(data.o_m_i.iter_mut().zip(data.s.iter_mut()))
+    for ((((joint, kind), placement), (&qi, &(sin, cos))), (x_out, s_out)) in
+        joints.zip(q.iter().zip(&data.sin_cos)).zip(data.o_m_i.iter_mut().zip(data.s.iter_mut()))
     {
         // X_W_i = X_W_parent · X_parent_joint · X_joint(q): R_W_parent · R_placement first (for
         // a signed permutation, columns picked and signed), then the joint motion (for a
@@ -65,11 +67,13 @@ pub fn forward_kinematics_unchecked(model: &ArmModel, data: &mut ArmData, q: &[f
         let t = parent.rotation * pl.translation + parent.translation;
         let x = match joint.kind {
             JointKind::Revolute => {
+                // A negative coordinate axis turns by −q_i: sin(−q) = −sin q.
+                let signed_sc = |neg: bool| if neg { (-sin, cos) } else { (sin, cos) };
                 let r = match *kind {
-                    AxisKind::X(neg) => rotate_about_coordinate_axis(&r_pp, 0, if neg { -qi } else { qi }),
-                    AxisKind::Y(neg) => rotate_about_coordinate_axis(&r_pp, 1, if neg { -qi } else { qi }),
-                    AxisKind::Z(neg) => rotate_about_coordinate_axis(&r_pp, 2, if neg { -qi } else { qi }),
-                    AxisKind::General => r_pp * rotation_about(&joint.axis, qi),
+                    AxisKind::X(neg) => rotate_about_coordinate_axis(&r_pp, 0, signed_sc(neg)),
+                    AxisKind::Y(neg) => rotate_about_coordinate_axis(&r_pp, 1, signed_sc(neg)),
+                    AxisKind::Z(neg) => rotate_about_coordinate_axis(&r_pp, 2, signed_sc(neg)),
+                    AxisKind::General => r_pp * rotation_about_sin_cos(&joint.axis, sin, cos),
                 };
                 Se3::new(r, t)
             }
@@ -178,7 +182,7 @@ mod tests {
 
     use super::*;
     use crate::model::{ArmParts, Frame, Joint, JointLimits};
-    use crate::spatial::{Inertia, rotation_from_rpy};
+    use crate::spatial::{Inertia, rotation_about, rotation_from_rpy};
 
     /// Joints whose axes are ±x, ±y, ±z or general and whose placements are signed permutations
     /// (rpy in multiples of π/2) or general: the fast paths of forward kinematics agree with the
