@@ -26,30 +26,36 @@ const INTERNAL_FORCE_COLOR: [f64; 4] = [0.85, 0.1, 0.85, 1.0];
 #[derive(Debug)]
 pub(super) struct Messages {
     pub buffers: [Vec<u8>; 6],
+    /// `"timestamp":{"sec":…,"nsec":…}` of the instant being encoded: every message, transform
+    /// and entity carries the same one.
+    timestamp: Vec<u8>,
 }
 
 impl Messages {
     pub fn new() -> Self {
-        Self { buffers: std::array::from_fn(|_| Vec::with_capacity(8192)) }
+        Self { buffers: std::array::from_fn(|_| Vec::with_capacity(8192)), timestamp: Vec::with_capacity(64) }
     }
 
     /// Encodes every topic of `s`. On a non-finite number the error names the topic and the
     /// field, and the buffers must not be written.
     pub fn encode(&mut self, l: &Layout, s: &Snapshot) -> Result<(), String> {
+        let mut t = Json::new(&mut self.timestamp);
+        t.field_time("timestamp", s.ns);
+        let ts = &self.timestamp[..];
         for topic in ENCODE_ORDER {
             let mut j = Json::new(&mut self.buffers[topic]);
             j.begin_object();
             // The Foxglove messages carry the time in each transform and entity, ours at the top.
             if topic != TF && topic != SCENE {
-                j.field_time("timestamp", s.ns);
+                j.raw(ts);
             }
             let r = match topic {
                 JOINT_STATES => encode_joint_states(&mut j, l, s),
                 OBJECT => encode_object(&mut j, s),
                 WRENCHES => encode_wrenches(&mut j, l, s),
                 DIAGNOSTICS => encode_diagnostics(&mut j, s),
-                TF => encode_tf(&mut j, l, s, s.ns),
-                _ => encode_scene(&mut j, l, s, s.ns),
+                TF => encode_tf(&mut j, l, s, ts),
+                _ => encode_scene(&mut j, l, s, ts),
             };
             j.end_object();
             r.map_err(|e| {
@@ -156,9 +162,10 @@ fn encode_diagnostics(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> 
     Ok(())
 }
 
-fn transform(j: &mut Json<'_>, ns: u64, ids: &[u8], x: &Se3) -> Result<(), FieldError> {
+/// One `FrameTransform`; `ts` is the pre-encoded `"timestamp":{…}` member, `ids` the frame ids.
+fn transform(j: &mut Json<'_>, ts: &[u8], ids: &[u8], x: &Se3) -> Result<(), FieldError> {
     j.begin_object();
-    j.field_time("timestamp", ns);
+    j.raw(ts);
     j.raw(ids);
     j.field_xyz("translation", &x.translation)?;
     j.field_quaternion("rotation", &quaternion(&x.rotation))?;
@@ -166,7 +173,7 @@ fn transform(j: &mut Json<'_>, ns: u64, ids: &[u8], x: &Se3) -> Result<(), Field
     Ok(())
 }
 
-fn encode_tf(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(), FieldError> {
+fn encode_tf(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ts: &[u8]) -> Result<(), FieldError> {
     j.key("transforms");
     j.begin_array();
     for e in &l.transforms {
@@ -176,24 +183,24 @@ fn encode_tf(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(), 
             TfSource::RootFrame(f) => poses[f],
             TfSource::Link { frame, parent } => poses[parent].inverse().compose(&poses[frame]),
         };
-        transform(j, ns, &e.ids, &x).map_err(|err| err.within(&format!("transforms[{}]", e.label)))?;
+        transform(j, ts, &e.ids, &x).map_err(|err| err.within(&format!("transforms[{}]", e.label)))?;
     }
-    transform(j, ns, b"\"parent_frame_id\":\"world\",\"child_frame_id\":\"object\"", &s.object_pose)
+    transform(j, ts, b"\"parent_frame_id\":\"world\",\"child_frame_id\":\"object\"", &s.object_pose)
         .map_err(|err| err.within("transforms[object]"))?;
     j.end_array();
     Ok(())
 }
 
 /// `"timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata"` of a scene entity;
-/// `frame_id`, `id` and `metadata` are pre-encoded JSON.
-fn entity_start(j: &mut Json<'_>, ns: u64, frame_id: &[u8], id: &[u8], frame_locked: bool, metadata: &[u8]) {
+/// `ts` (the `"timestamp":{…}` member), `frame_id`, `id` and `metadata` are pre-encoded JSON.
+fn entity_start(j: &mut Json<'_>, ts: &[u8], frame_id: &[u8], id: &[u8], frame_locked: bool, metadata: &[u8]) {
     j.begin_object();
-    j.field_time("timestamp", ns);
+    j.raw(ts);
     j.key("frame_id");
     j.raw(frame_id);
     j.key("id");
     j.raw(id);
-    j.field_time("lifetime", 0);
+    j.raw(b"\"lifetime\":{\"sec\":0,\"nsec\":0}");
     j.key("frame_locked");
     j.raw(if frame_locked { &b"true"[..] } else { &b"false"[..] });
     j.key("metadata");
@@ -244,13 +251,13 @@ fn arrow(
     r
 }
 
-fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(), FieldError> {
+fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ts: &[u8]) -> Result<(), FieldError> {
     j.key("deletions");
     j.raw(b"[]");
     j.key("entities");
     j.begin_array();
 
-    entity_start(j, ns, b"\"object\"", b"\"object\"", true, &l.object_metadata);
+    entity_start(j, ts, b"\"object\"", b"\"object\"", true, &l.object_metadata);
     j.key("arrows");
     j.raw(b"[]");
     j.key("cubes");
@@ -262,7 +269,7 @@ fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(
 
     let d = &s.reference.pose;
     let q_d = quaternion(&d.rotation);
-    entity_start(j, ns, b"\"world\"", b"\"desired\"", false, b"[]");
+    entity_start(j, ts, b"\"world\"", b"\"desired\"", false, b"[]");
     j.key("arrows");
     j.begin_array();
     for (a, color) in AXIS_COLORS.iter().enumerate() {
@@ -277,7 +284,7 @@ fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ns: u64) -> Result<(
     j.end_array();
     entity_end(j);
 
-    entity_start(j, ns, b"\"world\"", b"\"wrenches\"", false, &l.wrenches_metadata);
+    entity_start(j, ts, b"\"world\"", b"\"wrenches\"", false, &l.wrenches_metadata);
     j.key("arrows");
     j.begin_array();
     for i in 0..l.k {

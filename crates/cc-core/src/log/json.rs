@@ -5,8 +5,6 @@
 //! Keys are the log's own field names (ASCII, no escaping needed); strings that come from a
 //! model (frame and joint names) are encoded once, when the log is created, by [`encode_str`].
 
-use std::io::Write as _;
-
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// A number that cannot be written, and the field it belongs to (`position[3]`,
@@ -111,11 +109,21 @@ impl<'a> Json<'a> {
         Ok(())
     }
 
-    /// A non-negative integer.
-    pub fn integer(&mut self, n: u64) {
+    /// A non-negative integer (digits formed here: `core::fmt` costs more than the digits, and
+    /// every transform and entity carries two).
+    pub fn integer(&mut self, mut n: u64) {
         self.sep();
-        // Writing into a Vec cannot fail.
-        let _ = write!(self.out, "{n}");
+        let mut digits = [0u8; 20];
+        let mut start = digits.len();
+        loop {
+            start -= 1;
+            digits[start] = b'0' + (n % 10) as u8;
+            n /= 10;
+            if n == 0 {
+                break;
+            }
+        }
+        self.out.extend_from_slice(&digits[start..]);
         self.comma = true;
     }
 
@@ -222,6 +230,15 @@ mod tests {
         j.end_object();
         let text = String::from_utf8(buf).unwrap();
         assert_eq!(text, r#"{"timestamp":{"sec":3,"nsec":7},"a":[1.0,-0.5,1e-7],"b":2.5,"c":[]}"#);
+    }
+
+    #[test]
+    fn integers_are_their_decimal_digits() {
+        for n in [0, 7, 10, 99, 100, 999_999_999, 1_000_000_000, 4_000_000_000, u64::MAX] {
+            let mut buf = Vec::new();
+            Json::new(&mut buf).integer(n);
+            assert_eq!(String::from_utf8(buf).unwrap(), n.to_string());
+        }
     }
 
     #[test]
