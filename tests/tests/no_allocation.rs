@@ -158,3 +158,49 @@ fn control_step_and_simulation_step_allocate_nothing_after_warm_up() {
         }
     }
 }
+
+/// Recording into the MCAP log allocates nothing on the simulation's thread, from the first
+/// instant on: the log makes every batch it can have in flight when it is created. The writer
+/// thread's own work is not counted (the counter is per thread). The instants are paced (0.5 ms
+/// apart, ten times what the writer needs for one) so that the queue does not fill: a blocked
+/// `send` makes std's channel set up its waiting context once, an allocation that is not the
+/// log's. 100 instants cycle through every batch.
+#[test]
+fn recording_into_the_mcap_log_allocates_nothing() {
+    use cc_core::log::McapLog;
+    use cc_core::sample::{Diagnostics, Sample, SampleSink};
+    use cc_core::scenario::Scenario;
+    use cc_core::sim::Simulator;
+    let sc = Scenario::default_scenario().unwrap();
+    let n = sc.truth.dof();
+    let (qd, tau) = (vec![0.0; n], vec![0.0; n]);
+    let mut sim = Simulator::new(&sc.truth, &sc.q0, &qd, sc.sim).unwrap();
+    sim.evaluate(&tau).unwrap();
+    let reference = sc.trajectory.sample(0.0);
+    let eps = vec![0.0; sc.truth.constraint_dim()];
+    let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("no_allocation_log.mcap");
+    let mut log = McapLog::create(&path, &sc.truth, &sc.text, &[]).unwrap();
+    ALLOCATIONS.with(|n| n.set(0));
+    for k in 0..100 {
+        let sample = Sample {
+            time: k as f64 * 0.01,
+            q: &sc.q0,
+            qd: &qd,
+            tau_commanded: &tau,
+            tau_applied: &tau,
+            truth: sim.data(),
+            reference: &reference,
+            pose_error: Vector6::zeros(),
+            eps: &eps,
+            eps_desired: &eps,
+            diagnostics: Diagnostics::default(),
+        };
+        ACTIVE.with(|a| a.set(true));
+        log.record(&sc.truth, &sample).unwrap();
+        ACTIVE.with(|a| a.set(false));
+        std::thread::sleep(std::time::Duration::from_micros(500));
+    }
+    let count = ALLOCATIONS.with(|n| n.get());
+    log.finish().unwrap();
+    assert_eq!(count, 0, "recording 100 instants allocated {count} times");
+}

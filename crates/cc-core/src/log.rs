@@ -322,6 +322,14 @@ impl McapLog {
         let layout = Arc::new(layout);
         let (queue, batches) = mpsc::sync_channel(QUEUE);
         let (recycle, recycled) = mpsc::sync_channel(QUEUE + 2);
+        // Every batch that can be in flight (the queue's, the one being written, the one being
+        // filled) is made now: recording never allocates, and the simulation does not pay for
+        // the pages on its first instants.
+        for _ in 0..QUEUE + 1 {
+            // The channel holds QUEUE + 2: these fit.
+            let _ = recycle.try_send(Batch::new(&layout));
+        }
+        let first = Batch::new(&layout);
         let failure = Arc::new(Failure::default());
         let thread = Writer { writer, path: path.clone(), channels, sequence: [0; 6], messages: Messages::new() };
         let worker = {
@@ -336,7 +344,7 @@ impl McapLog {
             layout,
             queue: Some(queue),
             recycled,
-            filling: None,
+            filling: Some(first),
             worker: Some(worker),
             failure,
             check: Messages::new(),
