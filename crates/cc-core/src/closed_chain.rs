@@ -549,12 +549,9 @@ fn add_object_term(model: &ClosedChainModel, data: &mut ClosedChainData) {
     let (c0, c1) = model.structure.coupled();
     let n = model.dof;
     let ptj = data.phi_t_j.as_slice();
-    let m_c = model.object.mass();
     let d = data.d.as_mut_slice();
     for c in c0..c1 {
-        let p_c = &ptj[6 * c..6 * c + 6];
-        let bottom = data.k_c * Vector3::new(p_c[3], p_c[4], p_c[5]);
-        let g = [m_c * p_c[0], m_c * p_c[1], m_c * p_c[2], bottom.x, bottom.y, bottom.z];
+        let g = model.object.lambda_times(&data.k_c, &ptj[6 * c..6 * c + 6]);
         for (d_rc, p_r) in d[c * n + c0..c * n + c + 1].iter_mut().zip(ptj[6 * c0..].chunks_exact(6)) {
             *d_rc += dot6(p_r, &g);
         }
@@ -588,9 +585,7 @@ pub(crate) fn add_mass_matrix_times(model: &ClosedChainModel, data: &ClosedChain
             *a += p * wc;
         }
     }
-    let m_c = model.object.mass();
-    let bottom = data.k_c * Vector3::new(x[3], x[4], x[5]);
-    let g = [m_c * x[0], m_c * x[1], m_c * x[2], bottom.x, bottom.y, bottom.z];
+    let g = model.object.lambda_times(&data.k_c, &x);
     for (o, p_c) in out[c0..c1].iter_mut().zip(ptj[6 * c0..6 * c1].chunks_exact(6)) {
         *o += dot6(p_c, &g);
     }

@@ -77,6 +77,15 @@ impl RigidObject {
         l
     }
 
+    /// `Λ x = [m_c x_lin; K_c x_ang]` (eq. 5) for a 6-vector `x` (`x[..3]` linear), without
+    /// forming `Λ`.
+    #[inline]
+    pub(crate) fn lambda_times(&self, k_c: &Matrix3<f64>, x: &[f64]) -> [f64; 6] {
+        let m = self.mass;
+        let bottom = k_c * Vector3::new(x[3], x[4], x[5]);
+        [m * x[0], m * x[1], m * x[2], bottom.x, bottom.y, bottom.z]
+    }
+
     /// `Y = Λ [v̇_c; ω̇_c] + [−m_c g; Ω_c K_c ω_c]` (eq. 5): the net wrench on the object at its
     /// CoM (world axes) needed for acceleration `acc = [v̇_c; ω̇_c]` at angular velocity `ω_c`.
     pub fn y(

@@ -186,7 +186,7 @@ impl StageDynamics {
         data.object_pose = data.arms[0].o_m_tool.compose(&truth.grasps()[0].x_tool_object);
         // Arm 1 carries the object: D_1 + U_1ᵀΛU_1 and b_1 − U_1ᵀ(Λw_1 + y_bias), Λ = blockdiag(m_c I, K_c).
         let object = truth.object();
-        let (m_c, k_c) = (object.mass(), object.world_inertia(&data.object_pose.rotation));
+        let k_c = object.world_inertia(&data.object_pose.rotation);
         data.dist.object_twist = nalgebra::Vector6::from_column_slice(&self.twist[0]);
         data.k_c = k_c;
         // Λw_1 + y_bias = Y at the object acceleration w_1 (eq. 5).
@@ -198,8 +198,7 @@ impl StageDynamics {
         let d1 = &mut self.factor[0];
         // Lower triangle only: the factorisation and the sweeps read no other.
         for (c, u_c) in self.u1.iter().enumerate() {
-            let k_u = k_c * nalgebra::Vector3::new(u_c[3], u_c[4], u_c[5]);
-            let lu = [m_c * u_c[0], m_c * u_c[1], m_c * u_c[2], k_u.x, k_u.y, k_u.z];
+            let lu = object.lambda_times(&k_c, u_c);
             b1[c] -= dot6(u_c, load.as_slice());
             for (d, u_r) in d1[c * n1 + c..c * n1 + n1].iter_mut().zip(&self.u1[c..]) {
                 *d += dot6(u_r, &lu);
