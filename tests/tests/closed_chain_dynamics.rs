@@ -253,8 +253,7 @@ fn object_twist_is_the_same_from_every_tool() {
             assert!((&data.a * DVector::from_column_slice(&qd)).amax() < 1e-10, "A q̇ = 0 (eq. 38)");
             for i in 0..model.k() {
                 // eq. (32): [v_i; ω_i] = L_iᵀ [v_c; ω_c]
-                let li = cc_core::grasp::l_i(&data.grasp[i].r_world);
-                let want = li.transpose() * data.dist.object_twist;
+                let want = data.grasp[i].l().transpose() * data.dist.object_twist;
                 assert_close("eq. (32)", data.grasp[i].twist.as_slice(), want.as_slice(), 1e-10);
             }
         }

@@ -2,15 +2,15 @@
 //! eq. (12), Examples 1–3 in closed form and from the general family eq. (20), and the static
 //! bar cases.
 
-use cc_core::distribution::{DistributionData, GraspState, centroid_shares, evaluate, m_matrix};
-use cc_core::grasp::{l_i, l_i_inverse};
+use cc_core::distribution::{DistributionData, centroid_shares, evaluate, m_matrix};
+use cc_core::grasp::GraspLever;
 use cc_core::{DistributionSpec, LoadDistribution, NullBasis};
 use cc_tests::{Rng, assert_close};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-fn grasps(rng: &mut Rng, k: usize) -> Vec<GraspState> {
+fn grasps(rng: &mut Rng, k: usize) -> Vec<GraspLever> {
     (0..k)
-        .map(|_| GraspState { r_world: rng.vec3(-0.6, 0.6), twist: Vector6::from_vec(rng.vector(6, -1.0, 1.0)) })
+        .map(|_| GraspLever { r_world: rng.vec3(-0.6, 0.6), twist: Vector6::from_vec(rng.vector(6, -1.0, 1.0)) })
         .collect()
 }
 
@@ -94,9 +94,9 @@ fn eq12_identities_hold_for_every_distribution() {
 fn l_i_has_unit_determinant_and_closed_form_inverse() {
     let mut rng = Rng::new(21);
     for _ in 0..20 {
-        let r = rng.vec3(-2.0, 2.0);
-        assert!((l_i(&r).determinant() - 1.0).abs() < 1e-12);
-        assert_close("L_i L_i⁻¹", (l_i(&r) * l_i_inverse(&r)).as_slice(), Matrix6::<f64>::identity().as_slice(), 1e-14);
+        let g = GraspLever { r_world: rng.vec3(-2.0, 2.0), twist: Vector6::zeros() };
+        assert!((g.l().determinant() - 1.0).abs() < 1e-12);
+        assert_close("L_i L_i⁻¹", (g.l() * g.l_inv()).as_slice(), Matrix6::<f64>::identity().as_slice(), 1e-14);
     }
 }
 
@@ -120,7 +120,7 @@ fn example3_motion_and_internal_parts_are_orthogonal() {
 fn example1_from_the_general_family() {
     let mut rng = Rng::new(23);
     let g = grasps(&mut rng, 2);
-    let (l1, l2) = (l_i(&g[0].r_world), l_i(&g[1].r_world));
+    let (l1, l2) = (g[0].l(), g[1].l());
     let mut d = DistributionData::new(2);
     evaluate(&DistributionSpec::example1(2), &g, &Matrix3::identity(), &mut d);
     let psi = d.psi.clone();
@@ -135,12 +135,7 @@ fn example1_from_the_general_family() {
     let llt_inv = (&d.l * d.l.transpose()).try_inverse().unwrap();
     let phi17 = d.l.transpose() * &llt_inv - &psi * &m * d.l.transpose() * &llt_inv;
     assert_close("eq. (24)", phi17.as_slice(), d.phi.as_slice(), 1e-10);
-    assert_close(
-        "Φ = [L_1⁻¹; 0]",
-        d.phi.view((0, 0), (6, 6)).clone_owned().as_slice(),
-        l_i_inverse(&g[0].r_world).as_slice(),
-        1e-14,
-    );
+    assert_close("Φ = [L_1⁻¹; 0]", d.phi.view((0, 0), (6, 6)).clone_owned().as_slice(), g[0].l_inv().as_slice(), 1e-14);
 }
 
 /// Eq. (20) with eq. (27)'s β and eq. (13)'s Ψ gives Example 2's M = [−c_2L_1, c_1L_2], Φ of eq. (28).
@@ -149,7 +144,7 @@ fn example2_from_the_general_family() {
     let mut rng = Rng::new(24);
     let g = grasps(&mut rng, 2);
     let (c1, c2) = (0.3, 0.7);
-    let (l1, l2) = (l_i(&g[0].r_world), l_i(&g[1].r_world));
+    let (l1, l2) = (g[0].l(), g[1].l());
     let mut d = DistributionData::new(2);
     evaluate(&DistributionSpec::example2(vec![c1, c2]), &g, &Matrix3::identity(), &mut d);
     let psi = d.psi.clone();
@@ -166,7 +161,7 @@ fn example2_from_the_general_family() {
 
 /// The static bar of DESIGN §7: 10 kg, held at its ends, at rest.
 fn bar_wrenches(spec: &DistributionSpec, p1: f64, p2: f64) -> Vec<Vector6<f64>> {
-    let g = [p1, p2].map(|p| GraspState { r_world: Vector3::new(-p, 0.0, 0.0), twist: Vector6::zeros() });
+    let g = [p1, p2].map(|p| GraspLever { r_world: Vector3::new(-p, 0.0, 0.0), twist: Vector6::zeros() });
     let mut d = DistributionData::new(2);
     evaluate(spec, &g, &Matrix3::identity(), &mut d);
     let y = DVector::from_vec(vec![0.0, 0.0, 98.1, 0.0, 0.0, 0.0]); // Y = −m g

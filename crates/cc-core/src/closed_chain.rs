@@ -9,9 +9,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 use crate::algo::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
 use crate::block_structure::BlockStructure;
 use crate::data::ArmData;
-use crate::distribution::{DistributionData, DistributionSpec, GraspState, LoadDistribution, NullBasis, evaluate};
+use crate::distribution::{DistributionData, DistributionSpec, LoadDistribution, NullBasis, evaluate};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
-use crate::grasp::Grasp;
+use crate::grasp::{Grasp, GraspLever};
 use crate::linalg::{
     cholesky_condition_estimate, cholesky_in_place, cholesky_solve_columns, cholesky_solve_in_place,
     cholesky_solve_slice, dot, dot6, get_block6, put_block,
@@ -164,7 +164,7 @@ pub struct ClosedChainData {
     /// `L, Φ, Ψ` and their rates, and the object twist.
     pub dist: DistributionData,
     /// Per-grasp `ʷr_i` and tool twists.
-    pub grasp: Vec<GraspState>,
+    pub grasp: Vec<GraspLever>,
     /// `X_W_obj`: object pose (from arm 1).
     pub object_pose: Se3,
     /// `K_c`: world-frame object inertia about the CoM.
@@ -230,7 +230,7 @@ impl ClosedChainData {
         Self {
             arms: model.arms.iter().map(ArmData::new).collect(),
             dist: DistributionData::new(k),
-            grasp: vec![GraspState { r_world: Vector3::zeros(), twist: Vector6::zeros() }; k],
+            grasp: vec![GraspLever::zero(); k],
             object_pose: Se3::identity(),
             k_c: Matrix3::zeros(),
             lambda: Matrix6::zeros(),
@@ -350,40 +350,24 @@ pub(crate) fn load_shares_with_eq13(spec: &DistributionSpec) -> Option<&[f64]> {
     }
 }
 
-/// `L_i⁻¹ [f; n] = [f; n + ʷr_i × f]` (eq. 8): the wrench `w` at the object's CoM moved to tool
-/// point i (`ʷr_i` from the tool point to the CoM), times `scale`.
-#[inline(always)]
-fn com_wrench_at_tool(w: &[f64], r: &Vector3<f64>, scale: f64) -> [f64; 6] {
-    let (f, n) = (&w[..3], &w[3..6]);
-    let rxf = [r.y * f[2] - r.z * f[1], r.z * f[0] - r.x * f[2], r.x * f[1] - r.y * f[0]];
-    [
-        scale * f[0],
-        scale * f[1],
-        scale * f[2],
-        scale * (n[0] + rxf[0]),
-        scale * (n[1] + rxf[1]),
-        scale * (n[2] + rxf[2]),
-    ]
-}
-
 /// `ΦY` (6k) for load shares `c`: `c_i L_i⁻¹ Y` per arm (eq. 14, 25–28).
-pub(crate) fn shares_motion_wrenches(c: &[f64], grasp: &[GraspState], y: &Vector6<f64>, out: &mut DVector<f64>) {
+pub(crate) fn shares_motion_wrenches(c: &[f64], grasp: &[GraspLever], y: &Vector6<f64>, out: &mut DVector<f64>) {
     for ((block, gi), ci) in out.as_mut_slice().chunks_exact_mut(6).zip(grasp).zip(c) {
-        block.copy_from_slice(&com_wrench_at_tool(y.as_slice(), &gi.r_world, *ci));
+        block.copy_from_slice(&gi.l_inv_times(y.as_slice(), *ci));
     }
 }
 
 /// `Ψε` (6k) for Ψ of eq. (13): `L_{j+1}⁻¹ ε_j` on arm j+1 and `−L_1⁻¹ Σ_j ε_j` on arm 1.
-pub(crate) fn eq13_internal_wrenches(grasp: &[GraspState], eps: &DVector<f64>, out: &mut DVector<f64>) {
+pub(crate) fn eq13_internal_wrenches(grasp: &[GraspLever], eps: &DVector<f64>, out: &mut DVector<f64>) {
     let mut sum = [0.0; 6];
     let out = out.as_mut_slice();
     for (j, e) in eps.as_slice().chunks_exact(6).enumerate() {
         for (s, v) in sum.iter_mut().zip(e) {
             *s += v;
         }
-        out[6 * (j + 1)..6 * (j + 2)].copy_from_slice(&com_wrench_at_tool(e, &grasp[j + 1].r_world, 1.0));
+        out[6 * (j + 1)..6 * (j + 2)].copy_from_slice(&grasp[j + 1].l_inv_times(e, 1.0));
     }
-    out[..6].copy_from_slice(&com_wrench_at_tool(&sum, &grasp[0].r_world, -1.0));
+    out[..6].copy_from_slice(&grasp[0].l_inv_times(&sum, -1.0));
 }
 
 /// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
@@ -404,7 +388,7 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
         put_block(&mut data.j, 6 * i, off, ad.jacobian.as_slice(), 6);
         data.j_qdot.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(ad.tool_twist.as_slice());
         data.jdot_qdot.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(ad.jdot_qdot.as_slice());
-        data.grasp[i] = GraspState { r_world: ad.o_m_tool.rotation * model.grasps[i].r_tool(), twist: ad.tool_twist };
+        data.grasp[i] = GraspLever::new(&model.grasps[i], &ad.o_m_tool.rotation, ad.tool_twist);
     }
     data.object_pose = data.arms[0].o_m_tool.compose(&model.grasps[0].x_tool_object);
     data.k_c = model.object.world_inertia(&data.object_pose.rotation);
@@ -421,7 +405,7 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
         Some(c) if !matrices => {
             let mut nu = [0.0; 6];
             for (gi, ci) in data.grasp.iter().zip(c) {
-                for (x, v) in nu.iter_mut().zip(com_point_twist(gi.twist.as_slice(), &gi.r_world)) {
+                for (x, v) in nu.iter_mut().zip(gi.l_inv_t_times(gi.twist.as_slice())) {
                     *x += ci * v;
                 }
             }
@@ -446,9 +430,9 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
         let ad = &data.arms[i];
         let carries = model.structure.carries(i);
         let (t_i, jd_i) = (&ad.tool_twist, &ad.jdot_qdot);
-        let r_i = &data.grasp[i].r_world;
+        let lever = &data.grasp[i];
         // w_i = d/dt(L_i⁻ᵀ J_i q̇) at q̈ = 0, for the closed forms.
-        let w_i = com_point_bias(jd_i, t_i, r_i);
+        let w_i = lever.l_inv_t_bias(jd_i);
         if psi_eq13 {
             // (Ψ̇ᵀJq̇ + ΨᵀJ̇q̇)_j = w_{j+1} − w_1.
             let adot = data.adot_qdot.as_mut_slice();
@@ -475,7 +459,7 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
             let a_col = &mut a[col * m..col * m + m];
             if psi_eq13 {
                 // Ψ of eq. (13): column block j is −L_1⁻¹ on arm 1 and L_{j+1}⁻¹ on arm j+1.
-                let u = com_point_twist(jc, r_i);
+                let u = lever.l_inv_t_times(jc);
                 if i == 0 {
                     for block in a_col.chunks_exact_mut(6) {
                         for (x, v) in block.iter_mut().zip(&u) {
@@ -501,7 +485,7 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
                         *b += c[i] * v;
                     }
                     for (p_c, jc) in ptj_i.chunks_exact_mut(6).zip(ad.jacobian.as_slice().chunks_exact(6)) {
-                        let u = com_point_twist(jc, r_i);
+                        let u = lever.l_inv_t_times(jc);
                         for (x, v) in p_c.iter_mut().zip(&u) {
                             *x = c[i] * v;
                         }
@@ -589,27 +573,6 @@ pub(crate) fn add_mass_matrix_times(model: &ClosedChainModel, data: &ClosedChain
     for (o, p_c) in out[c0..c1].iter_mut().zip(ptj[6 * c0..6 * c1].chunks_exact(6)) {
         *o += dot6(p_c, &g);
     }
-}
-
-/// `L_i⁻ᵀ [v; ω] = [v − ʷr_i × ω; ω]` (eq. 8) for a column `[v; ω]` of `J_iw`: the twist of the
-/// object's CoM point carried rigidly by tool i (`ʷr_i` from the tool point to the CoM).
-#[inline(always)]
-pub(crate) fn com_point_twist(jc: &[f64], r: &Vector3<f64>) -> [f64; 6] {
-    let (v, w) = (&jc[..3], &jc[3..6]);
-    let rxw = [r.y * w[2] - r.z * w[1], r.z * w[0] - r.x * w[2], r.x * w[1] - r.y * w[0]];
-    [v[0] - rxw[0], v[1] - rxw[1], v[2] - rxw[2], w[0], w[1], w[2]]
-}
-
-/// `L_i⁻ᵀ J̇q̇ + (d/dt L_i⁻¹)ᵀ J q̇ = [a − ʷr_i × α − ʷṙ_i × ω; α]` for arm i's `J̇q̇ = [a; α]` and
-/// tool twist `[v; ω]`, `ʷṙ_i = ω × ʷr_i` (eq. 8; `d/dt L_i⁻¹ = [[0, 0], [[ʷṙ_i]×, 0]]`): the
-/// acceleration at `q̈ = 0` of the CoM point carried by tool i.
-#[inline(always)]
-pub(crate) fn com_point_bias(jd: &Vector6<f64>, t: &Vector6<f64>, r: &Vector3<f64>) -> [f64; 6] {
-    let (a, alpha) = (jd.fixed_rows::<3>(0), jd.fixed_rows::<3>(3));
-    let w = t.fixed_rows::<3>(3).into_owned();
-    let r_dot = w.cross(r);
-    let top = a - r.cross(&alpha) - r_dot.cross(&w);
-    [top.x, top.y, top.z, alpha[0], alpha[1], alpha[2]]
 }
 
 /// `N_i`.

@@ -15,6 +15,7 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::error::ModelError;
+use crate::grasp::{GraspLever, lower_block};
 use crate::linalg::{
     cholesky_in_place, cholesky_solve_columns, cholesky_solve_many, dot, gemm_small, get_block6, put_block,
 };
@@ -216,44 +217,10 @@ impl DistributionData {
     }
 }
 
-/// The per-grasp geometry at one state.
-#[derive(Debug, Clone, Copy)]
-pub struct GraspState {
-    /// `ʷr_i`: tool point → CoM, world axes.
-    pub r_world: Vector3<f64>,
-    /// Tool twist `[v_i; ω_i]` (eq. 35), world axes.
-    pub twist: Vector6<f64>,
-}
-
-impl GraspState {
-    /// The tool's angular velocity `ω_i`.
-    #[inline]
-    fn omega(&self) -> Vector3<f64> {
-        Vector3::new(self.twist[3], self.twist[4], self.twist[5])
-    }
-    /// `ʷṙ_i = ω_i × ʷr_i` (`r_i` is fixed in tool frame i), so `Ė_i = −[ʷṙ_i]×`.
-    #[inline]
-    fn r_dot(&self) -> Vector3<f64> {
-        self.omega().cross(&self.r_world)
-    }
-}
-
 /// Writes the 6×6 `m` into `dst` at `(r0, c0)`.
 #[inline]
 fn put6(dst: &mut DMatrix<f64>, r0: usize, c0: usize, m: &Matrix6<f64>) {
     put_block(dst, r0, c0, m.as_slice(), 6);
-}
-
-/// `[[a I₃, 0], [X, b I₃]]`: the pattern of `L_i`, `L_i⁻¹`, `L̇_i` and their products (eq. 8).
-#[inline]
-fn lower_block(a: f64, x: &Matrix3<f64>, b: f64) -> Matrix6<f64> {
-    let mut m = Matrix6::zeros();
-    for k in 0..3 {
-        m[(k, k)] = a;
-        m[(k + 3, k + 3)] = b;
-    }
-    m.fixed_view_mut::<3, 3>(3, 0).copy_from(x);
-    m
 }
 
 /// Fills `L, L̇, Φ, Ψ, Ψ̇`, the object twist, then `Φ̇`, for the grasps `g` and object orientation
@@ -261,10 +228,10 @@ fn lower_block(a: f64, x: &Matrix3<f64>, b: f64) -> Matrix6<f64> {
 ///
 /// Every product with `L_i = [[I, 0], [E_i, I]]`, `L_i⁻¹` or `L̇_i` is written out in 3×3 blocks
 /// (eq. 8): `E_i = −[ʷr_i]×`, `L_i⁻¹ = [[I, 0], [[ʷr_i]×, I]]`, `L̇_i = [[0, 0], [−[ʷṙ_i]×, 0]]`.
-pub fn evaluate(spec: &DistributionSpec, g: &[GraspState], r_o: &Matrix3<f64>, d: &mut DistributionData) {
+pub fn evaluate(spec: &DistributionSpec, g: &[GraspLever], r_o: &Matrix3<f64>, d: &mut DistributionData) {
     fill_l(g, d);
     for (i, gi) in g.iter().enumerate() {
-        put6(&mut d.l_dot, 0, 6 * i, &lower_block(0.0, &-skew(&gi.r_dot()), 0.0));
+        put6(&mut d.l_dot, 0, 6 * i, &gi.l_dot());
     }
     match &spec.psi_post {
         None => {
@@ -285,8 +252,8 @@ pub fn evaluate(spec: &DistributionSpec, g: &[GraspState], r_o: &Matrix3<f64>, d
             // Φ_i = c_i L_i⁻¹, Φ̇_i = c_i d(L_i⁻¹)/dt = c_i [[0, 0], [[ʷṙ_i]×, 0]].
             for (i, gi) in g.iter().enumerate() {
                 let ci = c[i];
-                put6(&mut d.phi, 6 * i, 0, &lower_block(ci, &(skew(&gi.r_world) * ci), ci));
-                put6(&mut d.phi_dot, 6 * i, 0, &lower_block(0.0, &(skew(&gi.r_dot()) * ci), 0.0));
+                put6(&mut d.phi, 6 * i, 0, &(gi.l_inv() * ci));
+                put6(&mut d.phi_dot, 6 * i, 0, &(gi.l_inv_dot() * ci));
             }
             object_twist(g, d);
         }
@@ -315,13 +282,13 @@ pub fn evaluate(spec: &DistributionSpec, g: &[GraspState], r_o: &Matrix3<f64>, d
 }
 
 /// `L = [L_1 … L_k]` (6×6k, eq. 8) alone, into `d.l`.
-pub(crate) fn fill_l(g: &[GraspState], d: &mut DistributionData) {
+pub(crate) fn fill_l(g: &[GraspLever], d: &mut DistributionData) {
     for (i, gi) in g.iter().enumerate() {
-        put6(&mut d.l, 0, 6 * i, &lower_block(1.0, &-skew(&gi.r_world), 1.0));
+        put6(&mut d.l, 0, 6 * i, &gi.l());
     }
 }
 
-fn object_twist(g: &[GraspState], d: &mut DistributionData) {
+fn object_twist(g: &[GraspLever], d: &mut DistributionData) {
     let mut nu = Vector6::zeros();
     for (i, gi) in g.iter().enumerate() {
         nu += get_block6(&d.phi, 6 * i, 0).tr_mul(&gi.twist);
@@ -340,7 +307,7 @@ fn object_twist(g: &[GraspState], d: &mut DistributionData) {
 /// `W_i L_iᵀ X = [m_i (X_t + [r_i]× X_b); J_i X_b]` for `X = [X_t; X_b]`;
 /// `(Ẇ_i L_iᵀ + W_i L̇_iᵀ) X = [m_i [u_i]× X_b; J̇_i X_b]`;
 /// `Ṗ = [[0, [ṡ]×], [−[ṡ]×, Σ J̇_i − m_i([u_i]×[r_i]× + [r_i]×[u_i]×)]]`, `ṡ = Σ m_i u_i`.
-fn weighted(g: &[GraspState], d: &mut DistributionData, rotating: bool) {
+fn weighted(g: &[GraspLever], d: &mut DistributionData, rotating: bool) {
     let (mut mass, mut s, mut p22) = (0.0, Vector3::zeros(), Matrix3::zeros());
     for (i, gi) in g.iter().enumerate() {
         let (m, r) = (d.w_mass[i], &gi.r_world);
@@ -406,16 +373,14 @@ fn vstack(a: &Matrix3x6<f64>, b: &Matrix3x6<f64>) -> Matrix6<f64> {
 /// block in closed form: eq. (13) `[−L_1⁻¹; …; L_j⁻¹; …]`, rate `[−d(L_1⁻¹); …; d(L_j⁻¹); …]`
 /// with `d(L_i⁻¹)/dt = [[0, 0], [[ʷṙ_i]×, 0]]`; eq. (21) `[−L_1⁻¹L_j; …; I; …]` with
 /// `L_1⁻¹L_j = [[I, 0], [[r_1 − r_j]×, I]]`, rate `[[0, 0], [[u_1 − u_j]×, 0]]`, negated.
-fn fill_psi(basis: NullBasis, g: &[GraspState], out: &mut DMatrix<f64>, derivative: bool) {
+fn fill_psi(basis: NullBasis, g: &[GraspLever], out: &mut DMatrix<f64>, derivative: bool) {
     out.as_mut_slice().fill(0.0);
-    let (r1, u1) = (g[0].r_world, g[0].r_dot());
+    let (g1, r1, u1) = (&g[0], g[0].r_world, g[0].r_dot());
     for (j, gj) in g.iter().enumerate().skip(1) {
         let col = 6 * (j - 1);
         let (top, own) = match (basis, derivative) {
-            (NullBasis::Eq13, false) => {
-                (lower_block(-1.0, &-skew(&r1), -1.0), lower_block(1.0, &skew(&gj.r_world), 1.0))
-            }
-            (NullBasis::Eq13, true) => (lower_block(0.0, &-skew(&u1), 0.0), lower_block(0.0, &skew(&gj.r_dot()), 0.0)),
+            (NullBasis::Eq13, false) => (-g1.l_inv(), gj.l_inv()),
+            (NullBasis::Eq13, true) => (-g1.l_inv_dot(), gj.l_inv_dot()),
             (NullBasis::Eq21, false) => (lower_block(-1.0, &-skew(&(r1 - gj.r_world)), -1.0), Matrix6::identity()),
             (NullBasis::Eq21, true) => (lower_block(0.0, &-skew(&(u1 - gj.r_dot())), 0.0), Matrix6::zeros()),
         };

@@ -315,14 +315,13 @@ impl Pseudovelocity for ObjectTwist {
         let mut col = 6;
         for (i, arm) in model.arms().iter().enumerate() {
             let (off, n) = (model.offset(i), arm.dof());
-            // J⁺L_iᵀ with L_iᵀ = [[I, [r_i]×], [0, I]]: row [a, b] of J⁺ becomes [a, a × r_i + b].
-            let r_i = chain.grasp[i].r_world;
+            // J⁺L_iᵀ: row [a, b] of J⁺ becomes [a, b]L_iᵀ = (L_i[a; b])ᵀ.
+            let lever = &chain.grasp[i];
             let jp = self.j_pinv[i].as_slice();
             let g = red.gamma.as_mut_slice();
             for k in 0..n {
-                let a = nalgebra::Vector3::new(jp[k], jp[n + k], jp[2 * n + k]);
-                let ar = a.cross(&r_i);
-                let row = [a.x, a.y, a.z, ar.x + jp[3 * n + k], ar.y + jp[4 * n + k], ar.z + jp[5 * n + k]];
+                let row =
+                    lever.l_times(&[jp[k], jp[n + k], jp[2 * n + k], jp[3 * n + k], jp[4 * n + k], jp[5 * n + k]]);
                 for (q, v) in row.into_iter().enumerate() {
                     g[q * rows + off + k] = v;
                 }
@@ -444,13 +443,11 @@ pub fn nu_dot_eq64(chain: &ClosedChainData, red: &ReducedData, tau: &[f64]) -> R
 }
 
 /// `ε` from eq. (65): `AD⁻¹Aᵀε = AD⁻¹{τ − C − H_v − H_mΓν} + ȦΓν`, using the factors of a
-/// preceding [`crate::closed_chain::forward_dynamics`]. Allocates.
+/// preceding [`crate::closed_chain::forward_dynamics`]. On the grasp manifold `q̇ = Γν`, so
+/// eq. (65) is eq. (50) term by term: the one solve is [`crate::closed_chain::eps_eq50`].
+/// Allocates.
 pub fn eps_eq65(chain: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
-    let mut rhs = DVector::from_column_slice(tau) - &chain.c - &chain.hv - &chain.hm_qdot;
-    cholesky_solve_in_place(&chain.chol_d, &mut rhs);
-    let mut r = &chain.a * rhs + &chain.adot_qdot;
-    cholesky_solve_in_place(&chain.chol_schur, &mut r);
-    r
+    crate::closed_chain::eps_eq50(chain, tau)
 }
 
 /// `q̈ = Γν̇ − (ΥȦ + ΓḂ)Γν` (eq. 60).

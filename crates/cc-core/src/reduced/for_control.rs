@@ -143,14 +143,11 @@ pub(crate) fn gamma_products(
     let mut row = 6;
     for (i, arm) in model.arms().iter().enumerate() {
         let (off, n) = (model.offset(i), arm.dof());
-        let r_i = chain.grasp[i].r_world;
-        // Column 0: L_iᵀ(Ḃq̇)_obj + M_iᵀȦq̇; column 1: L_iᵀ τ_p,obj. L_iᵀ[u; v] = [u + r_i × v; v].
+        let lever = &chain.grasp[i];
+        // Column 0: L_iᵀ(Ḃq̇)_obj + M_iᵀȦq̇; column 1: L_iᵀ τ_p,obj.
         let mut x = [0.0; 12];
         for (col, src) in [red.bdot_qdot.as_slice(), tau_p.as_slice()].into_iter().enumerate() {
-            let (u, v) =
-                (nalgebra::Vector3::new(src[0], src[1], src[2]), nalgebra::Vector3::new(src[3], src[4], src[5]));
-            let top = u + r_i.cross(&v);
-            x[6 * col..6 * col + 6].copy_from_slice(&[top.x, top.y, top.z, v.x, v.y, v.z]);
+            x[6 * col..6 * col + 6].copy_from_slice(&lever.l_t_times(src));
         }
         for q in 0..6 {
             let m_col = &m[(6 * i + q) * m_rows..(6 * i + q) * m_rows + c];

@@ -21,10 +21,10 @@
 use nalgebra::DVector;
 
 use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, arm_terms, com_point_bias, com_point_twist, eq13_internal_wrenches,
-    shares_motion_wrenches,
+    ClosedChainData, ClosedChainModel, arm_terms, eq13_internal_wrenches, shares_motion_wrenches,
 };
 use crate::error::{DynamicsError, check_vector};
+use crate::grasp::GraspLever;
 use crate::linalg::{
     PIVOT_TOLERANCE, back_substitute, cholesky_condition_estimate, cholesky_slice, cholesky_slice_with_threshold,
     cholesky_solve_many, cholesky_solve_slice, dot6, gram,
@@ -162,15 +162,14 @@ impl StageDynamics {
     /// The per-arm blocks `D_1 + U_1ᵀΛU_1`, `D_i`, `[U_iᵀ, b_i]`, and `r ← Ȧq̇`.
     fn assemble(&mut self, truth: &ClosedChainModel, data: &mut ClosedChainData, tau: &[f64]) {
         for (i, ad) in data.arms.iter().enumerate() {
-            let r_world = ad.o_m_tool.rotation * truth.grasps()[i].r_tool();
-            data.grasp[i].r_world = r_world;
-            data.grasp[i].twist = ad.tool_twist;
-            self.twist[i] = com_point_twist(ad.tool_twist.as_slice(), &r_world);
-            self.bias[i] = com_point_bias(&ad.jdot_qdot, &ad.tool_twist, &r_world);
+            let lever = GraspLever::new(&truth.grasps()[i], &ad.o_m_tool.rotation, ad.tool_twist);
+            data.grasp[i] = lever;
+            self.twist[i] = lever.l_inv_t_times(ad.tool_twist.as_slice());
+            self.bias[i] = lever.l_inv_t_bias(&ad.jdot_qdot);
             let (off, n) = (truth.offset(i), ad.jacobian.ncols());
             let sweep = &mut self.sweep[i];
             for (c, jc) in ad.jacobian.as_slice().chunks_exact(6).enumerate() {
-                let u = com_point_twist(jc, &r_world);
+                let u = lever.l_inv_t_times(jc);
                 for (x, v) in u.into_iter().enumerate() {
                     sweep[x * n + c] = v;
                 }
