@@ -14,10 +14,10 @@ use std::hint::black_box;
 
 use cc_benches::pair::{POOL, chain, pool};
 use cc_core::DistributionSpec;
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics, joint_space_model};
+use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model};
+use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{Controller, ControllerOptions};
 use cc_core::sim::{SimOptions, Simulator};
-use cc_core::trajectory::ObjectReference;
 use cc_tests::chain::nominal_object_pose;
 use criterion::{Criterion, criterion_group, criterion_main};
 

@@ -10,10 +10,10 @@ use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::time::Duration;
 
-use cc_core::log::McapLog;
-use cc_core::run::run;
-use cc_core::sample::SampleSink;
-use cc_core::scenario::Scenario;
+use cc_core::io::log::McapLog;
+use cc_core::io::run::run;
+use cc_core::io::sample::SampleSink;
+use cc_core::io::scenario::Scenario;
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn default_simulation(c: &mut Criterion) {

@@ -8,7 +8,7 @@
 use std::hint::black_box;
 
 use cc_benches::{POOL, SEED, SHIPPED_ARMS, State, random_states};
-use cc_core::{ArmData, ArmModel, algo};
+use cc_core::{ArmData, ArmModel, arm};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn bench_arm(c: &mut Criterion, name: &str, model: &ArmModel) {
@@ -24,32 +24,32 @@ fn bench_arm(c: &mut Criterion, name: &str, model: &ArmModel) {
     group.bench_function("fk", |b| {
         b.iter(|| {
             let s = &states[next()];
-            let r = algo::kinematics::forward_kinematics(model, &mut data, black_box(&s.q));
+            let r = arm::kinematics::forward_kinematics(model, &mut data, black_box(&s.q));
             black_box((r.is_ok(), &data.o_m_tool));
         })
     });
     group.bench_function("rnea", |b| {
         b.iter(|| {
             let s = &states[next()];
-            black_box(algo::rnea::rnea(model, &mut data, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd)).is_ok());
+            black_box(arm::rnea::rnea(model, &mut data, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd)).is_ok());
         })
     });
     group.bench_function("crba", |b| {
         b.iter(|| {
             let s = &states[next()];
-            black_box(algo::crba::crba(model, &mut data, black_box(&s.q)).is_ok());
+            black_box(arm::crba::crba(model, &mut data, black_box(&s.q)).is_ok());
         })
     });
     group.bench_function("jacobian", |b| {
         b.iter(|| {
             let s = &states[next()];
-            black_box(algo::jacobian::jacobian(model, &mut data, black_box(&s.q)).is_ok());
+            black_box(arm::jacobian::jacobian(model, &mut data, black_box(&s.q)).is_ok());
         })
     });
     group.bench_function("jdot_qdot", |b| {
         b.iter(|| {
             let s = &states[next()];
-            black_box(algo::jacobian::jdot_qdot(model, &mut data, black_box(&s.q), black_box(&s.qd)).is_ok());
+            black_box(arm::jacobian::jdot_qdot(model, &mut data, black_box(&s.q), black_box(&s.qd)).is_ok());
         })
     });
     group.finish();

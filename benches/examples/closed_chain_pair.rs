@@ -10,7 +10,7 @@
 //! N lines `ARM_INDEX NAME`; `states COUNT` and per state `q`, `q̇`, `τ`, `q̈` (N numbers each).
 
 use cc_benches::pair::{chain, pool, se3_numbers, shipped_arm};
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
+use cc_core::chain::{ClosedChainData, forward_dynamics};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

@@ -16,10 +16,10 @@ use std::hint::black_box;
 use cc_benches::pair::{self, chain};
 use cc_benches::timed;
 use cc_benches::{POOL, SEED, random_states};
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{Controller, ControllerOptions};
-use cc_core::trajectory::ObjectReference;
-use cc_core::{ArmData, algo};
+use cc_core::{ArmData, arm};
 use cc_tests::chain::nominal_object_pose;
 
 fn main() {
@@ -78,11 +78,11 @@ fn main() {
     let mut run = |k: usize| {
         let s = &states[k % POOL];
         let ok = match what {
-            "fk" => algo::kinematics::forward_kinematics(&model, &mut data, black_box(&s.q)).is_ok(),
-            "rnea" => algo::rnea::rnea(&model, &mut data, black_box(&s.q), &s.qd, &s.qdd).is_ok(),
-            "crba" => algo::crba::crba(&model, &mut data, black_box(&s.q)).is_ok(),
-            "jacobian" => algo::jacobian::jacobian(&model, &mut data, black_box(&s.q)).is_ok(),
-            "jdot_qdot" => algo::jacobian::jdot_qdot(&model, &mut data, black_box(&s.q), &s.qd).is_ok(),
+            "fk" => arm::kinematics::forward_kinematics(&model, &mut data, black_box(&s.q)).is_ok(),
+            "rnea" => arm::rnea::rnea(&model, &mut data, black_box(&s.q), &s.qd, &s.qdd).is_ok(),
+            "crba" => arm::crba::crba(&model, &mut data, black_box(&s.q)).is_ok(),
+            "jacobian" => arm::jacobian::jacobian(&model, &mut data, black_box(&s.q)).is_ok(),
+            "jdot_qdot" => arm::jacobian::jdot_qdot(&model, &mut data, black_box(&s.q), &s.qd).is_ok(),
             other => {
                 eprintln!("unknown single-arm call '{other}'");
                 std::process::exit(2);

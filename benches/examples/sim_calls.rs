@@ -20,9 +20,9 @@ use std::sync::atomic::AtomicBool;
 
 use cc_benches::timed;
 use cc_core::control::{Controller, InternalForceReference};
-use cc_core::log::McapLog;
-use cc_core::run::run;
-use cc_core::scenario::Scenario;
+use cc_core::io::log::McapLog;
+use cc_core::io::run::run;
+use cc_core::io::scenario::Scenario;
 use cc_core::sim::Simulator;
 
 fn main() {

@@ -106,7 +106,7 @@ impl ShippedArm {
 
 /// A closed chain of two shipped arms and the states its benchmarks cycle through.
 pub mod pair {
-    use cc_core::closed_chain::ClosedChainModel;
+    use cc_core::chain::ClosedChainModel;
     use cc_core::{DistributionSpec, ModelError, Se3};
     use cc_tests::chain::{chain_of, random_states};
 

@@ -3,9 +3,9 @@
 
 use std::f64::consts::PI;
 
-use cc_core::closed_chain::{ClosedChainData, ClosedChainModel, joint_space_model};
-use cc_core::ik::{self, IkOptions};
-use cc_core::model::DEFAULT_GRAVITY;
+use cc_core::arm::ik::{self, IkOptions};
+use cc_core::arm::model::DEFAULT_GRAVITY;
+use cc_core::chain::{ClosedChainData, ClosedChainModel, joint_space_model};
 use cc_core::spatial::{rotation_about, rotation_from_rpy};
 use cc_core::{ArmModel, DistributionSpec, Grasp, RigidObject, Se3};
 use nalgebra::{DMatrix, DVector, Vector3};

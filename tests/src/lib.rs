@@ -5,7 +5,7 @@ pub mod chain;
 
 use std::path::PathBuf;
 
-use cc_core::model::{ArmParts, DEFAULT_GRAVITY};
+use cc_core::arm::model::{ArmParts, DEFAULT_GRAVITY};
 use cc_core::spatial::rotation_from_rpy;
 use cc_core::{ArmModel, Frame, Inertia, Joint, JointKind, JointLimits, Se3, UrdfOptions};
 use nalgebra::{Matrix3, Vector3};

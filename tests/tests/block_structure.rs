@@ -1,17 +1,15 @@
 //! The structured truth path: a load distribution with zero shares makes `D` (eq. 43)
 //! block-diagonal, and the joint-space model and the solve skip the zeros
-//! (`cc_core::block_structure`). Its results equal the dense path's; the simulator, which now
+//! (`cc_core::chain::structure`). Its results equal the dense path's; the simulator, which now
 //! integrates with Example 1's Φ (`D` block-diagonal) and a fast path for the RK4 stages,
 //! follows the trajectory of the former truth (the chain's own Φ, Ψ of eq. 13, dense); and the
 //! motion / internal split it reports is the chain's own distribution's.
 
-use cc_core::closed_chain::{
-    ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model, solve_after_model,
-};
+use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::control::trajectory::MinimumJerk;
 use cc_core::control::{Controller, ControllerOptions};
 use cc_core::sim::{SimOptions, Simulator, grasp_error_vector};
 use cc_core::spatial::rotation_about;
-use cc_core::trajectory::MinimumJerk;
 use cc_core::{DistributionSpec, LoadDistribution, NullBasis, Se3};
 use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
 use cc_tests::{Rng, assert_close};

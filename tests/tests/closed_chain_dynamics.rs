@@ -2,11 +2,11 @@
 //! under the designer's choices, consistency with the arm and object equations, eq. (49)–(51),
 //! finite differences of the rates, and k = 3.
 
-use cc_core::algo::rnea;
-use cc_core::closed_chain::{
+use cc_core::arm::rnea;
+use cc_core::chain::distribution::m_matrix;
+use cc_core::chain::{
     ClosedChainData, ClosedChainModel, delta, eps_eq50, forward_dynamics, joint_space_model, qdd_eq49,
 };
-use cc_core::distribution::m_matrix;
 use cc_core::{ArmData, DistributionSpec, NullBasis};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{Rng, assert_close};
@@ -135,9 +135,9 @@ fn wrenches_satisfy_each_arm_and_the_object() {
                 )
                 .unwrap();
                 assert_close(&format!("{names:?} arm {i} eq. (2)"), t.as_slice(), &tau[off..off + n], 1e-8);
-                let j = cc_core::algo::jacobian::jacobian(arm, &mut ad, &q[off..off + n]).unwrap().clone();
+                let j = cc_core::arm::jacobian::jacobian(arm, &mut ad, &q[off..off + n]).unwrap().clone();
                 let bias =
-                    *cc_core::algo::jacobian::jdot_qdot(arm, &mut ad, &q[off..off + n], &qd[off..off + n]).unwrap();
+                    *cc_core::arm::jacobian::jdot_qdot(arm, &mut ad, &q[off..off + n], &qd[off..off + n]).unwrap();
                 tool_acc.push(j * DVector::from_column_slice(&data.qdd.as_slice()[off..off + n]) + bias);
             }
             // The object: every tool's acceleration implies the same CoM acceleration, and

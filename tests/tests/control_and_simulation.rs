@@ -2,12 +2,12 @@
 //! perfect model, tracking, force feedback under payload error, energy conservation of the
 //! passive chain, the integrator's order, and grasp stabilisation.
 
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::control::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::control::{Controller, ControllerOptions, Gains};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_core::sim::{Integrator, SimError, SimOptions, Simulator, grasp_error_vector};
 use cc_core::spatial::rotation_about;
-use cc_core::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::{ClosedChainModel, DistributionSpec, RigidObject, Se3};
 use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
 use cc_tests::{Rng, assert_close};
@@ -348,7 +348,7 @@ fn stabilisation_keeps_the_grasp_for_a_minute() {
 
 #[test]
 fn projections_put_the_state_back_on_the_grasp() {
-    use cc_core::closed_chain::joint_space_model;
+    use cc_core::chain::joint_space_model;
     use cc_core::sim::grasp_error_of;
     let model = chain_of(&["ur5", "panda"], DistributionSpec::example3());
     let (mut q, mut qd) = random_states(&model, 1, 61).remove(0);

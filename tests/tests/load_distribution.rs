@@ -2,8 +2,8 @@
 //! eq. (12), Examples 1–3 in closed form and from the general family eq. (20), and the static
 //! bar cases.
 
-use cc_core::distribution::{DistributionData, centroid_shares, evaluate, m_matrix};
-use cc_core::grasp::GraspLever;
+use cc_core::chain::distribution::{DistributionData, centroid_shares, evaluate, m_matrix};
+use cc_core::chain::grasp::GraspLever;
 use cc_core::{DistributionSpec, LoadDistribution, NullBasis};
 use cc_tests::{Rng, assert_close};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
@@ -236,7 +236,7 @@ fn invalid_distributions_are_rejected_with_reasons() {
 
 #[test]
 fn a_squeeze_is_internal_and_reads_back() {
-    use cc_core::internal::{null_space_projection, split_by_distribution, squeeze_of, squeeze_wrenches};
+    use cc_core::chain::internal::{null_space_projection, split_by_distribution, squeeze_of, squeeze_wrenches};
     let mut rng = Rng::new(25);
     for k in [2usize, 3] {
         let g = grasps(&mut rng, k);

@@ -10,11 +10,11 @@ use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use cc_core::algo::kinematics::update_frame_poses;
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
-use cc_core::log::{FORCE_SCALE_M_PER_N, McapLog, TOPICS};
-use cc_core::sample::{Diagnostics, Sample, SampleSink};
-use cc_core::trajectory::ObjectReference;
+use cc_core::arm::kinematics::update_frame_poses;
+use cc_core::chain::{ClosedChainData, forward_dynamics};
+use cc_core::control::trajectory::ObjectReference;
+use cc_core::io::log::{FORCE_SCALE_M_PER_N, McapLog, TOPICS};
+use cc_core::io::sample::{Diagnostics, Sample, SampleSink};
 use cc_core::{ClosedChainModel, DistributionSpec, Se3};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{assert_close, repo_root};

@@ -9,8 +9,8 @@ use std::cell::Cell;
 
 use cc_core::ArmData;
 use cc_core::DistributionSpec;
-use cc_core::algo::{crba, energy, jacobian, kinematics, rnea};
-use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
+use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
+use cc_core::chain::{ClosedChainData, forward_dynamics};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{Rng, shipped};
@@ -127,9 +127,9 @@ fn closed_chain_dynamics_and_reduced_model_allocate_nothing_after_warm_up() {
 
 #[test]
 fn control_step_and_simulation_step_allocate_nothing_after_warm_up() {
+    use cc_core::control::trajectory::ObjectReference;
     use cc_core::control::{Controller, ControllerOptions, Gains, InternalForceReference};
     use cc_core::sim::{Integrator, SimOptions, Simulator};
-    use cc_core::trajectory::ObjectReference;
     use cc_tests::chain::nominal_object_pose;
     for names in [vec!["ur5", "panda"], vec!["panda", "panda"]] {
         let model = chain_of(&names, DistributionSpec::example2(vec![0.5, 0.5]));
@@ -167,9 +167,9 @@ fn control_step_and_simulation_step_allocate_nothing_after_warm_up() {
 /// log's. 100 instants cycle through every batch.
 #[test]
 fn recording_into_the_mcap_log_allocates_nothing() {
-    use cc_core::log::McapLog;
-    use cc_core::sample::{Diagnostics, Sample, SampleSink};
-    use cc_core::scenario::Scenario;
+    use cc_core::io::log::McapLog;
+    use cc_core::io::sample::{Diagnostics, Sample, SampleSink};
+    use cc_core::io::scenario::Scenario;
     use cc_core::sim::Simulator;
     let sc = Scenario::default_scenario().unwrap();
     let n = sc.truth.dof();

@@ -2,8 +2,8 @@
 //! reproduce the joint-space model, invariance under B, and finite differences of Ḃq̇ and the
 //! null-space basis.
 
-use cc_core::closed_chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model};
-use cc_core::distribution::m_matrix;
+use cc_core::chain::distribution::m_matrix;
+use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model};
 use cc_core::reduced::{
     ObjectTwist, Pseudovelocity, ReducedData, eps_eq65, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass,
 };

@@ -3,8 +3,8 @@
 
 use std::sync::atomic::AtomicBool;
 
-use cc_core::run::run;
-use cc_core::scenario::{DEFAULT_SCENARIO, EMBEDDED_URDFS, InternalForce, Scenario};
+use cc_core::io::run::run;
+use cc_core::io::scenario::{DEFAULT_SCENARIO, EMBEDDED_URDFS, InternalForce, Scenario};
 
 fn from_text(text: &str) -> Result<Scenario, String> {
     Scenario::from_str_with(text, "test.toml", &|p: &str| {
@@ -27,7 +27,7 @@ fn default_scenario_loads_and_assembles() {
     assert_eq!(s.urdfs.len(), 2);
     // The assembly satisfies the grasps.
     let mut data = cc_core::ClosedChainData::new(&s.truth);
-    cc_core::closed_chain::joint_space_model(&s.truth, &mut data, &s.q0, &vec![0.0; 13]).unwrap();
+    cc_core::chain::joint_space_model(&s.truth, &mut data, &s.q0, &vec![0.0; 13]).unwrap();
     let g = cc_core::sim::grasp_error_of(&s.truth, &data);
     assert!(g.translation < 1e-10 && g.rotation < 1e-10, "{g:?}");
 }

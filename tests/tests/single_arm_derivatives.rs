@@ -2,7 +2,7 @@
 //! J from forward kinematics, J̇q̇ from d/dt(J q̇), gravity torques from ∂V/∂q.
 
 use cc_core::ArmData;
-use cc_core::algo::{energy, jacobian, kinematics, rnea};
+use cc_core::arm::{energy, jacobian, kinematics, rnea};
 use cc_core::spatial::log_so3;
 use cc_tests::{Rng, assert_close, test_models};
 

@@ -2,7 +2,7 @@
 //! against D, the power balance d/dt(T + V) = q̇ᵀτ, and eq. (2)'s tool-wrench term Jᵀf.
 
 use cc_core::ArmData;
-use cc_core::algo::{crba, energy, jacobian, rnea};
+use cc_core::arm::{crba, energy, jacobian, rnea};
 use cc_tests::{Rng, assert_close, test_models};
 use nalgebra::{DVector, Vector6};
 

@@ -1,6 +1,6 @@
 //! Reading arms from URDF: the shipped models, limits, locking joints on and off the path.
 
-use cc_core::algo::{kinematics, rnea};
+use cc_core::arm::{kinematics, rnea};
 use cc_core::{ArmData, ArmModel, JointKind, UrdfOptions};
 use cc_tests::{PANDA_TIP, Rng, assert_close, repo_root, shipped};
 

@@ -24,10 +24,10 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
-use cc_core::closed_chain::forward_dynamics;
-use cc_core::scenario::Scenario;
+use cc_core::chain::forward_dynamics;
+use cc_core::io::scenario::Scenario;
 use cc_core::sim::{Integrator, Simulator};
-use cc_core::{ArmData, ArmModel, ClosedChainData, algo};
+use cc_core::{ArmData, ArmModel, ClosedChainData};
 use clap::Args;
 
 use crate::arm::{self, ArmSelection};
@@ -194,11 +194,11 @@ fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)])
 /// results are only black-boxed).
 fn check_calls(model: &ArmModel, data: &mut ArmData, states: &[State]) -> Result<(), Failure> {
     for s in states {
-        algo::kinematics::forward_kinematics(model, data, &s.q)?;
-        algo::rnea::rnea(model, data, &s.q, &s.qd, &s.qdd)?;
-        algo::crba::crba(model, data, &s.q)?;
-        algo::jacobian::jacobian(model, data, &s.q)?;
-        algo::jacobian::jdot_qdot(model, data, &s.q, &s.qd)?;
+        cc_core::forward_kinematics(model, data, &s.q)?;
+        cc_core::rnea(model, data, &s.q, &s.qd, &s.qdd)?;
+        cc_core::crba(model, data, &s.q)?;
+        cc_core::jacobian(model, data, &s.q)?;
+        cc_core::jdot_qdot(model, data, &s.q, &s.qd)?;
     }
     Ok(())
 }
@@ -210,24 +210,24 @@ fn time_single_arm(plan: &Plan, model: &ArmModel, data: &mut ArmData, states: &[
     let n = states.len();
     let fk = timing::measure(plan, |k| {
         let s = &states[k % n];
-        let r = algo::kinematics::forward_kinematics(model, data, black_box(&s.q));
+        let r = cc_core::forward_kinematics(model, data, black_box(&s.q));
         black_box((r.is_ok(), &data.o_m_tool));
     });
     let rnea = timing::measure(plan, |k| {
         let s = &states[k % n];
-        black_box(algo::rnea::rnea(model, data, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd)).is_ok());
+        black_box(cc_core::rnea(model, data, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd)).is_ok());
     });
     let crba = timing::measure(plan, |k| {
         let s = &states[k % n];
-        black_box(algo::crba::crba(model, data, black_box(&s.q)).is_ok());
+        black_box(cc_core::crba(model, data, black_box(&s.q)).is_ok());
     });
     let jacobian = timing::measure(plan, |k| {
         let s = &states[k % n];
-        black_box(algo::jacobian::jacobian(model, data, black_box(&s.q)).is_ok());
+        black_box(cc_core::jacobian(model, data, black_box(&s.q)).is_ok());
     });
     let jdot_qdot = timing::measure(plan, |k| {
         let s = &states[k % n];
-        black_box(algo::jacobian::jdot_qdot(model, data, black_box(&s.q), black_box(&s.qd)).is_ok());
+        black_box(cc_core::jdot_qdot(model, data, black_box(&s.q), black_box(&s.qd)).is_ok());
     });
     black_box(&*data);
     vec![("fk", fk), ("rnea", rnea), ("crba", crba), ("jacobian", jacobian), ("jdot_qdot", jdot_qdot)]

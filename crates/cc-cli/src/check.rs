@@ -11,8 +11,8 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
-use cc_core::distribution::{LoadDistribution, NullBasis};
-use cc_core::scenario::{InternalForce, Scenario};
+use cc_core::chain::distribution::{LoadDistribution, NullBasis};
+use cc_core::io::scenario::{InternalForce, Scenario};
 use cc_core::sim::{Integrator, grasp_error_of};
 use cc_core::{ArmModel, ClosedChainData, ClosedChainModel, Se3};
 use clap::Args;

@@ -17,9 +17,9 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use cc_core::log::McapLog;
-use cc_core::run::run as run_scenario;
-use cc_core::sample::SampleSink;
+use cc_core::io::log::McapLog;
+use cc_core::io::run::run as run_scenario;
+use cc_core::io::sample::SampleSink;
 use clap::Args;
 
 use crate::scenario::{self, DEFAULT_LABEL};

@@ -13,7 +13,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
-use cc_core::algo::{crba, energy, jacobian, kinematics, rnea};
+use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
 use cc_core::{ArmData, ArmModel, Se3, UrdfOptions};
 
 use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, vector, vector6};

@@ -13,11 +13,12 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 
-use cc_core::closed_chain::{self, ClosedChainData, ClosedChainModel};
-use cc_core::distribution::m_matrix;
-use cc_core::ik::{self, IkOptions};
+use cc_core::Grasp;
+use cc_core::arm::ik::{self, IkOptions};
+use cc_core::chain::distribution::m_matrix;
+use cc_core::chain::internal;
+use cc_core::chain::{self, ClosedChainData, ClosedChainModel};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model, reduced_mass};
-use cc_core::{Grasp, internal};
 
 use crate::arm::{Arm, ArmSource};
 use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, to_py_wrenches, vector, vector3, wrench_set};
@@ -103,7 +104,7 @@ impl ClosedChain {
         let zero = vec![0.0; self.model.dof()];
         Ok(run(py, || {
             let mut ws = self.ws();
-            closed_chain::joint_space_model(&self.model, &mut ws.data, q, &zero)?;
+            chain::joint_space_model(&self.model, &mut ws.data, q, &zero)?;
             f(&ws.data)
         })?)
     }
@@ -175,7 +176,7 @@ impl ClosedChain {
         }
         let gravity = match gravity {
             Some(g) => vector3("gravity", g)?,
-            None => cc_core::model::DEFAULT_GRAVITY,
+            None => cc_core::arm::model::DEFAULT_GRAVITY,
         };
         let default;
         let distribution = match &distribution {
@@ -277,7 +278,7 @@ impl ClosedChain {
         let v = run(py, || {
             let mut ws = self.ws();
             let d = &mut ws.data;
-            closed_chain::forward_dynamics(&self.model, d, &q, &qd, &tau)?;
+            chain::forward_dynamics(&self.model, d, &q, &qd, &tau)?;
             Ok(FdValues::of(d))
         })?;
         Ok(DynamicsResult::new(py, v))
@@ -299,7 +300,7 @@ impl ClosedChain {
         let v = run(py, || {
             let mut guard = self.ws();
             let Workspace { data: d, red, pv } = &mut *guard;
-            closed_chain::joint_space_model(&self.model, d, &q, &qd)?;
+            chain::joint_space_model(&self.model, d, &q, &qd)?;
             let r = if reduced {
                 pv.reset();
                 reduced_after_model(&self.model, d, pv, red, &qd)?;
@@ -357,8 +358,8 @@ impl ClosedChain {
         let zero = vec![0.0; self.model.dof()];
         let delta = run(py, || {
             let mut ws = self.ws();
-            closed_chain::forward_dynamics(&self.model, &mut ws.data, &q, &zero, &zero)?;
-            Ok(closed_chain::delta(&self.model, &ws.data))
+            chain::forward_dynamics(&self.model, &mut ws.data, &q, &zero, &zero)?;
+            Ok(chain::delta(&self.model, &ws.data))
         })?;
         Ok(to_py_matrix(py, &delta))
     }

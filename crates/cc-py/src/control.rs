@@ -13,8 +13,8 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
+use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{self as core, ControllerOptions, InternalForceReference};
-use cc_core::trajectory::ObjectReference;
 
 use crate::chain::ClosedChain;
 use crate::convert::{rigid_pose, scalar, to_py_vector, vector, vector6, wrench_set};

@@ -12,7 +12,7 @@ use numpy::PyArray2;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use cc_core::distribution::centroid_shares;
+use cc_core::chain::distribution::centroid_shares;
 use cc_core::{DistributionSpec, Grasp, LoadDistribution, NullBasis};
 
 use crate::convert::{matrix, matrix3, to_py_matrix, to_py_vector, vector_any};

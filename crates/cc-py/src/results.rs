@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use cc_core::Se3;
-use cc_core::closed_chain::ClosedChainData;
+use cc_core::chain::ClosedChainData;
 
 use crate::convert::{read_only, to_py_matrix, to_py_pose, to_py_vector, to_py_wrenches};
 

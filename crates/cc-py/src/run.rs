@@ -1,5 +1,5 @@
 //! Running a scenario from Python (`closedchain.simulate`, whose Python half is
-//! `closedchain._simulation`): [`cc_core::run::run`] with the GIL released, recording every
+//! `closedchain._simulation`): [`cc_core::io::run::run`] with the GIL released, recording every
 //! sample into flat buffers ([`Recorder`], a [`SampleSink`]) and, when asked, into the same MCAP
 //! log the command-line program writes ([`McapLog`]).
 //!
@@ -24,10 +24,10 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use cc_core::ClosedChainModel;
-use cc_core::log::McapLog;
-use cc_core::run::{Summary, run};
-use cc_core::sample::{Sample, SampleSink};
-use cc_core::scenario::Scenario as CoreScenario;
+use cc_core::io::log::McapLog;
+use cc_core::io::run::{Summary, run};
+use cc_core::io::sample::{Sample, SampleSink};
+use cc_core::io::scenario::Scenario as CoreScenario;
 
 use crate::errors::{Error, panic_message};
 use crate::scenario::Scenario;
@@ -248,7 +248,7 @@ fn check_duration(duration: Option<f64>) -> PyResult<()> {
     }
 }
 
-/// Runs `sc` for `duration` s (None: its own) with [`cc_core::run::run`] — its own controller
+/// Runs `sc` for `duration` s (None: its own) with [`cc_core::io::run::run`] — its own controller
 /// and simulator — recording every logged sample into a [`Recorder`] (teed into `log` when
 /// given). Call without the GIL. A panic in the core (a bug) is caught: the recorder keeps what
 /// was recorded up to it and the first element is `Err(message)`.

@@ -1,5 +1,5 @@
 //! `closedchain.Scenario`, `load_scenario` and `load_scenario_string`: a scenario file (TOML,
-//! DESIGN §5) loaded and validated by [`cc_core::scenario::Scenario`] — arms, object, grasps,
+//! DESIGN §5) loaded and validated by [`cc_core::io::scenario::Scenario`] — arms, object, grasps,
 //! distribution, gains, internal-force reference, trajectory, simulation and log settings, and
 //! the initial configuration assembled by IK.
 //!
@@ -13,7 +13,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
 use cc_core::control::ControllerOptions;
-use cc_core::scenario::{self as core, EMBEDDED_URDFS, InternalForce};
+use cc_core::io::scenario::{self as core, EMBEDDED_URDFS, InternalForce};
 
 use crate::arm::{Arm, ArmSource};
 use crate::chain::ClosedChain;

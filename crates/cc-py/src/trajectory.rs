@@ -1,11 +1,11 @@
 //! `closedchain.MinimumJerk`: minimum-jerk (quintic) object paths in SE(3) through waypoints
-//! (DESIGN §5) — a [`cc_core::trajectory::MinimumJerk`].
+//! (DESIGN §5) — a [`cc_core::control::trajectory::MinimumJerk`].
 
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
-use cc_core::trajectory::{self as core, ObjectReference};
+use cc_core::control::trajectory::{self as core, ObjectReference};
 
 use crate::convert::{rigid_pose, scalar, to_py_pose, to_py_vector};
 use crate::errors::{Error, guard};

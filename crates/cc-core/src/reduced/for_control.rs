@@ -12,11 +12,11 @@
 use nalgebra::{DVector, Matrix6xX, Vector6};
 
 use super::{ObjectTwist, ReducedData, null_rows, object_rows, replace_orthonormalised, shares_m_matrix};
-use crate::algo::jacobian::jacobian_time_derivative_after_velocities;
-use crate::closed_chain::{ClosedChainData, ClosedChainModel};
-use crate::distribution::m_matrix_into;
+use crate::arm::jacobian::jacobian_time_derivative_after_velocities;
+use crate::chain::distribution::m_matrix_into;
+use crate::chain::{ClosedChainData, ClosedChainModel};
 use crate::error::DynamicsError;
-use crate::linalg::{cholesky_slice, cholesky_solve_many, cholesky_solve_slice, dot6};
+use crate::math::linalg::{cholesky_slice, cholesky_solve_many, cholesky_solve_slice, dot6};
 
 /// The singularity test of [`ObjectTwist`]'s `J⁺`: `J_iJ_iᵀ` is singular to working precision
 /// when the squared ratio of the largest to the smallest diagonal entry of its Cholesky factor

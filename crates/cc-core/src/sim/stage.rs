@@ -14,18 +14,16 @@
 //!   `r_j = (A D⁻¹ b + Ȧq̇)_j = −Y_1ᵀy_1 + Y_{j+1}ᵀy_{j+1} + (w_{j+1} − w_1)` (eq. 47, 50);
 //! - `ε = (AD⁻¹Aᵀ)⁻¹ r`, `q̈_1 = L_1⁻ᵀ(y_1 + Y_1 Σ_j ε_j)`, `q̈_{j+1} = L_{j+1}⁻ᵀ(y_{j+1} − Y_{j+1} ε_j)`.
 //!
-//! These are the numbers of [`crate::closed_chain::forward_dynamics`] on the truth (to
+//! These are the numbers of [`crate::chain::forward_dynamics`] on the truth (to
 //! rounding), without forming the N×N `D` and the 6(k−1)×N `A` or copying them: each arm's
 //! blocks are small and contiguous, with sizes the kernels know at compile time.
 
 use nalgebra::DVector;
 
-use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, arm_terms, eq13_internal_wrenches, shares_motion_wrenches,
-};
+use crate::chain::grasp::GraspLever;
+use crate::chain::{ClosedChainData, ClosedChainModel, arm_terms, eq13_internal_wrenches, shares_motion_wrenches};
 use crate::error::{DynamicsError, check_vector};
-use crate::grasp::GraspLever;
-use crate::linalg::{
+use crate::math::linalg::{
     PIVOT_TOLERANCE, back_substitute, cholesky_condition_estimate, cholesky_slice, cholesky_slice_with_threshold,
     cholesky_solve_many, cholesky_solve_slice, dot6, gram,
 };
@@ -135,7 +133,7 @@ impl StageDynamics {
     }
 
     /// After [`StageDynamics::accelerations`]: the object acceleration `U_1q̈_1 + w_1`,
-    /// `Y = Λ ν̇ + [−m_c g; Ω_c K_c ω_c]` (eq. 5, [`crate::object::RigidObject::y`]), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
+    /// `Y = Λ ν̇ + [−m_c g; Ω_c K_c ω_c]` (eq. 5, [`crate::chain::object::RigidObject::y`]), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
     /// the truth's Φ and Ψ (`L_1⁻¹Y` on arm 1; `−L_1⁻¹Σε_j` on arm 1 and `L_{j+1}⁻¹ε_j`), the
     /// Cholesky factor of `AD⁻¹Aᵀ` (`chol_schur`) and its condition estimate.
     pub(crate) fn wrenches(&self, truth: &ClosedChainModel, data: &mut ClosedChainData) {

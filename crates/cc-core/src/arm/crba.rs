@@ -5,10 +5,10 @@
 
 use nalgebra::DMatrix;
 
-use crate::algo::kinematics::{forward_kinematics_with_inertias, world_inertias};
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::arm::kinematics::{forward_kinematics_with_inertias, world_inertias};
+use crate::arm::model::ArmModel;
 use crate::error::{InputError, check_vector};
-use crate::model::ArmModel;
 use crate::spatial::SpatialInertia;
 
 /// `D(q)` (N×N, symmetric positive definite, both triangles filled). Result in

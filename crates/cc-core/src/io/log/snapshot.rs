@@ -4,10 +4,10 @@
 use nalgebra::{DVector, Vector3, Vector6};
 
 use super::layout::Layout;
-use crate::algo::kinematics::frame_pose;
-use crate::sample::{Diagnostics, Sample};
+use crate::arm::kinematics::frame_pose;
+use crate::control::trajectory::ObjectReference;
+use crate::io::sample::{Diagnostics, Sample};
 use crate::spatial::Se3;
-use crate::trajectory::ObjectReference;
 
 /// One instant, sized once for a [`Layout`] and refilled by [`Snapshot::copy_from`] (no
 /// allocation: the log recycles snapshots).
@@ -96,7 +96,7 @@ impl Snapshot {
     }
 
     /// The frame poses from the body poses: `X_W_body · placement` (`X_W_base` for frames on
-    /// the base), as [`crate::algo::kinematics::update_frame_poses`] places them.
+    /// the base), as [`crate::arm::kinematics::update_frame_poses`] places them.
     pub fn place_frames(&mut self, layout: &Layout) {
         for (((frames, bodies), placements), base) in
             self.frame_poses.iter_mut().zip(&self.body_poses).zip(&layout.frame_placements).zip(&layout.base_poses)

@@ -5,18 +5,18 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::arm::model::{ArmModel, AxisKind, JointKind, PlacementRotation};
 use crate::error::{InputError, check_vector};
-use crate::model::{ArmModel, AxisKind, JointKind, PlacementRotation};
+use crate::math::trig::sin_cos_batch;
 use crate::spatial::{Inertia, Motion, Se3, SpatialInertia, rotation_about_sin_cos};
-use crate::trig::sin_cos_batch;
 
 /// Computes `X_W_i` for each body, `X_W_tool` and the joint motion subspaces `S_i` for `q`
 /// (length N). Results in `data.o_m_i`, `data.o_m_tool`, `data.s`.
 ///
 /// The world-frame body inertias `data.inertia` are not computed here: [`world_inertias`] does
-/// it, and every algorithm that needs them ([`crate::algo::rnea`], [`crate::algo::crba`],
-/// [`crate::algo::energy`]) runs it itself after forward kinematics.
+/// it, and every algorithm that needs them ([`crate::arm::rnea`], [`crate::arm::crba`],
+/// [`crate::arm::energy`]) runs it itself after forward kinematics.
 pub fn forward_kinematics(model: &ArmModel, data: &mut ArmData, q: &[f64]) -> Result<(), InputError> {
     check_vector("q", q, model.dof())?;
     forward_kinematics_unchecked(model, data, q);
@@ -181,7 +181,7 @@ mod tests {
     use nalgebra::{Matrix3, Vector3};
 
     use super::*;
-    use crate::model::{ArmParts, Frame, Joint, JointLimits};
+    use crate::arm::model::{ArmParts, Frame, Joint, JointLimits};
     use crate::spatial::{Inertia, rotation_about, rotation_from_rpy};
 
     /// Joints whose axes are ±x, ±y, ±z or general and whose placements are signed permutations
@@ -244,7 +244,7 @@ mod tests {
             bodies,
             frames,
             tool_frame: 8,
-            gravity: crate::model::DEFAULT_GRAVITY,
+            gravity: crate::arm::model::DEFAULT_GRAVITY,
         };
         let model = ArmModel::from_parts(parts).expect("valid arm");
         let mut data = ArmData::new(&model);
@@ -292,7 +292,7 @@ mod tests {
                 bodies: vec![body],
                 frames: vec![Frame { name: "l".into(), body: Some(0), placement: Se3::identity(), parent: None }],
                 tool_frame: 0,
-                gravity: crate::model::DEFAULT_GRAVITY,
+                gravity: crate::arm::model::DEFAULT_GRAVITY,
             };
             let model = ArmModel::from_parts(parts).expect("valid arm");
             let mut data = ArmData::new(&model);

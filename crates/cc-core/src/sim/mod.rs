@@ -10,7 +10,7 @@
 //! `A q̈ + Ȧ q̇ = −2ζω₀ A q̇ − ω₀² e`. With Example 1, `ΦᵀJ` has zero columns for arms 2…k, so
 //! `D = blockdiag(D_1 + J_1ᵀL_1⁻ᵀΛL_1⁻¹J_1, D_2, …, D_k)` (eq. 43) is block-diagonal, and every
 //! evaluation solves eq. (48)–(50) arm by arm without assembling `D` or `A` (`sim/stage.rs`;
-//! equal to [`crate::closed_chain::forward_dynamics`] on the truth to rounding).
+//! equal to [`crate::chain::forward_dynamics`] on the truth to rounding).
 //!
 //! The motion-inducing / internal split of the wrenches is the chain's own distribution's
 //! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step. The integration
@@ -18,15 +18,13 @@
 
 use nalgebra::{DVector, Vector3};
 
-use crate::algo::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
-use crate::algo::kinematics::forward_kinematics_unchecked;
-use crate::closed_chain::{
-    ClosedChainData, ClosedChainModel, joint_space_model, shares_motion_wrenches, solve_after_model,
-};
-use crate::data::ArmData;
-use crate::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
+use crate::arm::data::ArmData;
+use crate::arm::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
+use crate::arm::kinematics::forward_kinematics_unchecked;
+use crate::chain::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
+use crate::chain::{ClosedChainData, ClosedChainModel, joint_space_model, shares_motion_wrenches, solve_after_model};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
-use crate::linalg::cholesky_solve_in_place;
+use crate::math::linalg::cholesky_solve_in_place;
 
 mod stage;
 
@@ -255,7 +253,7 @@ impl Simulator {
     ///   independent of the distribution;
     /// - `motion_wrenches` `= Φ_user Y` and `internal_wrenches` `= (I − Φ_user L) f` (6k): the
     ///   split by the given chain's distribution ([`Simulator::split_distribution`]), equal to
-    ///   [`crate::closed_chain::forward_dynamics`]'s `ΦY` and `Ψε` with it (for any Ψ);
+    ///   [`crate::chain::forward_dynamics`]'s `ΦY` and `Ψε` with it (for any Ψ);
     /// - `eps` (6(k−1)): ε of the truth's Φ and Ψ (`f = ΦY + Ψε`, eq. 14, with Example 1's Φ
     ///   and Ψ of eq. 13), i.e. `ε_j = L_{j+1} f_{c,j+1}`: arm j+1's wrench moved to the CoM
     ///   (eq. 7–8). It is the chain's own ε only when the chain uses that same distribution;
@@ -266,7 +264,7 @@ impl Simulator {
     ///
     /// The evaluation solves eq. (48) arm by arm (`D` is block-diagonal for the truth), so the
     /// assembled matrices — `d`, `a`, `c`, `phi_t_j`, the `H` terms, `chol_d`, `d_inv_at` — and
-    /// `L`, `Φ`, `Ψ` are not formed: [`crate::closed_chain::forward_dynamics`] on
+    /// `L`, `Φ`, `Ψ` are not formed: [`crate::chain::forward_dynamics`] on
     /// [`Simulator::truth`] fills them (with the same `q̈` and ε to rounding).
     /// [`Simulator::constraint_rate_of_last_evaluation`] gives `A q̇`.
     ///
@@ -426,7 +424,7 @@ impl Simulator {
     /// Updates every arm's frame poses (`data().arms[i].frame_poses`) from the last evaluation.
     pub fn update_frame_poses(&mut self) {
         for (arm, ad) in self.truth.arms().iter().zip(self.data.arms.iter_mut()) {
-            crate::algo::kinematics::update_frame_poses(arm, ad);
+            crate::arm::kinematics::update_frame_poses(arm, ad);
         }
     }
 
@@ -660,7 +658,7 @@ fn object_energy(model: &ClosedChainModel, data: &ClosedChainData) -> f64 {
 mod tests {
     use super::*;
     use crate::control::{Controller, InternalForceReference};
-    use crate::scenario::Scenario;
+    use crate::io::scenario::Scenario;
 
     /// The energy of the last evaluation (from `D_i` and `q̇`) equals [`Simulator::energy`]
     /// (sums over the bodies at the current state), after evaluations and after RK4 steps

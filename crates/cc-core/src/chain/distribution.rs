@@ -14,9 +14,9 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
+use crate::chain::grasp::{GraspLever, lower_block};
 use crate::error::ModelError;
-use crate::grasp::{GraspLever, lower_block};
-use crate::linalg::{
+use crate::math::linalg::{
     cholesky_in_place, cholesky_solve_columns, cholesky_solve_many, dot, gemm_small, get_block6, put_block,
 };
 use crate::spatial::skew;

@@ -16,8 +16,8 @@
 
 use nalgebra::DMatrix;
 
-use crate::distribution::{DistributionSpec, LoadDistribution};
-use crate::linalg::{
+use crate::chain::distribution::{DistributionSpec, LoadDistribution};
+use crate::math::linalg::{
     PIVOT_TOLERANCE, back_substitute_many, back_substitute_many_block, cholesky_block, cholesky_in_place,
     cholesky_solve_many, forward_substitute_many_block, max_diagonal,
 };
@@ -95,7 +95,7 @@ impl BlockStructure {
     /// the blocks) with its Cholesky factor, block by block. Fails with the (global) index of
     /// the first pivot that is not positive or below [`PIVOT_TOLERANCE`] of the largest
     /// diagonal entry of `D` — the dense [`cholesky_in_place`]'s test.
-    pub fn factor(&self, d: &mut DMatrix<f64>) -> Result<(), usize> {
+    pub(crate) fn factor(&self, d: &mut DMatrix<f64>) -> Result<(), usize> {
         if !self.is_block_diagonal() {
             return cholesky_in_place(d);
         }
@@ -110,7 +110,7 @@ impl BlockStructure {
 
     /// `B ← L⁻¹B` for the `m` columns of the column-major N×m `b`, `l` the factor from
     /// [`BlockStructure::factor`] (N×N, column-major).
-    pub fn forward_many(&self, l: &[f64], b: &mut [f64], m: usize) {
+    pub(crate) fn forward_many(&self, l: &[f64], b: &mut [f64], m: usize) {
         let n = self.dof;
         if !self.is_block_diagonal() {
             return cholesky_solve_many(l, n, b, m, true);
@@ -121,7 +121,7 @@ impl BlockStructure {
     }
 
     /// `B ← L⁻ᵀB`, as [`BlockStructure::forward_many`].
-    pub fn back_many(&self, l: &[f64], b: &mut [f64], m: usize) {
+    pub(crate) fn back_many(&self, l: &[f64], b: &mut [f64], m: usize) {
         let n = self.dof;
         if !self.is_block_diagonal() {
             return back_substitute_many(l, n, b, m);
@@ -135,7 +135,7 @@ impl BlockStructure {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::distribution::NullBasis;
+    use crate::chain::distribution::NullBasis;
 
     fn shares(c: &[f64]) -> DistributionSpec {
         DistributionSpec { phi: LoadDistribution::Shares(c.to_vec()), psi: NullBasis::Eq13, psi_post: None }

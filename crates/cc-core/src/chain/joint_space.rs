@@ -1,160 +1,18 @@
-//! The closed chain: k arms, one rigid object, rigid grasps (report §2–5). The joint-space
-//! model (eq. 40–46) and its forward dynamics (eq. 47–51).
-//!
-//! `q`, `q̇`, `τ` are the arms' vectors concatenated in arm order (length `N = Σ N_i`).
-//! The object pose is taken from arm 1's tool and grasp: `X_W_obj = X_W_tool1 · X_tool1_obj`.
+//! The joint-space model of the closed chain (report §4, eq. 36–47) and its workspace:
+//! per-arm `D_i, C_i, J_iw, J̇_iq̇_i`, the grasp levers, `L, Φ, Ψ` and their rates,
+//! `D = blockdiag(D_i) + JᵀΦΛΦᵀJ`, `C`, `H_m q̇`, `H_v`, `A = ΨᵀJ` and `Ȧq̇`.
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector6};
 
-use crate::algo::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
-use crate::block_structure::BlockStructure;
-use crate::data::ArmData;
-use crate::distribution::{DistributionData, DistributionSpec, LoadDistribution, NullBasis, evaluate};
-use crate::error::{DynamicsError, InputError, ModelError, check_vector};
-use crate::grasp::{Grasp, GraspLever};
-use crate::linalg::{
-    cholesky_condition_estimate, cholesky_in_place, cholesky_solve_columns, cholesky_solve_in_place,
-    cholesky_solve_slice, dot, dot6, get_block6, put_block,
-};
-use crate::model::ArmModel;
-use crate::object::RigidObject;
+use crate::arm::data::ArmData;
+use crate::arm::model::ArmModel;
+use crate::arm::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
+use crate::chain::distribution::{DistributionData, DistributionSpec, LoadDistribution, NullBasis, evaluate};
+use crate::chain::grasp::GraspLever;
+use crate::chain::model::ClosedChainModel;
+use crate::error::{InputError, check_vector};
+use crate::math::linalg::{dot6, get_block6, put_block};
 use crate::spatial::Se3;
-
-/// An immutable closed chain of `k ≥ 2` arms holding one object.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClosedChainModel {
-    arms: Vec<ArmModel>,
-    object: RigidObject,
-    grasps: Vec<Grasp>,
-    gravity: Vector3<f64>,
-    distribution: DistributionSpec,
-    offsets: Vec<usize>,
-    dof: usize,
-    structure: BlockStructure,
-}
-
-impl ClosedChainModel {
-    /// Builds the chain. Each arm's gravity is replaced by `gravity`; grasp `i` belongs to arm `i`.
-    pub fn new(
-        arms: Vec<ArmModel>,
-        object: RigidObject,
-        grasps: Vec<Grasp>,
-        gravity: Vector3<f64>,
-        distribution: DistributionSpec,
-    ) -> Result<Self, ModelError> {
-        let k = arms.len();
-        if k < 2 {
-            return Err(ModelError::new("closed chain", format!("needs at least 2 arms, got {k}")));
-        }
-        if grasps.len() != k {
-            return Err(ModelError::new(
-                "closed chain",
-                format!("needs one grasp per arm: {k} arms, {} grasps", grasps.len()),
-            ));
-        }
-        if !gravity.iter().all(|g| g.is_finite()) {
-            return Err(ModelError::new("gravity", "must be finite"));
-        }
-        distribution.validate(k)?;
-        let arms = arms.iter().map(|a| a.with_gravity(gravity)).collect::<Result<Vec<_>, _>>()?;
-        let mut offsets = Vec::with_capacity(k);
-        let mut dof = 0;
-        for a in &arms {
-            if a.dof() < 6 {
-                return Err(ModelError::new(
-                    format!("arm '{}'", a.name()),
-                    format!("has {} joints; a rigid grasp needs N_i ≥ 6 (report §2)", a.dof()),
-                ));
-            }
-            offsets.push(dof);
-            dof += a.dof();
-        }
-        let dofs: Vec<usize> = arms.iter().map(ArmModel::dof).collect();
-        let structure = BlockStructure::new(&distribution, &dofs);
-        Ok(Self { arms, object, grasps, gravity, distribution, offsets, dof, structure })
-    }
-
-    /// The same chain with another load distribution.
-    pub fn with_distribution(&self, distribution: DistributionSpec) -> Result<Self, ModelError> {
-        Self::new(self.arms.clone(), self.object.clone(), self.grasps.clone(), self.gravity, distribution)
-    }
-
-    /// The same chain with [`BlockStructure::dense`]: every arm's `Φ_i` treated as nonzero and
-    /// `D` factored as one dense matrix, whatever the distribution. The results are the same to
-    /// rounding; for comparisons and benchmarks of the structured path.
-    pub fn without_block_structure(&self) -> Self {
-        let dofs: Vec<usize> = self.arms.iter().map(ArmModel::dof).collect();
-        Self { structure: BlockStructure::dense(&dofs), ..self.clone() }
-    }
-
-    /// Number of arms `k`.
-    pub fn k(&self) -> usize {
-        self.arms.len()
-    }
-    /// Total joints `N = Σ N_i` (the report's `N₁₂` for k = 2).
-    pub fn dof(&self) -> usize {
-        self.dof
-    }
-    /// Number of rigid-grasp constraints and of internal-force coordinates: `6(k−1)`.
-    pub fn constraint_dim(&self) -> usize {
-        6 * (self.k() - 1)
-    }
-    /// The arms (gravity set to the chain's).
-    pub fn arms(&self) -> &[ArmModel] {
-        &self.arms
-    }
-    /// The held object.
-    pub fn object(&self) -> &RigidObject {
-        &self.object
-    }
-    /// The grasps, one per arm.
-    pub fn grasps(&self) -> &[Grasp] {
-        &self.grasps
-    }
-    /// Gravity, world axes.
-    pub fn gravity(&self) -> &Vector3<f64> {
-        &self.gravity
-    }
-    /// The load distribution.
-    pub fn distribution(&self) -> &DistributionSpec {
-        &self.distribution
-    }
-    /// Which arms carry load (`Φ_i ≢ 0`) and the diagonal blocks of `D` (eq. 43) that follow,
-    /// decided from the distribution when the model is built; [`joint_space_model`] and
-    /// [`solve_after_model`] skip what is zero by it.
-    pub fn structure(&self) -> &BlockStructure {
-        &self.structure
-    }
-    /// Index of arm `i`'s first joint in `q`.
-    pub fn offset(&self, i: usize) -> usize {
-        self.offsets[i]
-    }
-
-    /// Tool points in the object frame (constant: the grasps are rigid).
-    pub fn grasp_points_in_object(&self) -> Vec<Vector3<f64>> {
-        self.grasps.iter().map(|g| g.x_tool_object.inverse().translation).collect()
-    }
-
-    /// Warnings about the chosen distribution; today: Moore–Penrose with the CoM off the grasp
-    /// centroid, which squeezes the object and changes with the length unit (DESIGN §4).
-    pub fn warnings(&self) -> Vec<String> {
-        let mut out = Vec::new();
-        if matches!(self.distribution.phi, LoadDistribution::MoorePenrose) {
-            let pts = self.grasp_points_in_object();
-            let centroid = pts.iter().fold(Vector3::zeros(), |s, p| s + p) / pts.len() as f64;
-            let spread = pts.iter().map(|p| (p - centroid).norm()).fold(0.0, f64::max);
-            if centroid.norm() > 1e-9 * spread.max(1e-3) {
-                out.push(format!(
-                    "Moore–Penrose load distribution with the CoM {:.4} m off the grasp centroid: its \
-                     motion-inducing wrenches squeeze the object and depend on the length unit; \
-                     use the non-squeezing (weighted) distribution",
-                    centroid.norm()
-                ));
-            }
-        }
-        out
-    }
-}
 
 /// Workspace and results of the closed-chain algorithms, sized once for a model.
 #[derive(Debug, Clone)]
@@ -217,10 +75,10 @@ pub struct ClosedChainData {
     pub d_inv_at: DMatrix<f64>,
     /// Cholesky factor of `A D⁻¹ Aᵀ`.
     pub chol_schur: DMatrix<f64>,
-    rhs: DVector<f64>,
-    r: DVector<f64>,
+    pub(super) rhs: DVector<f64>,
+    pub(super) r: DVector<f64>,
     /// Scratch `[Aᵀ, rhs]` (N×(6(k−1)+1)), solved with `D` in one sweep.
-    work: DMatrix<f64>,
+    pub(super) work: DMatrix<f64>,
 }
 
 impl ClosedChainData {
@@ -275,7 +133,7 @@ pub fn joint_space_model(
     checked_model(model, data, q, qd, true)
 }
 
-fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64]) {
+pub(super) fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64]) {
     arm_terms_and_assembly(model, data, q, qd, true);
 }
 
@@ -335,7 +193,7 @@ pub(crate) fn joint_space_model_for_control(
 ) -> Result<(), InputError> {
     joint_space_model_lean(model, data, q, qd)?;
     if load_shares_with_eq13(&model.distribution).is_some() {
-        crate::distribution::fill_l(&data.grasp, &mut data.dist);
+        crate::chain::distribution::fill_l(&data.grasp, &mut data.dist);
     }
     Ok(())
 }
@@ -348,26 +206,6 @@ pub(crate) fn load_shares_with_eq13(spec: &DistributionSpec) -> Option<&[f64]> {
         LoadDistribution::Shares(c) if spec.psi == NullBasis::Eq13 && spec.psi_post.is_none() => Some(c),
         _ => None,
     }
-}
-
-/// `ΦY` (6k) for load shares `c`: `c_i L_i⁻¹ Y` per arm (eq. 14, 25–28).
-pub(crate) fn shares_motion_wrenches(c: &[f64], grasp: &[GraspLever], y: &Vector6<f64>, out: &mut DVector<f64>) {
-    for ((block, gi), ci) in out.as_mut_slice().chunks_exact_mut(6).zip(grasp).zip(c) {
-        block.copy_from_slice(&gi.l_inv_times(y.as_slice(), *ci));
-    }
-}
-
-/// `Ψε` (6k) for Ψ of eq. (13): `L_{j+1}⁻¹ ε_j` on arm j+1 and `−L_1⁻¹ Σ_j ε_j` on arm 1.
-pub(crate) fn eq13_internal_wrenches(grasp: &[GraspLever], eps: &DVector<f64>, out: &mut DVector<f64>) {
-    let mut sum = [0.0; 6];
-    let out = out.as_mut_slice();
-    for (j, e) in eps.as_slice().chunks_exact(6).enumerate() {
-        for (s, v) in sum.iter_mut().zip(e) {
-            *s += v;
-        }
-        out[6 * (j + 1)..6 * (j + 2)].copy_from_slice(&grasp[j + 1].l_inv_times(e, 1.0));
-    }
-    out[..6].copy_from_slice(&grasp[0].l_inv_times(&sum, -1.0));
 }
 
 /// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
@@ -581,143 +419,11 @@ fn arm_dof(model: &ClosedChainModel, i: usize) -> usize {
     model.arms[i].dof()
 }
 
-/// Forward dynamics of the closed chain (eq. 48), solved through its structure: Cholesky of
-/// `D`, then the 6(k−1)×6(k−1) Schur complement `A D⁻¹ Aᵀ` (eq. 49–50). Fills `data.qdd`,
-/// `data.eps`, the object acceleration, `Y`, and the true contact wrenches
-/// `f = ΦY + Ψε` with their motion-inducing and internal parts.
-pub fn forward_dynamics(
-    model: &ClosedChainModel,
-    data: &mut ClosedChainData,
-    q: &[f64],
-    qd: &[f64],
-    tau: &[f64],
-) -> Result<(), DynamicsError> {
-    check_vector("q", q, model.dof)?;
-    check_vector("qd", qd, model.dof)?;
-    check_vector("tau", tau, model.dof)?;
-    joint_space_model_unchecked(model, data, q, qd);
-    solve_after_model(model, data, tau)
-}
-
-/// Eq. (48)–(50) and the wrenches, after [`joint_space_model`]: fills `qdd`, `eps`, the
-/// factors `chol_d`, `chol_schur`, `D⁻¹Aᵀ`, the condition estimate, the object acceleration,
-/// `Y` and the wrenches. `D` is factored block by block when the model's distribution makes it
-/// block-diagonal ([`ClosedChainModel::structure`]); the results are the dense path's.
-pub fn solve_after_model(
-    model: &ClosedChainModel,
-    data: &mut ClosedChainData,
-    tau: &[f64],
-) -> Result<(), DynamicsError> {
-    let (n, m) = (model.dof, model.constraint_dim());
-    factor_and_forward(model, data, tau)?;
-    // Back: D⁻¹Aᵀ and z = D⁻¹ rhs.
-    let w = data.work.as_mut_slice();
-    model.structure.back_many(data.chol_d.as_slice(), w, m + 1);
-    data.d_inv_at.as_mut_slice().copy_from_slice(&w[..n * m]);
-    data.rhs.as_mut_slice().copy_from_slice(&w[n * m..]);
-    cholesky_in_place(&mut data.chol_schur).map_err(|pivot| DynamicsError::SingularConstraint { pivot })?;
-    data.schur_condition_estimate = cholesky_condition_estimate(&data.chol_schur);
-    // ε = (AD⁻¹Aᵀ)⁻¹ (A z + Ȧq̇); q̈ = z − D⁻¹Aᵀ ε.
-    cholesky_solve_slice(data.chol_schur.as_slice(), m, data.r.as_mut_slice());
-    data.eps.as_mut_slice().copy_from_slice(data.r.as_slice());
-    let qdd = data.qdd.as_mut_slice();
-    qdd.copy_from_slice(data.rhs.as_slice());
-    for (col, e) in data.d_inv_at.as_slice().chunks_exact(n).zip(data.eps.iter()) {
-        for (x, v) in qdd.iter_mut().zip(col) {
-            *x -= v * e;
-        }
-    }
-    wrenches_after_solve(model, data);
-    Ok(())
-}
-
-/// The object acceleration `ΦᵀJq̈ + bias`, `Y = Λ ν̇ + y_bias` and the wrenches `f = ΦY + Ψε`
-/// (eq. 14) with their two parts, after `qdd` and `eps` are solved.
-fn wrenches_after_solve(model: &ClosedChainModel, data: &mut ClosedChainData) {
-    let mut acc = data.object_bias;
-    acc.gemv(1.0, &data.phi_t_j, &data.qdd, 1.0);
-    data.object_acceleration = acc;
-    data.y = data.lambda * acc + data.y_bias;
-    match load_shares_with_eq13(&model.distribution) {
-        Some(c) => {
-            shares_motion_wrenches(c, &data.grasp, &data.y, &mut data.motion_wrenches);
-            eq13_internal_wrenches(&data.grasp, &data.eps, &mut data.internal_wrenches);
-        }
-        None => {
-            data.motion_wrenches.gemv(1.0, &data.dist.phi, &data.y, 0.0);
-            data.internal_wrenches.gemv(1.0, &data.dist.psi, &data.eps, 0.0);
-        }
-    }
-    data.wrenches.copy_from(&data.motion_wrenches);
-    data.wrenches += &data.internal_wrenches;
-}
-
-/// The common first half of the solves: `chol_d` ← the Cholesky factor of `D`; `work` ←
-/// `[L⁻¹Aᵀ, L⁻¹(τ − C − H_m q̇ − H_v)]` (one forward sweep); `chol_schur` ← `A D⁻¹ Aᵀ = YᵀY`
-/// (both triangles, unfactored); `r` ← `A D⁻¹ rhs + Ȧq̇ = Yᵀy + Ȧq̇`.
-fn factor_and_forward(model: &ClosedChainModel, data: &mut ClosedChainData, tau: &[f64]) -> Result<(), DynamicsError> {
-    let (n, m) = (model.dof, model.constraint_dim());
-    let w = data.work.as_mut_slice();
-    let a = data.a.as_slice();
-    let (at, rhs) = w.split_at_mut(n * m);
-    for (r, col) in at.chunks_exact_mut(n).enumerate() {
-        for (c, v) in col.iter_mut().enumerate() {
-            *v = a[c * m + r];
-        }
-    }
-    for (i, v) in rhs.iter_mut().enumerate() {
-        *v = tau[i] - data.c[i] - data.hm_qdot[i] - data.hv[i];
-    }
-    data.chol_d.as_mut_slice().copy_from_slice(data.d.as_slice());
-    model.structure.factor(&mut data.chol_d).map_err(|pivot| DynamicsError::SingularInertia { pivot })?;
-    model.structure.forward_many(data.chol_d.as_slice(), w, m + 1);
-    let s = data.chol_schur.as_mut_slice();
-    let y = &w[n * m..];
-    for c in 0..m {
-        let y_c = &w[c * n..c * n + n];
-        for r in c..m {
-            let v = dot(&w[r * n..r * n + n], y_c);
-            s[c * m + r] = v;
-            s[r * m + c] = v;
-        }
-        data.r[c] = dot(y_c, y) + data.adot_qdot[c];
-    }
-    Ok(())
-}
-
-/// `Δ = I − Aᵀ(AD⁻¹Aᵀ)⁻¹AD⁻¹` (eq. 51), N×N, idempotent with rank `N − 6(k−1)`, after
-/// [`forward_dynamics`] (it reuses the factors). Allocates: for analysis.
-pub fn delta(model: &ClosedChainModel, data: &ClosedChainData) -> DMatrix<f64> {
-    let mut x = data.d_inv_at.transpose(); // A D⁻¹
-    cholesky_solve_columns(&data.chol_schur, &mut x); // (AD⁻¹Aᵀ)⁻¹ A D⁻¹
-    DMatrix::identity(model.dof, model.dof) - data.a.transpose() * x
-}
-
-/// `q̈` by eq. (49), `D⁻¹Δ(τ − C − H_m q̇ − H_v) − D⁻¹Aᵀ(AD⁻¹Aᵀ)⁻¹Ȧq̇`, after
-/// [`forward_dynamics`] with the same `τ`. Equal to `data.qdd`; for analysis.
-pub fn qdd_eq49(model: &ClosedChainModel, data: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
-    let rhs = DVector::from_column_slice(tau) - &data.c - &data.hm_qdot - &data.hv;
-    let mut t = delta(model, data) * rhs;
-    cholesky_solve_in_place(&data.chol_d, &mut t);
-    let mut s_inv = data.adot_qdot.clone();
-    cholesky_solve_in_place(&data.chol_schur, &mut s_inv);
-    t - &data.d_inv_at * s_inv
-}
-
-/// `ε` by eq. (50) — equal to `data.eps`; for analysis.
-pub fn eps_eq50(data: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
-    let mut rhs = DVector::from_column_slice(tau) - &data.c - &data.hm_qdot - &data.hv;
-    cholesky_solve_in_place(&data.chol_d, &mut rhs);
-    let mut r = &data.a * rhs + &data.adot_qdot;
-    cholesky_solve_in_place(&data.chol_schur, &mut r);
-    r
-}
-
 #[cfg(all(test, feature = "scenario"))]
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
-    use crate::scenario::Scenario;
+    use crate::io::scenario::Scenario;
 
     /// `D w` applied from its terms by [`add_mass_matrix_times`] after the lean assembly (which
     /// does not form `D`) equals the assembled `D` times `w`, for distributions whose rank-6 term

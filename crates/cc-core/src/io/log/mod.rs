@@ -101,8 +101,8 @@ use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
 
-use crate::closed_chain::ClosedChainModel;
-use crate::sample::{Sample, SampleSink};
+use crate::chain::ClosedChainModel;
+use crate::io::sample::{Sample, SampleSink};
 use encode::Messages;
 use layout::{Layout, prefix};
 use snapshot::Snapshot;

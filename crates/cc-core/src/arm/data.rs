@@ -2,7 +2,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 
-use crate::model::ArmModel;
+use crate::arm::model::ArmModel;
 use crate::spatial::{Force, Motion, Se3, SpatialInertia};
 
 /// Workspace and results for one [`ArmModel`]. Create it once with [`ArmData::new`]; no
@@ -19,7 +19,7 @@ pub struct ArmData {
     /// Motion subspace of each joint: `[p × z; z]` (revolute) or `[z; 0]` (prismatic).
     pub s: Vec<Motion>,
     /// World-frame spatial inertia of each body (after
-    /// [`crate::algo::kinematics::world_inertias`], which RNEA, CRBA and the energies run).
+    /// [`crate::arm::kinematics::world_inertias`], which RNEA, CRBA and the energies run).
     pub inertia: Vec<SpatialInertia>,
     /// Spatial velocity of each body.
     pub v: Vec<Motion>,

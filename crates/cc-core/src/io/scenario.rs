@@ -45,27 +45,27 @@ use std::path::Path;
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
 
-use crate::closed_chain::ClosedChainModel;
+use crate::arm::ik::{IkOptions, assemble};
+use crate::arm::model::{ArmModel, DEFAULT_GRAVITY};
+use crate::arm::urdf::UrdfOptions;
+use crate::chain::ClosedChainModel;
+use crate::chain::distribution::{DistributionSpec, centroid_shares};
+use crate::chain::grasp::Grasp;
+use crate::chain::object::RigidObject;
+use crate::control::trajectory::MinimumJerk;
 use crate::control::{ControllerOptions, Gains};
-use crate::distribution::{DistributionSpec, centroid_shares};
 use crate::error::ModelError;
-use crate::grasp::Grasp;
-use crate::ik::{IkOptions, assemble};
-use crate::model::{ArmModel, DEFAULT_GRAVITY};
-use crate::object::RigidObject;
 use crate::sim::{Integrator, SimOptions};
 use crate::spatial::Se3;
-use crate::trajectory::MinimumJerk;
-use crate::urdf::UrdfOptions;
 
 /// The embedded default scenario: the shipped UR5 and Panda carrying a 3 kg box along a path
 /// while squeezing it with 20 N.
-pub const DEFAULT_SCENARIO: &str = include_str!("../../../scenarios/default.toml");
+pub const DEFAULT_SCENARIO: &str = include_str!("../../../../scenarios/default.toml");
 
 /// The URDFs the embedded default refers to, by file name.
 pub const EMBEDDED_URDFS: [(&str, &str); 2] = [
-    ("ur5.urdf", include_str!("../../../models/ur5.urdf")),
-    ("panda.urdf", include_str!("../../../models/panda.urdf")),
+    ("ur5.urdf", include_str!("../../../../models/ur5.urdf")),
+    ("panda.urdf", include_str!("../../../../models/panda.urdf")),
 ];
 
 #[derive(Debug, Deserialize)]

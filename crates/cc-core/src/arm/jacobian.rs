@@ -6,10 +6,10 @@
 
 use nalgebra::{Matrix6xX, Vector6};
 
-use crate::algo::kinematics::{forward_kinematics, forward_kinematics_unchecked};
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::arm::kinematics::{forward_kinematics, forward_kinematics_unchecked};
+use crate::arm::model::ArmModel;
 use crate::error::{InputError, check_vector};
-use crate::model::ArmModel;
 use crate::spatial::Motion;
 
 /// `J_iw(q)`, result in `data.jacobian`.
@@ -53,7 +53,7 @@ pub fn jdot_qdot<'a>(
 
 /// [`jdot_qdot`] after forward kinematics: the velocity and bias-acceleration recursion of RNEA
 /// without forces, `v_i = v_{i−1} + S_i q̇_i`, `a_i = a_{i−1} + v_i × S_i q̇_i` (`q̈ = 0`, no
-/// gravity), which leaves `data.v` and `data.a` as [`crate::algo::rnea::rnea_after_fk`] would.
+/// gravity), which leaves `data.v` and `data.a` as [`crate::arm::rnea::rnea_after_fk`] would.
 pub fn jdot_qdot_after_fk(model: &ArmModel, data: &mut ArmData, qd: &[f64]) {
     let (mut v, mut a) = (Motion::ZERO, Motion::ZERO);
     for (((s, &qd_i), v_out), a_out) in data.s.iter().zip(qd).zip(data.v.iter_mut()).zip(data.a.iter_mut()) {
@@ -67,7 +67,7 @@ pub fn jdot_qdot_after_fk(model: &ArmModel, data: &mut ArmData, qd: &[f64]) {
 }
 
 /// `J̇ q̇` and the tool twist from the body velocities and accelerations that an RNEA pass with
-/// `q̈ = 0` left in `data` (e.g. [`crate::algo::rnea::nle`]'s), so the closed-chain model needs one
+/// `q̈ = 0` left in `data` (e.g. [`crate::arm::rnea::nle`]'s), so the closed-chain model needs one
 /// pass for both. With `gravity_included`, the pass had `a_0 = [−g; 0]`, which shifts every
 /// spatial acceleration by the same constant; it is removed here.
 pub fn jdot_qdot_from_velocity_pass(model: &ArmModel, data: &mut ArmData, gravity_included: bool) {
@@ -84,7 +84,7 @@ pub fn jdot_qdot_from_velocity_pass(model: &ArmModel, data: &mut ArmData, gravit
 }
 
 /// `J̇_iw` (6×N) — the time derivative of the tool Jacobian — from the body velocities of an
-/// RNEA pass at the same `(q, q̇)` (e.g. [`crate::algo::rnea::nle`]'s), into `out`.
+/// RNEA pass at the same `(q, q̇)` (e.g. [`crate::arm::rnea::nle`]'s), into `out`.
 /// Column `j`: with `Ṡ_j = v_j × S_j` and `ṗ_tool` the tool point velocity,
 /// `[Ṡ_j,v + Ṡ_j,ω × p + S_j,ω × ṗ; Ṡ_j,ω]`. `J̇ q̇` equals [`jdot_qdot`].
 pub fn jacobian_time_derivative_after_velocities(model: &ArmModel, data: &ArmData, out: &mut Matrix6xX<f64>) {

@@ -182,27 +182,8 @@ fn gram_kernel<const N: usize>(b: &[f64], n: usize, m: usize, g: &mut [f64]) {
     }
 }
 
-/// Solves `L y = b` in place (forward substitution, `L` the lower triangle of column-major `l`,
-/// n×n, `b` of length n), column-oriented.
-pub fn forward_substitute(l: &[f64], n: usize, b: &mut [f64]) {
-    by_size!(n, forward_kernel(l, n, b))
-}
-
-#[inline(always)]
-fn forward_kernel<const N: usize>(l: &[f64], n: usize, b: &mut [f64]) {
-    let n = if N == 0 { n } else { N };
-    let (l, b) = (&l[..n * n], &mut b[..n]);
-    for k in 0..n {
-        let col = &l[k * n..k * n + n];
-        let y = b[k] / col[k];
-        b[k] = y;
-        for (x, l) in b[k + 1..].iter_mut().zip(&col[k + 1..]) {
-            *x -= l * y;
-        }
-    }
-}
-
-/// Solves `Lᵀ x = y` in place (back substitution; `l` as in [`forward_substitute`]).
+/// Solves `Lᵀ x = y` in place (back substitution, `L` the lower triangle of column-major `l`,
+/// n×n, `b` of length n).
 pub fn back_substitute(l: &[f64], n: usize, b: &mut [f64]) {
     by_size!(n, back_kernel(l, n, b))
 }

@@ -10,13 +10,15 @@
 //! Nᵀ(q_posture − q)`; `τ_fˢ = ε_d + K_f,p (ε_d − ε_m) + K_f,i ∫(ε_d − ε_m) dt` with `ε_m = M f_m` the
 //! internal-force coordinates of the measured wrist wrenches (the PI terms are optional).
 
+pub mod trajectory;
+
 use nalgebra::{DVector, DVectorView, Vector6};
 
-use crate::closed_chain::{ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model_for_control};
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::chain::{ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model_for_control};
 use crate::error::{DynamicsError, InputError, check_vector};
 use crate::reduced::{ObjectTwist, ReducedData, gamma_products, reduced_for_control};
-use crate::trajectory::ObjectReference;
+use trajectory::ObjectReference;
 
 /// Gains of the servo laws (per unit of mass-normalised acceleration: the controller already
 /// cancels the dynamics, so these are `ω²` and `2ζω`).
@@ -80,7 +82,7 @@ impl Default for ControllerOptions {
 pub enum InternalForceReference<'a> {
     /// `ε_d` directly, in the controller's coordinates (6(k−1)).
     Eps(&'a [f64]),
-    /// A desired internal wrench set (6k, e.g. from [`crate::internal::squeeze_wrenches`]);
+    /// A desired internal wrench set (6k, e.g. from [`crate::chain::internal::squeeze_wrenches`]);
     /// the controller commands `ε_d = M f_d` at the current state.
     Wrenches(&'a [f64]),
 }
@@ -160,7 +162,7 @@ impl Controller {
     /// terms, …). The law applies `D` as `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms, so
     /// `d` is not filled; for load shares with Ψ of eq. (13) it needs no Φ, Ψ or their rates
     /// either (closed forms through `L_i⁻¹`), and `dist` holds only `L` and the object twist.
-    /// Run [`crate::closed_chain::joint_space_model`] for the rest.
+    /// Run [`crate::chain::joint_space_model`] for the rest.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }

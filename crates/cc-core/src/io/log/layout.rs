@@ -5,8 +5,8 @@ use nalgebra::Vector3;
 
 use super::json::encode_str;
 use super::{DEFAULT_OBJECT_SIZE_M, FORCE_SCALE_M_PER_N, GRASP_SCALARS};
-use crate::closed_chain::ClosedChainModel;
-use crate::sample::Sample;
+use crate::chain::ClosedChainModel;
+use crate::io::sample::Sample;
 use crate::spatial::Se3;
 
 /// Where a transform of `/tf` comes from.

@@ -3,8 +3,8 @@
 
 use nalgebra::Vector6;
 
-use crate::closed_chain::{ClosedChainData, ClosedChainModel};
-use crate::trajectory::ObjectReference;
+use crate::chain::{ClosedChainData, ClosedChainModel};
+use crate::control::trajectory::ObjectReference;
 
 /// Scalar health signals of one instant (DESIGN §5–6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -42,7 +42,7 @@ pub struct Sample<'a> {
     pub tau_applied: &'a [f64],
     /// The truth's state: object pose and twist, true wrenches (total, motion, internal), and
     /// each arm's body and tool poses (`arms[i].o_m_i`, `o_m_tool`; a sink places the frames
-    /// from them, e.g. by [`crate::algo::kinematics::update_frame_poses`]).
+    /// from them, e.g. by [`crate::arm::kinematics::update_frame_poses`]).
     pub truth: &'a ClosedChainData,
     /// The object reference at this time.
     pub reference: &'a ObjectReference,

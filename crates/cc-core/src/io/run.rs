@@ -7,8 +7,8 @@ use std::time::Instant;
 use nalgebra::DVector;
 
 use crate::control::{Controller, InternalForceReference};
-use crate::sample::{Diagnostics, Sample, SampleSink};
-use crate::scenario::{InternalForce, Scenario};
+use crate::io::sample::{Diagnostics, Sample, SampleSink};
+use crate::io::scenario::{InternalForce, Scenario};
 use crate::sim::Simulator;
 
 /// Statistics of a run.

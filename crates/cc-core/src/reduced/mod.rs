@@ -9,11 +9,11 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6xX};
 
-use crate::algo::jacobian::jacobian_time_derivative_after_velocities;
-use crate::closed_chain::{ClosedChainData, ClosedChainModel};
-use crate::distribution::{DistributionSpec, LoadDistribution, NullBasis, m_matrix_into};
+use crate::arm::jacobian::jacobian_time_derivative_after_velocities;
+use crate::chain::distribution::{DistributionSpec, LoadDistribution, NullBasis, m_matrix_into};
+use crate::chain::{ClosedChainData, ClosedChainModel};
 use crate::error::DynamicsError;
-use crate::linalg::{
+use crate::math::linalg::{
     cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, dot6, invert_in_place,
 };
 
@@ -402,7 +402,7 @@ fn shares_m_matrix(ci: &DMatrix<f64>, l: &DMatrix<f64>, m: &mut DMatrix<f64>) {
 }
 
 /// Fills `red` — `B`, `Ḃq̇`, `Γ`, `Υ`, `ν`, and the bias `(ΥȦ + ΓḂ)q̇` — for the state whose
-/// joint-space model is in `chain` (call [`crate::closed_chain::joint_space_model`] first with
+/// joint-space model is in `chain` (call [`crate::chain::joint_space_model`] first with
 /// the same `qd`).
 pub fn reduced_after_model(
     model: &ClosedChainModel,
@@ -443,11 +443,11 @@ pub fn nu_dot_eq64(chain: &ClosedChainData, red: &ReducedData, tau: &[f64]) -> R
 }
 
 /// `ε` from eq. (65): `AD⁻¹Aᵀε = AD⁻¹{τ − C − H_v − H_mΓν} + ȦΓν`, using the factors of a
-/// preceding [`crate::closed_chain::forward_dynamics`]. On the grasp manifold `q̇ = Γν`, so
-/// eq. (65) is eq. (50) term by term: the one solve is [`crate::closed_chain::eps_eq50`].
+/// preceding [`crate::chain::forward_dynamics`]. On the grasp manifold `q̇ = Γν`, so
+/// eq. (65) is eq. (50) term by term: the one solve is [`crate::chain::eps_eq50`].
 /// Allocates.
 pub fn eps_eq65(chain: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
-    crate::closed_chain::eps_eq50(chain, tau)
+    crate::chain::eps_eq50(chain, tau)
 }
 
 /// `q̈ = Γν̇ − (ΥȦ + ΓḂ)Γν` (eq. 60).

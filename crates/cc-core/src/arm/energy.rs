@@ -1,10 +1,10 @@
 //! Kinetic and potential energy of one arm.
 
-use crate::algo::kinematics::{forward_kinematics_unchecked, forward_kinematics_with_inertias};
-use crate::algo::rnea::rnea_after_fk;
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::arm::kinematics::{forward_kinematics_unchecked, forward_kinematics_with_inertias};
+use crate::arm::model::ArmModel;
+use crate::arm::rnea::rnea_after_fk;
 use crate::error::{InputError, check_vector};
-use crate::model::ArmModel;
 
 /// Kinetic energy `T = ½ q̇ᵀ D(q) q̇ = ½ Σ v_iᵀ I_i v_i`, J.
 pub fn kinetic_energy(model: &ArmModel, data: &mut ArmData, q: &[f64], qd: &[f64]) -> Result<f64, InputError> {

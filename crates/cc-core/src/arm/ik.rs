@@ -3,10 +3,10 @@
 
 use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
-use crate::algo::{jacobian::jacobian_after_fk, kinematics::forward_kinematics_unchecked};
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::arm::model::ArmModel;
+use crate::arm::{jacobian::jacobian_after_fk, kinematics::forward_kinematics_unchecked};
 use crate::error::{ModelError, check_vector};
-use crate::model::ArmModel;
 use crate::spatial::Se3;
 
 /// Settings of [`solve`].

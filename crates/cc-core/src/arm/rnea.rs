@@ -9,10 +9,10 @@
 
 use nalgebra::{DVector, Vector6};
 
-use crate::algo::kinematics::{forward_kinematics_with_inertias, world_inertias};
-use crate::data::ArmData;
+use crate::arm::data::ArmData;
+use crate::arm::kinematics::{forward_kinematics_with_inertias, world_inertias};
+use crate::arm::model::ArmModel;
 use crate::error::{InputError, check_vector};
-use crate::model::ArmModel;
 use crate::spatial::{Force, Motion};
 
 /// `τ = D(q) q̈ + C(q, q̇)` (N-vector, N·m or N), gravity from the model. Result in `data.tau`.
@@ -76,7 +76,7 @@ fn check_inputs(model: &ArmModel, q: &[f64], qd: Option<&[f64]>, qdd: Option<&[f
     Ok(())
 }
 
-/// The RNEA passes after [`crate::algo::kinematics::forward_kinematics`] (the world inertias are
+/// The RNEA passes after [`crate::arm::kinematics::forward_kinematics`] (the world inertias are
 /// computed here when they are not current). `None` for `qd` or `qdd` means zero;
 /// `gravity = false` drops gravity; `f_c` as in [`rnea_with_tool_wrench`].
 /// Leaves body velocities in `data.v`, accelerations in `data.a`, joint forces in `data.f`

@@ -1,6 +1,6 @@
 //! The immutable description of one serial arm (Pinocchio's `Model`).
 //!
-//! An [`ArmModel`] is built once — from a URDF ([`crate::urdf`]) or from parts
+//! An [`ArmModel`] is built once — from a URDF ([`crate::arm::urdf`]) or from parts
 //! ([`ArmModel::from_parts`]) — validated, and never changed by an algorithm. Every buffer an
 //! algorithm writes lives in an [`crate::ArmData`].
 //!

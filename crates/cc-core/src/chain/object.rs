@@ -7,8 +7,8 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
+use crate::arm::model::validate_inertia;
 use crate::error::ModelError;
-use crate::model::validate_inertia;
 use crate::spatial::skew;
 
 /// A rigid payload. Validated on construction: mass > 0, physical inertia.

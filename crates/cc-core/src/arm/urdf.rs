@@ -16,8 +16,8 @@ use std::path::Path;
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::arm::model::{ArmModel, ArmParts, DEFAULT_GRAVITY, Frame, Joint, JointKind, JointLimits, validate_inertia};
 use crate::error::ModelError;
-use crate::model::{ArmModel, ArmParts, DEFAULT_GRAVITY, Frame, Joint, JointKind, JointLimits, validate_inertia};
 use crate::spatial::{Inertia, Se3, rotation_about, unit};
 
 /// Options for reading an arm from a URDF.

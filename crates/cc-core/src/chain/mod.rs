@@ -1,0 +1,31 @@
+//! The closed-chain layer (report §2–5): k arms, one rigid object, rigid grasps.
+//!
+//! | file | report | computes |
+//! |---|---|---|
+//! | [`object`] | eq. 4–6 | the payload's Newton–Euler terms `Y`, `Λ`, `Ω_c` |
+//! | [`grasp`] | eq. 7–8 | the rigid grasp and its lever `L_i`, `L_i⁻¹`, `L̇_i` ([`GraspLever`]) |
+//! | [`distribution`] | eq. 9–31 | `M, S, Φ, Ψ` and rates: Examples 1–3, the β family, weighted |
+//! | [`internal`] | §3, DESIGN §4 | internal loads in physical terms (split, projection, squeeze) |
+//! | [`structure`] | eq. 43 | which arms carry load, the block structure of `D` it implies |
+//! | `model.rs` | §2 | [`ClosedChainModel`], immutable |
+//! | `joint_space.rs` | eq. 36–47 | [`ClosedChainData`] and [`joint_space_model`] |
+//! | `forward_dynamics.rs` | eq. 47–51, 14 | [`forward_dynamics`], the wrenches and their split |
+
+mod forward_dynamics;
+mod joint_space;
+mod model;
+
+pub mod distribution;
+pub mod grasp;
+pub mod internal;
+pub mod object;
+pub mod structure;
+
+pub use forward_dynamics::{delta, eps_eq50, forward_dynamics, qdd_eq49, solve_after_model};
+pub(crate) use forward_dynamics::{eq13_internal_wrenches, shares_motion_wrenches};
+pub use grasp::{Grasp, GraspLever};
+pub use joint_space::{ClosedChainData, joint_space_model};
+pub(crate) use joint_space::{add_mass_matrix_times, arm_terms, joint_space_model_for_control};
+pub use model::ClosedChainModel;
+pub use object::RigidObject;
+pub use structure::BlockStructure;
