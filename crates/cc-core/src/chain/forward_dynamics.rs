@@ -6,7 +6,7 @@
 use nalgebra::{DMatrix, DVector, Vector6};
 
 use crate::chain::grasp::GraspLever;
-use crate::chain::joint_space::{ClosedChainData, joint_space_model_unchecked, load_shares_with_eq13};
+use crate::chain::joint_space::{ClosedChainData, joint_space_model_unchecked};
 use crate::chain::model::ClosedChainModel;
 use crate::error::{DynamicsError, check_vector};
 use crate::math::linalg::{
@@ -91,7 +91,7 @@ fn wrenches_after_solve(model: &ClosedChainModel, data: &mut ClosedChainData) {
     acc.gemv(1.0, &data.phi_t_j, &data.qdd, 1.0);
     data.object_acceleration = acc;
     data.y = data.lambda * acc + data.y_bias;
-    match load_shares_with_eq13(&model.distribution) {
+    match model.structure.shares_with_eq13() {
         Some(c) => {
             shares_motion_wrenches(c, &data.grasp, &data.y, &mut data.motion_wrenches);
             eq13_internal_wrenches(&data.grasp, &data.eps, &mut data.internal_wrenches);

@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector6};
 use crate::arm::data::ArmData;
 use crate::arm::model::ArmModel;
 use crate::arm::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
-use crate::chain::distribution::{DistributionData, DistributionSpec, LoadDistribution, NullBasis, evaluate};
+use crate::chain::distribution::{DistributionData, evaluate};
 use crate::chain::grasp::GraspLever;
 use crate::chain::model::ClosedChainModel;
 use crate::error::{InputError, check_vector};
@@ -139,7 +139,8 @@ pub(super) fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut C
 
 /// [`joint_space_model`] without the matrices the control law does without: `D` is not
 /// assembled (`data.d` keeps an earlier state's; [`add_mass_matrix_times`] applies it from its
-/// terms), and when the closed forms cover the distribution ([`load_shares_with_eq13`]), `L, Φ,
+/// terms), and when the closed forms cover the distribution
+/// ([`BlockStructure::shares_with_eq13`](crate::chain::BlockStructure::shares_with_eq13)), `L, Φ,
 /// Ψ` and their rates in `data.dist` are not formed either (they keep an earlier state's); the
 /// object twist is.
 pub(crate) fn joint_space_model_lean(
@@ -192,20 +193,10 @@ pub(crate) fn joint_space_model_for_control(
     qd: &[f64],
 ) -> Result<(), InputError> {
     joint_space_model_lean(model, data, q, qd)?;
-    if load_shares_with_eq13(&model.distribution).is_some() {
+    if model.structure.shares_with_eq13().is_some() {
         crate::chain::distribution::fill_l(&data.grasp, &mut data.dist);
     }
     Ok(())
-}
-
-/// The shares `c` when the distribution is load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28) with Ψ of
-/// eq. (13) and no post-multiplier: the distributions whose products with `J`, `Y` and `ε`
-/// have closed forms through `L_i⁻¹` (decided by the definition, not by the numbers).
-pub(crate) fn load_shares_with_eq13(spec: &DistributionSpec) -> Option<&[f64]> {
-    match &spec.phi {
-        LoadDistribution::Shares(c) if spec.psi == NullBasis::Eq13 && spec.psi_post.is_none() => Some(c),
-        _ => None,
-    }
 }
 
 /// Everything of the joint-space model after the per-arm terms (eq. 36–47): the grasp
@@ -232,13 +223,10 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
     data.k_c = model.object.world_inertia(&data.object_pose.rotation);
     data.lambda = model.object.lambda(&data.k_c);
     // Closed forms through L_i⁻ᵀ J_i,c for the distributions built from L_i⁻¹ (decided by the
-    // definition, not by the numbers).
-    let psi_eq13 = model.distribution.psi == NullBasis::Eq13 && model.distribution.psi_post.is_none();
-    let shares = match &model.distribution.phi {
-        LoadDistribution::Shares(c) => Some(c.as_slice()),
-        _ => None,
-    };
-    match load_shares_with_eq13(&model.distribution) {
+    // definition when the model was built: model.structure).
+    let psi_eq13 = model.structure.psi_eq13();
+    let shares = model.structure.shares();
+    match model.structure.shares_with_eq13() {
         // The object twist Σ c_i L_i⁻ᵀ [v_i; ω_i] (eq. 36) is all the closed forms need.
         Some(c) if !matrices => {
             let mut nu = [0.0; 6];
@@ -423,6 +411,7 @@ fn arm_dof(model: &ClosedChainModel, i: usize) -> usize {
 #[allow(clippy::unwrap_used)]
 mod tests {
     use super::*;
+    use crate::chain::distribution::DistributionSpec;
     use crate::io::scenario::Scenario;
 
     /// `D w` applied from its terms by [`add_mass_matrix_times`] after the lean assembly (which

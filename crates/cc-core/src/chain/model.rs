@@ -78,7 +78,7 @@ impl ClosedChainModel {
     /// rounding; for comparisons and benchmarks of the structured path.
     pub fn without_block_structure(&self) -> Self {
         let dofs: Vec<usize> = self.arms.iter().map(ArmModel::dof).collect();
-        Self { structure: BlockStructure::dense(&dofs), ..self.clone() }
+        Self { structure: BlockStructure::dense(&self.distribution, &dofs), ..self.clone() }
     }
 
     /// Number of arms `k`.

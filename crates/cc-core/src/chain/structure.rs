@@ -13,17 +13,23 @@
 //! On a block-diagonal matrix the dense Cholesky factor is block-diagonal, and factoring and
 //! solving block by block computes the same numbers (the dense algorithm's updates outside the
 //! blocks only subtract products with zeros), with `Σ n_b³/3` instead of `N³/3` flops.
+//!
+//! The same definition decides the closed forms every layer may use, once: load shares
+//! (`Φ_i = c_i L_i⁻¹`, eq. 25–28) make `ΦᵀJ`, `ΦY` and the object twist products with `L_i⁻¹`,
+//! and Ψ of eq. (13) without a post-multiplier makes `A = ΨᵀJ`, `Ȧq̇` and `Ψε` differences of
+//! the arms' levers ([`BlockStructure::shares`], [`BlockStructure::psi_eq13`],
+//! [`BlockStructure::shares_with_eq13`]).
 
 use nalgebra::DMatrix;
 
-use crate::chain::distribution::{DistributionSpec, LoadDistribution};
+use crate::chain::distribution::{DistributionSpec, LoadDistribution, NullBasis};
 use crate::math::linalg::{
     PIVOT_TOLERANCE, back_substitute_many, back_substitute_many_block, cholesky_block, cholesky_in_place,
     cholesky_solve_many, forward_substitute_many_block, max_diagonal,
 };
 
 /// Which arms carry load and the diagonal blocks of `D` (eq. 43) that follow.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BlockStructure {
     /// Per arm: `Φ_i` may be nonzero (`false`: `Φ_i ≡ 0` and `Φ̇_i ≡ 0` by definition).
     carries: Vec<bool>,
@@ -34,6 +40,10 @@ pub struct BlockStructure {
     blocks: Vec<(usize, usize)>,
     /// `N`.
     dof: usize,
+    /// `Some(c)` when `Φ_i = c_i L_i⁻¹` (load shares, eq. 25–28).
+    shares: Option<Vec<f64>>,
+    /// Ψ is eq. (13)'s with no post-multiplier.
+    psi_eq13: bool,
 }
 
 impl BlockStructure {
@@ -62,13 +72,43 @@ impl BlockStructure {
                 blocks.push((coupled.0, coupled.1 - coupled.0));
             }
         }
-        Self { carries, coupled, blocks, dof }
+        let shares = match &distribution.phi {
+            LoadDistribution::Shares(c) => Some(c.clone()),
+            _ => None,
+        };
+        let psi_eq13 = distribution.psi == NullBasis::Eq13 && distribution.psi_post.is_none();
+        Self { carries, coupled, blocks, dof, shares, psi_eq13 }
     }
 
-    /// No structure: every arm carries, `D` one dense block (valid for any distribution).
-    pub fn dense(dofs: &[usize]) -> Self {
+    /// No block structure: every arm carries, `D` one dense block (valid for any distribution);
+    /// the closed forms of `distribution` are kept.
+    pub fn dense(distribution: &DistributionSpec, dofs: &[usize]) -> Self {
         let dof = dofs.iter().sum();
-        Self { carries: vec![true; dofs.len()], coupled: (0, dof), blocks: vec![(0, dof)], dof }
+        Self {
+            carries: vec![true; dofs.len()],
+            coupled: (0, dof),
+            blocks: vec![(0, dof)],
+            ..Self::new(distribution, dofs)
+        }
+    }
+
+    /// The shares `c` when the distribution is load shares, `Φ_i = c_i L_i⁻¹` (eq. 25–28);
+    /// `None` for the other distributions.
+    pub fn shares(&self) -> Option<&[f64]> {
+        self.shares.as_deref()
+    }
+
+    /// Ψ is eq. (13)'s, `[−L_1⁻¹ … ; L_{j+1}⁻¹]`, with no post-multiplier: `A = ΨᵀJ` and `Ψε`
+    /// are differences of the arms' levers.
+    pub fn psi_eq13(&self) -> bool {
+        self.psi_eq13
+    }
+
+    /// The shares `c` when both closed forms hold — load shares with Ψ of eq. (13): then `ΦᵀJ`,
+    /// `ΦY`, `Ψε`, `A`, the object twist and `M` all follow from the levers `L_i⁻¹` without
+    /// forming `L`, `Φ` or `Ψ`.
+    pub fn shares_with_eq13(&self) -> Option<&[f64]> {
+        if self.psi_eq13 { self.shares() } else { None }
     }
 
     /// `Φ_i` of arm `i` may be nonzero; `false` when it vanishes by definition.
@@ -155,5 +195,29 @@ mod tests {
         assert!(!s.carries(1) && s.carries(2));
         let s = BlockStructure::new(&DistributionSpec::example3(), &[6, 7]);
         assert_eq!((s.blocks(), s.coupled(), s.is_block_diagonal()), (&[(0, 13)][..], (0, 13), false));
+    }
+
+    /// The closed forms follow the definition: load shares give `shares`, Ψ of eq. (13) without
+    /// a post-multiplier gives `psi_eq13`, and both together `shares_with_eq13`; the dense
+    /// structure keeps them.
+    #[test]
+    fn closed_forms_follow_the_definition() {
+        let dofs = [6, 7];
+        let ex2 = DistributionSpec::example2(vec![0.3, 0.7]);
+        let s = BlockStructure::new(&ex2, &dofs);
+        assert_eq!(
+            (s.shares(), s.psi_eq13(), s.shares_with_eq13()),
+            (Some(&[0.3, 0.7][..]), true, Some(&[0.3, 0.7][..]))
+        );
+        let d = BlockStructure::dense(&ex2, &dofs);
+        assert_eq!((d.shares_with_eq13(), d.blocks()), (Some(&[0.3, 0.7][..]), &[(0, 13)][..]));
+        // Example 1 is load shares with Ψ of eq. (21).
+        let s = BlockStructure::new(&DistributionSpec::example1(2), &dofs);
+        assert_eq!((s.shares(), s.psi_eq13(), s.shares_with_eq13()), (Some(&[1.0, 0.0][..]), false, None));
+        let s = BlockStructure::new(&DistributionSpec::example3(), &dofs);
+        assert_eq!((s.shares(), s.psi_eq13(), s.shares_with_eq13()), (None, true, None));
+        let post = DistributionSpec { psi_post: Some(nalgebra::DMatrix::identity(6, 6)), ..ex2 };
+        let s = BlockStructure::new(&post, &dofs);
+        assert_eq!((s.psi_eq13(), s.shares_with_eq13()), (false, None));
     }
 }

@@ -9,71 +9,13 @@
 //! That replaces the explicit `(J_iJ_iᵀ)⁻¹`, `J_i⁺`, `Γ` (N×p) and `Υ` (N×6(k−1)) and their
 //! products: the numbers are those of [`super::reduced_after_model`] to rounding.
 
-use nalgebra::{DVector, Matrix6xX, Vector6};
+use nalgebra::DVector;
 
-use super::{ObjectTwist, ReducedData, null_rows, object_rows, replace_orthonormalised, shares_m_matrix};
-use crate::arm::jacobian::jacobian_time_derivative_after_velocities;
+use super::{ObjectTwist, ReducedData, shares_m_matrix};
 use crate::chain::distribution::m_matrix_into;
 use crate::chain::{ClosedChainData, ClosedChainModel};
 use crate::error::DynamicsError;
-use crate::math::linalg::{cholesky_slice, cholesky_solve_many, cholesky_solve_slice, dot6};
-
-/// The singularity test of [`ObjectTwist`]'s `J⁺`: `J_iJ_iᵀ` is singular to working precision
-/// when the squared ratio of the largest to the smallest diagonal entry of its Cholesky factor
-/// (a lower bound of its condition number) reaches this.
-const JJT_CONDITION_LIMIT: f64 = 1e12;
-
-impl ObjectTwist {
-    /// The Cholesky factor of `J_iJ_iᵀ` (6×6) into `self.jjt[i]`; `SingularJacobian` when it is
-    /// not positive definite or its condition estimate reaches [`JJT_CONDITION_LIMIT`].
-    fn factor_jjt(&mut self, i: usize, j: &Matrix6xX<f64>) -> Result<(), DynamicsError> {
-        let l = &mut self.jjt[i];
-        l.fill(0.0);
-        for col in j.as_slice().chunks_exact(6) {
-            for b in 0..6 {
-                for a in b..6 {
-                    l[b * 6 + a] += col[a] * col[b];
-                }
-            }
-        }
-        cholesky_slice(l, 6, 0.0).map_err(|_| DynamicsError::SingularJacobian { arm: i })?;
-        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
-        for k in 0..6 {
-            lo = lo.min(l[k * 6 + k]);
-            hi = hi.max(l[k * 6 + k]);
-        }
-        if !((hi / lo).powi(2) < JJT_CONDITION_LIMIT) {
-            return Err(DynamicsError::SingularJacobian { arm: i });
-        }
-        Ok(())
-    }
-
-    /// `(J_iJ_iᵀ)⁻¹ x` for the `m` columns of the column-major 6×m `x`, in place.
-    fn jjt_solve(&self, i: usize, x: &mut [f64], m: usize) {
-        cholesky_solve_many(&self.jjt[i], 6, x, m, false);
-    }
-
-    /// [`ObjectTwist::track`] with `J⁺(J n_c)` by a solve.
-    fn track_by_solves(&mut self, i: usize, j: &Matrix6xX<f64>) -> bool {
-        let n = j.ncols();
-        for c in 0..self.null[i].ncols() {
-            // w = (I − J⁺J) n_c = n_c − Jᵀ (JJᵀ)⁻¹ (J n_c)
-            let mut jn = Vector6::zeros();
-            for r in 0..n {
-                jn += j.column(r) * self.null[i][(r, c)];
-            }
-            cholesky_solve_slice(&self.jjt[i], 6, jn.as_mut_slice());
-            let (nb, w) = (&mut self.null[i], &mut self.scratch[i]);
-            for (r, x) in w.iter_mut().enumerate() {
-                *x = nb[(r, c)] - dot6(j.column(r).as_slice(), jn.as_slice());
-            }
-            if !replace_orthonormalised(nb, c, w) {
-                return false;
-            }
-        }
-        true
-    }
-}
+use crate::math::linalg::dot6;
 
 /// `B`, `Ḃq̇`, `ν = Bq̇` and `M` into `red` for the state whose joint-space model is in `chain`
 /// (as [`super::reduced_after_model`] fills them; `Γ`, `Υ` and the bias are left to
@@ -85,39 +27,18 @@ pub(crate) fn reduced_for_control(
     red: &mut ReducedData,
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
-    object_rows(chain, red);
+    pv.rows(model, chain, red)?;
+    // ν = Bq̇: the object twist ΦᵀJq̇, then N_iᵀq̇_i per redundant arm.
     let qdv = nalgebra::DVectorView::from_slice(qd, qd.len());
     red.nu.rows_mut(0, 6).gemv(1.0, &chain.phi_t_j, &qdv, 0.0);
     let mut row = 6;
     for (i, arm) in model.arms().iter().enumerate() {
-        let j = &chain.arms[i].jacobian;
-        pv.factor_jjt(i, j)?;
-        let r = arm.dof() - 6;
-        if r == 0 {
-            continue;
-        }
-        if !pv.initialized || !pv.track_by_solves(i, j) {
-            pv.fresh_basis(i, j);
-        }
         let off = model.offset(i);
-        let qdi = &qd[off..off + arm.dof()];
-        let nb = &pv.null[i];
-        null_rows(red, nb, off, row);
-        for (c, n_c) in nb.as_slice().chunks_exact(arm.dof()).enumerate() {
-            red.nu[row + c] = n_c.iter().zip(qdi).map(|(x, y)| x * y).sum();
+        for (c, n_c) in pv.null[i].as_slice().chunks_exact(arm.dof()).enumerate() {
+            red.nu[row + c] = n_c.iter().zip(&qd[off..off + arm.dof()]).map(|(x, y)| x * y).sum();
         }
-        // Ṅᵀq̇ = −Nᵀ J̇ᵀ J⁺ᵀ q̇, J⁺ᵀq̇ = (JJᵀ)⁻¹ J q̇ (the tool twist).
-        jacobian_time_derivative_after_velocities(arm, &chain.arms[i], &mut pv.jdot[i]);
-        let mut y = chain.arms[i].tool_twist;
-        pv.jjt_solve(i, y.as_mut_slice(), 1);
-        let w = &mut pv.scratch[i];
-        w.gemv_tr(1.0, &pv.jdot[i], &y, 0.0);
-        for c in 0..r {
-            red.bdot_qdot[row + c] = -pv.null[i].column(c).dot(w);
-        }
-        row += r;
+        row += arm.dof() - 6;
     }
-    pv.initialized = true;
     if let Some(ci) = &red.shares_inverse {
         shares_m_matrix(ci, &chain.dist.l, &mut red.m);
     } else {

@@ -7,14 +7,15 @@
 //! extended for redundant arms by an orthonormal basis N_i of null(J_iw) per arm, kept
 //! continuous in time (Ṅ = −J⁺J̇N), so ν = [object twist; self-motion] and Γ = [J⁺Lᵀ, N].
 
-use nalgebra::{DMatrix, DVector, Matrix6xX};
+use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 
 use crate::arm::jacobian::jacobian_time_derivative_after_velocities;
-use crate::chain::distribution::{DistributionSpec, LoadDistribution, NullBasis, m_matrix_into};
+use crate::chain::distribution::m_matrix_into;
 use crate::chain::{ClosedChainData, ClosedChainModel};
 use crate::error::DynamicsError;
 use crate::math::linalg::{
-    cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, dot6, invert_in_place,
+    cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, cholesky_solve_slice, dot6,
+    invert_in_place,
 };
 
 mod for_control;
@@ -90,7 +91,7 @@ impl ReducedData {
             swaps: vec![0; n],
             ptp: DMatrix::zeros(c, c),
             psi_t_phi: DMatrix::zeros(c, 6),
-            shares_inverse: shares_inverse(model.distribution()),
+            shares_inverse: model.structure().shares_with_eq13().and_then(shares_inverse),
         }
     }
 
@@ -106,12 +107,14 @@ impl ReducedData {
 pub struct ObjectTwist {
     /// Orthonormal bases of null(J_iw), N_i×(N_i − 6), one per arm (empty for 6-joint arms).
     pub null: Vec<DMatrix<f64>>,
-    /// `J_iw⁺ = J_iwᵀ(J_iw J_iwᵀ)⁻¹` (N_i×6) at the last state.
+    /// `J_iw⁺ = J_iwᵀ(J_iw J_iwᵀ)⁻¹` (N_i×6), formed by the analysis path
+    /// ([`reduced_after_model`]'s closed-form inverse) at its last state; the control path
+    /// applies it through `jjt` without forming it.
     pub j_pinv: Vec<DMatrix<f64>>,
     jdot: Vec<Matrix6xX<f64>>,
     scratch: Vec<DVector<f64>>,
-    /// Per arm: the Cholesky factor of `J_iw J_iwᵀ` (6×6, column-major), for the control path
-    /// (`for_control.rs`), which applies `J⁺` instead of forming it.
+    /// Per arm: the Cholesky factor of `J_iw J_iwᵀ` (6×6, column-major) at the last state, by
+    /// which both paths apply `J⁺` (the analysis path also forms it, into `j_pinv`).
     jjt: Vec<[f64; 36]>,
     initialized: bool,
 }
@@ -136,64 +139,23 @@ impl ObjectTwist {
         self.initialized = false;
     }
 
-    /// `J⁺ = Jᵀ(JJᵀ)⁻¹` through the Cholesky factor of the 6×6 `JJᵀ` (failing, as before, on a
-    /// pivot that is not positive or when `max|(JJᵀ)⁻¹| · max|JJᵀ| ≥ 1e12`).
-    fn pinv(&mut self, i: usize, j: &Matrix6xX<f64>) -> Result<(), DynamicsError> {
+    /// `J_i⁺ = J_iᵀ(J_iJ_iᵀ)⁻¹` (N_i×6) into `self.j_pinv[i]` from the Cholesky factor of
+    /// `J_iJ_iᵀ` that [`ObjectTwist::rows`] left in `self.jjt[i]`.
+    fn form_pinv(&mut self, i: usize, j: &Matrix6xX<f64>) {
         let n = j.ncols();
-        let js = j.as_slice();
-        // JJᵀ, lower triangle then mirrored (column-major 6×6).
-        let mut jjt = [0.0; 36];
-        for col in js.chunks_exact(6) {
-            for b in 0..6 {
-                for a in b..6 {
-                    jjt[b * 6 + a] += col[a] * col[b];
-                }
-            }
-        }
-        for b in 0..6 {
-            for a in 0..b {
-                jjt[b * 6 + a] = jjt[a * 6 + b];
-            }
-        }
-        let amax = |m: &[f64; 36]| m.iter().fold(0.0f64, |acc, x| acc.max(x.abs()));
-        let mut l = jjt;
-        cholesky_slice(&mut l, 6, 0.0).map_err(|_| DynamicsError::SingularJacobian { arm: i })?;
         let mut inv = [0.0; 36];
         for k in 0..6 {
             inv[k * 6 + k] = 1.0;
         }
-        cholesky_solve_many(&l, 6, &mut inv, 6, false);
-        if !(amax(&inv) * amax(&jjt) < 1e12) {
-            return Err(DynamicsError::SingularJacobian { arm: i });
-        }
+        self.jjt_solve(i, &mut inv, 6);
         // J⁺[r, c] = J[:, r] · (JJᵀ)⁻¹[:, c]
         let jp = self.j_pinv[i].as_mut_slice();
         for (c, out) in jp.chunks_exact_mut(n).enumerate() {
             let inv_c = &inv[c * 6..c * 6 + 6];
-            for (x, jr) in out.iter_mut().zip(js.chunks_exact(6)) {
+            for (x, jr) in out.iter_mut().zip(j.as_slice().chunks_exact(6)) {
                 *x = dot6(jr, inv_c);
             }
         }
-        Ok(())
-    }
-
-    /// Projects the previous basis onto null(J) and re-orthonormalises it (modified
-    /// Gram–Schmidt): the discrete form of Ṅ = −J⁺J̇N, continuous and allocation-free.
-    fn track(&mut self, i: usize, j: &Matrix6xX<f64>) -> bool {
-        let (jp, nb, w) = (&self.j_pinv[i], &mut self.null[i], &mut self.scratch[i]);
-        for c in 0..nb.ncols() {
-            // w = (I − J⁺J) n_c
-            let mut jn = nalgebra::Vector6::zeros();
-            for r in 0..nb.nrows() {
-                jn += j.column(r) * nb[(r, c)];
-            }
-            w.copy_from(&nb.column(c));
-            w.gemv(-1.0, jp, &jn, 1.0);
-            if !replace_orthonormalised(nb, c, w) {
-                return false;
-            }
-        }
-        true
     }
 
     fn fresh_basis(&mut self, i: usize, j: &Matrix6xX<f64>) {
@@ -214,6 +176,105 @@ impl ObjectTwist {
             }
             self.null[i].column_mut(c).copy_from(&v);
         }
+    }
+}
+
+/// The singularity test of [`ObjectTwist`]'s `J⁺`: `J_iJ_iᵀ` is singular to working precision
+/// when the squared ratio of the largest to the smallest diagonal entry of its Cholesky factor
+/// (a lower bound of its condition number) reaches this.
+const JJT_CONDITION_LIMIT: f64 = 1e12;
+
+impl ObjectTwist {
+    /// The Cholesky factor of `J_iJ_iᵀ` (6×6) into `self.jjt[i]`; `SingularJacobian` when it is
+    /// not positive definite or its condition estimate reaches [`JJT_CONDITION_LIMIT`].
+    fn factor_jjt(&mut self, i: usize, j: &Matrix6xX<f64>) -> Result<(), DynamicsError> {
+        let l = &mut self.jjt[i];
+        l.fill(0.0);
+        for col in j.as_slice().chunks_exact(6) {
+            for b in 0..6 {
+                for a in b..6 {
+                    l[b * 6 + a] += col[a] * col[b];
+                }
+            }
+        }
+        cholesky_slice(l, 6, 0.0).map_err(|_| DynamicsError::SingularJacobian { arm: i })?;
+        let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+        for k in 0..6 {
+            lo = lo.min(l[k * 6 + k]);
+            hi = hi.max(l[k * 6 + k]);
+        }
+        if !((hi / lo).powi(2) < JJT_CONDITION_LIMIT) {
+            return Err(DynamicsError::SingularJacobian { arm: i });
+        }
+        Ok(())
+    }
+
+    /// `(J_iJ_iᵀ)⁻¹ x` for the `m` columns of the column-major 6×m `x`, in place.
+    pub(super) fn jjt_solve(&self, i: usize, x: &mut [f64], m: usize) {
+        cholesky_solve_many(&self.jjt[i], 6, x, m, false);
+    }
+
+    /// [`ObjectTwist::track`] with `J⁺(J n_c)` by a solve.
+    fn track_by_solves(&mut self, i: usize, j: &Matrix6xX<f64>) -> bool {
+        let n = j.ncols();
+        for c in 0..self.null[i].ncols() {
+            // w = (I − J⁺J) n_c = n_c − Jᵀ (JJᵀ)⁻¹ (J n_c)
+            let mut jn = Vector6::zeros();
+            for r in 0..n {
+                jn += j.column(r) * self.null[i][(r, c)];
+            }
+            cholesky_solve_slice(&self.jjt[i], 6, jn.as_mut_slice());
+            let (nb, w) = (&mut self.null[i], &mut self.scratch[i]);
+            for (r, x) in w.iter_mut().enumerate() {
+                *x = nb[(r, c)] - dot6(j.column(r).as_slice(), jn.as_slice());
+            }
+            if !replace_orthonormalised(nb, c, w) {
+                return false;
+            }
+        }
+        true
+    }
+}
+
+impl ObjectTwist {
+    /// `B` (p×N) and `Ḃq̇` (p) into `red`, with `J_iJ_iᵀ` factored per arm (into `self.jjt`)
+    /// and the null-space bases tracked: the one evaluation of the built-in pseudovelocities,
+    /// for the analysis path ([`super::Pseudovelocity::evaluate`]) and the control path
+    /// ([`reduced_for_control`]). Fails with `SingularJacobian` by [`ObjectTwist::factor_jjt`]'s
+    /// test.
+    fn rows(
+        &mut self,
+        model: &ClosedChainModel,
+        chain: &ClosedChainData,
+        red: &mut ReducedData,
+    ) -> Result<(), DynamicsError> {
+        object_rows(chain, red);
+        let mut row = 6;
+        for (i, arm) in model.arms().iter().enumerate() {
+            let j = &chain.arms[i].jacobian;
+            self.factor_jjt(i, j)?;
+            let r = arm.dof() - 6;
+            if r == 0 {
+                continue;
+            }
+            if !self.initialized || !self.track_by_solves(i, j) {
+                self.fresh_basis(i, j);
+            }
+            let off = model.offset(i);
+            null_rows(red, &self.null[i], off, row);
+            // Ṅᵀq̇ = −Nᵀ J̇ᵀ J⁺ᵀ q̇, J⁺ᵀq̇ = (JJᵀ)⁻¹ J q̇ (the tool twist).
+            jacobian_time_derivative_after_velocities(arm, &chain.arms[i], &mut self.jdot[i]);
+            let mut y = chain.arms[i].tool_twist;
+            self.jjt_solve(i, y.as_mut_slice(), 1);
+            let w = &mut self.scratch[i];
+            w.gemv_tr(1.0, &self.jdot[i], &y, 0.0);
+            for c in 0..r {
+                red.bdot_qdot[row + c] = -self.null[i].column(c).dot(w);
+            }
+            row += r;
+        }
+        self.initialized = true;
+        Ok(())
     }
 }
 
@@ -265,35 +326,8 @@ impl Pseudovelocity for ObjectTwist {
         qd: &[f64],
         red: &mut ReducedData,
     ) -> Result<(), DynamicsError> {
-        object_rows(chain, red);
-        let mut row = 6;
-        for (i, arm) in model.arms().iter().enumerate() {
-            let j = &chain.arms[i].jacobian;
-            self.pinv(i, j)?;
-            let r = arm.dof() - 6;
-            if r == 0 {
-                continue;
-            }
-            if !self.initialized || !self.track(i, j) {
-                self.fresh_basis(i, j);
-            }
-            let off = model.offset(i);
-            let nb = &self.null[i];
-            null_rows(red, nb, off, row);
-            // Ṅᵀq̇ = −Nᵀ J̇ᵀ J⁺ᵀ q̇
-            jacobian_time_derivative_after_velocities(arm, &chain.arms[i], &mut self.jdot[i]);
-            let qdi = nalgebra::DVectorView::from_slice(&qd[off..off + arm.dof()], arm.dof());
-            let mut y = nalgebra::Vector6::zeros();
-            y.gemv_tr(1.0, &self.j_pinv[i], &qdi, 0.0); // J⁺ᵀq̇
-            let w = &mut self.scratch[i];
-            w.gemv_tr(1.0, &self.jdot[i], &y, 0.0); // J̇ᵀ J⁺ᵀ q̇
-            for c in 0..r {
-                red.bdot_qdot[row + c] = -nb.column(c).dot(w);
-            }
-            row += r;
-        }
-        self.initialized = true;
-        Ok(())
+        let _ = qd; // Ḃq̇ comes from the tool twists, which `chain` holds.
+        self.rows(model, chain, red)
     }
 
     fn closed_form_inverse(
@@ -303,6 +337,9 @@ impl Pseudovelocity for ObjectTwist {
         red: &mut ReducedData,
     ) -> Result<bool, DynamicsError> {
         // Γ = [J⁺Lᵀ, N], Υ = J⁺Mᵀ (block-diagonal J⁺).
+        for i in 0..model.k() {
+            self.form_pinv(i, &chain.arms[i].jacobian);
+        }
         if let Some(ci) = &red.shares_inverse {
             shares_m_matrix(ci, &chain.dist.l, &mut red.m);
         } else {
@@ -363,13 +400,10 @@ impl Pseudovelocity for ObjectTwist {
     }
 }
 
-/// Rows 2…k of `C⁻¹` (see [`ReducedData`]) when `spec` is load shares with Ψ of eq. (13) and
-/// no post-multiplier; `None` otherwise (or if `C` were singular: the general path then runs).
-fn shares_inverse(spec: &DistributionSpec) -> Option<DMatrix<f64>> {
-    let LoadDistribution::Shares(c) = &spec.phi else { return None };
-    if spec.psi != NullBasis::Eq13 || spec.psi_post.is_some() {
-        return None;
-    }
+/// Rows 2…k of `C⁻¹` (see [`ReducedData`]) for the load shares `c` of a distribution with Ψ of
+/// eq. (13) and no post-multiplier ([`crate::chain::BlockStructure::shares_with_eq13`]); `None`
+/// if `C` were singular (the general path then runs).
+fn shares_inverse(c: &[f64]) -> Option<DMatrix<f64>> {
     let k = c.len();
     let mut big_c = DMatrix::zeros(k, k);
     for (i, ci) in c.iter().enumerate() {

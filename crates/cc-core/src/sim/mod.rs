@@ -140,6 +140,8 @@ pub struct Simulator {
     truth: ClosedChainModel,
     /// The chain's own distribution: that of the motion / internal split.
     split: DistributionSpec,
+    /// `Some(c)` when the split's `Φ_user,i = c_i L_i⁻¹` (load shares), decided with the chain.
+    split_shares: Option<Vec<f64>>,
     split_data: DistributionData,
     options: SimOptions,
     data: ClosedChainData,
@@ -176,6 +178,7 @@ impl Simulator {
         check_vector("q0", q0, n).map_err(|e| ModelError::new("initial state", e.to_string()))?;
         check_vector("qd0", qd0, n).map_err(|e| ModelError::new("initial state", e.to_string()))?;
         let split = truth.distribution().clone();
+        let split_shares = truth.structure().shares().map(<[f64]>::to_vec);
         let split_data = DistributionData::new(truth.k());
         // Example 1's Φ (D block-diagonal) with Ψ of eq. (13) and no post-multiplier, whose A q̇
         // is the grasp-error rate.
@@ -193,6 +196,7 @@ impl Simulator {
             stage: StageDynamics::new(&truth),
             truth,
             split,
+            split_shares,
             split_data,
             options,
             q: DVector::from_column_slice(q0),
@@ -319,7 +323,7 @@ impl Simulator {
     /// `Φ_user` of the chain's own distribution at the current grasp geometry.
     fn split_wrenches(&mut self) {
         let d = &mut self.data;
-        if let LoadDistribution::Shares(c) = &self.split.phi {
+        if let Some(c) = &self.split_shares {
             // Φ_user,i = c_i L_i⁻¹ (eq. 25–28): no need to form Φ.
             shares_motion_wrenches(c, &d.grasp, &d.y, &mut d.motion_wrenches);
         } else {
