@@ -2,16 +2,17 @@
 //! perfect model, tracking, force feedback under payload error, energy conservation of the
 //! passive chain, the integrator's order, and grasp stabilisation.
 
+use cc_core::DynamicsError;
 use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
 use cc_core::control::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::control::{Controller, ControllerOptions, Gains};
-use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
+use cc_core::reduced::{ObjectTwist, Pseudovelocity, ReducedData, reduced_after_model};
 use cc_core::sim::{Integrator, SimError, SimOptions, Simulator, grasp_error_vector};
 use cc_core::spatial::rotation_about;
 use cc_core::{ClosedChainModel, DistributionSpec, RigidObject, Se3};
 use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
 use cc_tests::{Rng, assert_close};
-use nalgebra::{DVector, Vector3};
+use nalgebra::{DMatrix, DVector, Vector3};
 
 /// With the controller's model equal to the truth, the closed loop is ν̇ = τ_pˢ and ε = τ_fˢ.
 #[test]
@@ -174,6 +175,138 @@ fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
             let expected = &chain.c + &chain.hv + &chain.hm_qdot + &chain.d * w + chain.a.transpose() * ctrl.tau_f();
             assert_close(&format!("{what}: τ (eq. 66–67)"), tau.as_slice(), expected.as_slice(), 1e-10);
         }
+    }
+}
+
+/// A user's pseudovelocities with none of the built-in control route: `B = T B_obj` with
+/// `T = blockdiag(I₆, T_self)` (the object twist kept as the first six rows, the self-motion
+/// coordinates mixed), `Γ` and `Υ` by inverting `U` unless `closed_form` (then the built-in
+/// closed form, for `T = I`).
+struct UserB {
+    inner: ObjectTwist,
+    t: DMatrix<f64>,
+    tmp: ReducedData,
+    closed_form: bool,
+}
+
+impl UserB {
+    fn new(model: &ClosedChainModel, t_self: DMatrix<f64>, closed_form: bool) -> Self {
+        let p = model.dof() - model.constraint_dim();
+        let mut t = DMatrix::identity(p, p);
+        t.view_mut((6, 6), (p - 6, p - 6)).copy_from(&t_self);
+        Self { inner: ObjectTwist::new(model), t, tmp: ReducedData::new(model), closed_form }
+    }
+}
+
+impl Pseudovelocity for UserB {
+    fn evaluate(
+        &mut self,
+        model: &ClosedChainModel,
+        chain: &ClosedChainData,
+        qd: &[f64],
+        red: &mut ReducedData,
+    ) -> Result<(), DynamicsError> {
+        self.inner.evaluate(model, chain, qd, &mut self.tmp)?;
+        red.b.copy_from(&(&self.t * &self.tmp.b));
+        red.bdot_qdot.copy_from(&(&self.t * &self.tmp.bdot_qdot));
+        Ok(())
+    }
+
+    fn closed_form_inverse(
+        &mut self,
+        model: &ClosedChainModel,
+        chain: &ClosedChainData,
+        red: &mut ReducedData,
+    ) -> Result<bool, DynamicsError> {
+        if self.closed_form { self.inner.closed_form_inverse(model, chain, red) } else { Ok(false) }
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
+fn tracked_states(model: &ClosedChainModel, seed: u64) -> Vec<(Vec<f64>, Vec<f64>)> {
+    let (q0, qd) = random_states(model, 1, seed).remove(0);
+    (0..4).map(|k| (q0.iter().zip(&qd).map(|(x, v)| x + 0.02 * k as f64 * v).collect(), qd.clone())).collect()
+}
+
+/// The controller drives a user's pseudovelocities through the general route (the whole
+/// joint-space model, Γ and Υ formed, by the closed form or by inverting U); with the built-in
+/// B it computes the torque of the built-in per-arm route.
+#[test]
+fn a_user_pseudovelocity_takes_the_general_route_to_the_same_torque() {
+    let mut rng = Rng::new(93);
+    for (names, spec) in [
+        (vec!["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5])),
+        (vec!["panda", "panda"], DistributionSpec::example3()),
+        (vec!["ur5", "panda", "panda"], DistributionSpec::example1(3)),
+    ] {
+        let model = chain_of(&names, spec);
+        let options = ControllerOptions {
+            gains: Gains { k_posture: 5.0, ..Gains::default() },
+            posture: Some(vec![0.1; model.dof()]),
+            ..Default::default()
+        };
+        let redundant = model.dof() - model.constraint_dim() - 6;
+        let identity = DMatrix::identity(redundant, redundant);
+        let mut built_in = Controller::new(model.clone(), options.clone()).unwrap();
+        let mut by_closed_form =
+            Controller::with_pseudovelocity(model.clone(), options.clone(), UserB::new(&model, identity.clone(), true))
+                .unwrap();
+        let mut by_inversion =
+            Controller::with_pseudovelocity(model.clone(), options.clone(), UserB::new(&model, identity, false))
+                .unwrap();
+        for (k, (q, qd)) in tracked_states(&model, 94).into_iter().enumerate() {
+            let reference = ObjectReference {
+                pose: Se3::new(rotation_about(&Vector3::z(), 0.1), Vector3::new(0.01, 0.02, 0.47)),
+                twist: nalgebra::Vector6::from_vec(rng.vector(6, -0.2, 0.2)),
+                acceleration: nalgebra::Vector6::from_vec(rng.vector(6, -1.0, 1.0)),
+            };
+            let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
+            let want = built_in.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
+            let what = format!("{names:?}, state {k}");
+            for (route, ctrl) in [("closed form", &mut by_closed_form), ("inverted U", &mut by_inversion)] {
+                let got = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap();
+                assert_close(&format!("{what}, {route}: τ"), got.as_slice(), want.as_slice(), 1e-9);
+                assert_close(
+                    &format!("{what}, {route}: ν"),
+                    ctrl.reduced_data().nu.as_slice(),
+                    built_in.reduced_data().nu.as_slice(),
+                    1e-10,
+                );
+            }
+        }
+    }
+}
+
+/// With a user's B that mixes the self-motion coordinates, the closed loop with a perfect model
+/// is still ν̇ = τ_pˢ (eq. 68) and ε = τ_fˢ (eq. 69) in that B's coordinates.
+#[test]
+fn a_user_pseudovelocity_decouples_the_closed_loop() {
+    let mut rng = Rng::new(95);
+    let model = chain_of(&["panda", "panda", "panda"], DistributionSpec::example3());
+    let t_self = DMatrix::from_row_slice(3, 3, &[1.0, 0.5, 0.0, -0.3, 2.0, 0.1, 0.0, 0.4, 0.8]);
+    let options = ControllerOptions {
+        gains: Gains { k_posture: 5.0, ..Gains::default() },
+        posture: Some(vec![0.1; model.dof()]),
+        ..Default::default()
+    };
+    let mut ctrl = Controller::with_pseudovelocity(model.clone(), options, UserB::new(&model, t_self, false)).unwrap();
+    let mut truth = ClosedChainData::new(&model);
+    for (q, qd) in tracked_states(&model, 96) {
+        let reference = ObjectReference {
+            pose: Se3::new(rotation_about(&Vector3::x(), 0.1), Vector3::new(0.0, 0.03, 0.5)),
+            twist: nalgebra::Vector6::from_vec(rng.vector(6, -0.2, 0.2)),
+            acceleration: nalgebra::Vector6::from_vec(rng.vector(6, -1.0, 1.0)),
+        };
+        let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
+        let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
+        forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
+        let red = ctrl.reduced_data();
+        let nu_dot = &red.b * &truth.qdd + &red.bdot_qdot;
+        assert_close("ν̇ = τ_pˢ (eq. 68)", nu_dot.as_slice(), ctrl.tau_p().as_slice(), 1e-9);
+        assert_close("ε = τ_fˢ (eq. 69)", truth.eps.as_slice(), ctrl.tau_f().as_slice(), 1e-8);
     }
 }
 

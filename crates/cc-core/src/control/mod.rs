@@ -15,9 +15,11 @@ pub mod trajectory;
 use nalgebra::{DVector, DVectorView, Vector6};
 
 use crate::arm::data::ArmData;
-use crate::chain::{ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model_for_control};
+use crate::chain::{
+    ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model, joint_space_model_for_control,
+};
 use crate::error::{DynamicsError, InputError, check_vector};
-use crate::reduced::{ObjectTwist, ReducedData, gamma_products, reduced_for_control};
+use crate::reduced::{ObjectTwist, Pseudovelocity, ReducedData};
 use trajectory::ObjectReference;
 
 /// Gains of the servo laws (per unit of mass-normalised acceleration: the controller already
@@ -98,14 +100,17 @@ pub struct ControlReport {
     pub max_effort_ratio: f64,
 }
 
-/// The decoupled controller with its own (possibly imperfect) model. Steps allocate nothing.
+/// The decoupled controller with its own (possibly imperfect) model, for the pseudovelocities
+/// `P` (the built-in [`ObjectTwist`] by default; any [`Pseudovelocity`] whose first six rows of
+/// `B` are `ΦᵀJ`). Steps allocate nothing with the built-in `P` (a user's `P` allocates what its
+/// own methods allocate).
 #[derive(Debug, Clone)]
-pub struct Controller {
+pub struct Controller<P: Pseudovelocity = ObjectTwist> {
     model: ClosedChainModel,
     options: ControllerOptions,
     chain: ClosedChainData,
     red: ReducedData,
-    pv: ObjectTwist,
+    pv: P,
     tau_p: DVector<f64>,
     tau_f: DVector<f64>,
     eps_measured: DVector<f64>,
@@ -119,8 +124,18 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller for `model` (its payload may differ from the simulated truth).
+    /// A controller for `model` (its payload may differ from the simulated truth) with the
+    /// built-in pseudovelocities.
     pub fn new(model: ClosedChainModel, options: ControllerOptions) -> Result<Self, InputError> {
+        let pv = ObjectTwist::new(&model);
+        Self::with_pseudovelocity(model, options, pv)
+    }
+}
+
+impl<P: Pseudovelocity> Controller<P> {
+    /// A controller for `model` with the pseudovelocities `pv` (eq. 52): the servo acts on
+    /// `ν = Bq̇`, its first six rows the object twist and the others self-motion coordinates.
+    pub fn with_pseudovelocity(model: ClosedChainModel, options: ControllerOptions, pv: P) -> Result<Self, InputError> {
         let (n, c) = (model.dof(), model.constraint_dim());
         if let Some(p) = &options.posture {
             check_vector("posture", p, n)?;
@@ -129,7 +144,7 @@ impl Controller {
         Ok(Self {
             chain: ClosedChainData::new(&model),
             red: ReducedData::new(&model),
-            pv: ObjectTwist::new(&model),
+            pv,
             tau_p: DVector::zeros(n - c),
             tau_f: DVector::zeros(c),
             eps_measured: DVector::zeros(c),
@@ -159,10 +174,11 @@ impl Controller {
         self.pv.reset();
     }
     /// The joint-space model at the last step (C, H_m q̇, H_v, A, Ȧq̇, ΦᵀJ, L, the per-arm
-    /// terms, …). The law applies `D` as `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms, so
-    /// `d` is not filled; for load shares with Ψ of eq. (13) it needs no Φ, Ψ or their rates
-    /// either (closed forms through `L_i⁻¹`), and `dist` holds only `L` and the object twist.
-    /// Run [`crate::chain::joint_space_model`] for the rest.
+    /// terms, …). The law applies `D` as `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms.
+    /// With the built-in pseudovelocities ([`Pseudovelocity::lean_control`]) `d` is not filled,
+    /// and for load shares with Ψ of eq. (13) neither are Φ, Ψ or their rates (closed forms
+    /// through `L_i⁻¹`): `dist` holds only `L` and the object twist. Run
+    /// [`crate::chain::joint_space_model`] for the rest.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }
@@ -173,8 +189,9 @@ impl Controller {
         &mut self.chain.arms
     }
     /// The reduced model at the last step: `B`, `Ḃq̇`, `ν`, `M` and the bias `(ΥȦ + ΓḂ)q̇`.
-    /// The step applies `Γ` and `Υ` arm by arm (through the Cholesky factor of `J_iwJ_iwᵀ`)
-    /// without forming them, so `gamma` and `upsilon` are not filled here: run
+    /// With the built-in pseudovelocities the step applies `Γ` and `Υ` arm by arm (through the
+    /// Cholesky factor of `J_iwJ_iwᵀ`) without forming them, so `gamma` and `upsilon` are not
+    /// filled here (a user's `P` forms them by default): run
     /// [`crate::reduced::reduced_after_model`] on [`Controller::chain_data`] for them.
     pub fn reduced_data(&self) -> &ReducedData {
         &self.red
@@ -238,8 +255,12 @@ impl Controller {
         if let Some(f) = measured_wrenches {
             check_vector("measured_wrenches", f, 6 * self.model.k())?;
         }
-        joint_space_model_for_control(&self.model, &mut self.chain, q, qd)?;
-        reduced_for_control(&self.model, &self.chain, &mut self.pv, &mut self.red, qd)?;
+        if self.pv.lean_control() {
+            joint_space_model_for_control(&self.model, &mut self.chain, q, qd)?;
+        } else {
+            joint_space_model(&self.model, &mut self.chain, q, qd)?;
+        }
+        self.pv.for_control(&self.model, &self.chain, qd, &mut self.red)?;
 
         // Object servo: PD in SE(3) with feedforward.
         let g = &self.options.gains;
@@ -281,7 +302,7 @@ impl Controller {
             self.tau_f[r] = cmd;
         }
         // τ = C + H_v + H_m q̇ + D(Γτ_p − (ΥȦ + ΓḂ)q̇) + Aᵀτ_f   (eq. 66–67)
-        gamma_products(&self.model, &self.chain, &self.pv, &mut self.red, &self.tau_p, &mut self.w);
+        self.pv.control_products(&self.model, &self.chain, &mut self.red, &self.tau_p, &mut self.w);
         self.tau.copy_from(&self.chain.c);
         self.tau += &self.chain.hv;
         self.tau += &self.chain.hm_qdot;

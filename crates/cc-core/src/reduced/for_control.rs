@@ -11,8 +11,7 @@
 
 use nalgebra::DVector;
 
-use super::{ObjectTwist, ReducedData, shares_m_matrix};
-use crate::chain::distribution::m_matrix_into;
+use super::{ObjectTwist, ReducedData};
 use crate::chain::{ClosedChainData, ClosedChainModel};
 use crate::error::DynamicsError;
 use crate::math::linalg::dot6;
@@ -39,12 +38,7 @@ pub(crate) fn reduced_for_control(
         }
         row += arm.dof() - 6;
     }
-    if let Some(ci) = &red.shares_inverse {
-        shares_m_matrix(ci, &chain.dist.l, &mut red.m);
-    } else {
-        m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
-            .map_err(|column| DynamicsError::SingularU { column })?;
-    }
+    super::fill_m(chain, red)?;
     Ok(())
 }
 

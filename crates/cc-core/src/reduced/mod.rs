@@ -20,7 +20,7 @@ use crate::math::linalg::{
 
 mod for_control;
 
-pub(crate) use for_control::{gamma_products, reduced_for_control};
+use for_control::{gamma_products, reduced_for_control};
 
 /// A choice of pseudovelocities `ν = B(q) q̇` (eq. 52), `p = N − 6(k−1)` of them.
 pub trait Pseudovelocity {
@@ -44,6 +44,65 @@ pub trait Pseudovelocity {
     ) -> Result<bool, DynamicsError> {
         Ok(false)
     }
+
+    /// For the control law (eq. 66–67): whether [`Pseudovelocity::for_control`] and
+    /// [`Pseudovelocity::control_products`] need only the lean joint-space model (the per-arm
+    /// terms, the object twist, `ΦᵀJ`, `C`, `H_m q̇`, `H_v`, `A`, `Ȧq̇`, and `L` for load shares
+    /// with Ψ of eq. 13; `D` and `Φ`, `Ψ` not formed). The default, `false`, has the controller
+    /// assemble the whole model ([`crate::chain::joint_space_model`]).
+    fn lean_control(&self) -> bool {
+        false
+    }
+
+    /// For the control law: `B`, `Ḃq̇`, `ν = Bq̇` and `M` into `red`, and whatever
+    /// [`Pseudovelocity::control_products`] reads, at the state whose joint-space model is in
+    /// `chain`. The default is the analysis path: [`reduced_after_model`] (forming `Γ`, `Υ` and
+    /// the bias) and `M` from the distribution. The servo reads `ν`'s first six rows as the
+    /// object twist `[v_c; ω_c]` and the others as self-motion coordinates, so a `B` for
+    /// control keeps `ΦᵀJ` as its first six rows.
+    fn for_control(
+        &mut self,
+        model: &ClosedChainModel,
+        chain: &ClosedChainData,
+        qd: &[f64],
+        red: &mut ReducedData,
+    ) -> Result<(), DynamicsError>
+    where
+        Self: Sized,
+    {
+        reduced_after_model(model, chain, self, red, qd)?;
+        fill_m(chain, red)
+    }
+
+    /// For the control law, after [`Pseudovelocity::for_control`]: `red.bias = (ΥȦ + ΓḂ)q̇` and
+    /// `w = Γτ_p − (ΥȦ + ΓḂ)q̇` (N), the joint accelerations the law asks for. The default
+    /// multiplies by the formed `Γ`.
+    fn control_products(
+        &self,
+        _model: &ClosedChainModel,
+        _chain: &ClosedChainData,
+        red: &mut ReducedData,
+        tau_p: &DVector<f64>,
+        w: &mut DVector<f64>,
+    ) {
+        w.gemv(1.0, &red.gamma, tau_p, 0.0);
+        *w -= &red.bias;
+    }
+
+    /// Forgets state kept between calls (for instance a basis tracked in time); called when the
+    /// controller is reset.
+    fn reset(&mut self) {}
+}
+
+/// `M` (6(k−1)×6k) into `red.m` from the distribution formed in `chain`: the closed form for
+/// load shares with Ψ of eq. (13), else `Ψ⁺(I − ΦL)`.
+fn fill_m(chain: &ClosedChainData, red: &mut ReducedData) -> Result<(), DynamicsError> {
+    match &red.shares_inverse {
+        Some(ci) => shares_m_matrix(ci, &chain.dist.l, &mut red.m),
+        None => m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
+            .map_err(|column| DynamicsError::SingularU { column })?,
+    }
+    Ok(())
 }
 
 /// Buffers and results of the reduced-order model, sized once.
@@ -330,6 +389,37 @@ impl Pseudovelocity for ObjectTwist {
         self.rows(model, chain, red)
     }
 
+    /// The built-in pseudovelocities' control route applies `Γ` and `Υ` arm by arm without
+    /// forming them ([`for_control`]); it needs only the lean joint-space model.
+    fn lean_control(&self) -> bool {
+        true
+    }
+
+    fn for_control(
+        &mut self,
+        model: &ClosedChainModel,
+        chain: &ClosedChainData,
+        qd: &[f64],
+        red: &mut ReducedData,
+    ) -> Result<(), DynamicsError> {
+        reduced_for_control(model, chain, self, red, qd)
+    }
+
+    fn control_products(
+        &self,
+        model: &ClosedChainModel,
+        chain: &ClosedChainData,
+        red: &mut ReducedData,
+        tau_p: &DVector<f64>,
+        w: &mut DVector<f64>,
+    ) {
+        gamma_products(model, chain, self, red, tau_p, w);
+    }
+
+    fn reset(&mut self) {
+        ObjectTwist::reset(self);
+    }
+
     fn closed_form_inverse(
         &mut self,
         model: &ClosedChainModel,
@@ -340,12 +430,7 @@ impl Pseudovelocity for ObjectTwist {
         for i in 0..model.k() {
             self.form_pinv(i, &chain.arms[i].jacobian);
         }
-        if let Some(ci) = &red.shares_inverse {
-            shares_m_matrix(ci, &chain.dist.l, &mut red.m);
-        } else {
-            m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
-                .map_err(|column| DynamicsError::SingularU { column })?;
-        }
+        fill_m(chain, red)?;
         let c = model.constraint_dim();
         let rows = red.gamma.nrows();
         red.gamma.as_mut_slice().fill(0.0);
