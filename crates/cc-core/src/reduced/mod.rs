@@ -390,7 +390,7 @@ impl Pseudovelocity for ObjectTwist {
     }
 
     /// The built-in pseudovelocities' control route applies `Γ` and `Υ` arm by arm without
-    /// forming them ([`for_control`]); it needs only the lean joint-space model.
+    /// forming them (`reduced/for_control.rs`); it needs only the lean joint-space model.
     fn lean_control(&self) -> bool {
         true
     }
