@@ -2,6 +2,8 @@
 # Runs every test of closedchain on a fresh machine: the Rust tests (unit, integration, doc,
 # and each benchmark once), then builds the Python wheel into a private venv, installs the
 # test dependencies from PyPI (pytest, numpy, pin = Pinocchio, the oracle) and runs pytest.
+# The viewer's tests open its page in headless Chromium: Debian's `chromium`, installed here
+# with apt-get when it is missing and we are root (as in CI).
 #
 # Usage: scripts/test.sh            (from anywhere)
 # Env:   CC_VENV=path  venv to use/create (default: .venv in the repository)
@@ -20,7 +22,21 @@ if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --upgrade pip
-"$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest pin mcap matplotlib pandas "dask[distributed]" mypy
+"$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest pin mcap matplotlib pandas "dask[distributed]" mypy \
+  websocket-client foxglove-schemas-protobuf
+# closedchain.view reads only the three.js bundle file of meshcat (it imports none of it).
+"$venv/bin/python" -m pip install --quiet --no-deps meshcat
+if ! command -v chromium >/dev/null 2>&1; then
+  if [ "$(id -u)" = 0 ]; then
+    echo "== installing Debian's chromium (the viewer's tests)"
+    apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+  else
+    echo "warning: chromium is missing and we are not root: the viewer's browser tests are skipped" >&2
+  fi
+fi
+# In CI a missing browser is a failure, not a skip.
+if [ "${CI:-}" = true ]; then export CLOSEDCHAIN_REQUIRE_BROWSER=1; fi
 echo "== Python: building and installing the wheel"
 rm -rf target/wheels
 "$venv/bin/maturin" build --release --quiet --out target/wheels

@@ -48,7 +48,9 @@ Results, logs and plots::
     r2 = cc.read_log("run.mcap")                         # the same SimulationResult, from a log
     cc.plot(r).savefig("run.png")                        # overview (extra closedchain[plot])
     cc.plot_frame(r, t=1.0).savefig("frame.png")         # arms, object, wrenches in 3-D
+    cc.view(r).save("run.html")                          # 3-D replay in the browser (meshcat's three.js)
     # shell: python -m closedchain plot run.mcap -o run.png
+    #        python -m closedchain view run.mcap -o run.html
 
 Conventions (``docs/notation.md``): SI units; 6-vectors linear first (twist ``[v; ω]``,
 wrench ``[f; n]``); Jacobians in world axes at the tool point (Pinocchio's
@@ -86,6 +88,7 @@ from closedchain._simulation import SimulationResult, simulate
 from closedchain._log import read_log, scenario_from_log
 from closedchain.plot import plot, plot_frame
 from closedchain._sweep import simulate_many
+from closedchain.view import View, view
 
 __all__ = [
     "Arm",
@@ -104,6 +107,7 @@ __all__ = [
     "SimulationError",
     "SimulationResult",
     "Simulator",
+    "View",
     "__version__",
     "load_scenario",
     "load_scenario_string",
@@ -113,4 +117,5 @@ __all__ = [
     "scenario_from_log",
     "simulate",
     "simulate_many",
+    "view",
 ]
