@@ -33,7 +33,10 @@ TOPICS = {
     "/object": "closedchain.ObjectState",
     "/wrenches": "closedchain.Wrenches",
     "/diagnostics": "closedchain.Diagnostics",
+    "/joints": "foxglove.JointStates",
 }
+#: Published once per log: each arm's URDF.
+DESCRIPTIONS = {f"/robot_description/arm{i}": "foxglove.RobotDescription" for i in (1, 2)}
 
 
 def rel(a, b) -> float:
@@ -63,6 +66,12 @@ def logged_run(scenario, tmp_path_factory):
     """The default scenario for 1 s, with its MCAP log."""
     path = tmp_path_factory.mktemp("log") / "run.mcap"
     return cc.simulate(scenario, duration=1.0, log=path), path
+
+
+def per_sample_counts(summary) -> set:
+    """The distinct message counts of the per-sample topics (not the robot descriptions)."""
+    counts = summary.statistics.channel_message_counts.items()
+    return {c for i, c in counts if summary.channels[i].topic not in DESCRIPTIONS}
 
 
 def read_log(path: Path):
@@ -579,9 +588,9 @@ def test_log_has_the_topics_schemas_and_one_message_per_sample(logged_run, scena
     summary, messages, metadata, attachments = read_log(path)
     assert summary is not None
     channels = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
-    assert channels == TOPICS
+    assert channels == {**TOPICS, **DESCRIPTIONS}
     counts = {summary.channels[i].topic: c for i, c in summary.statistics.channel_message_counts.items()}
-    assert counts == {topic: r.samples for topic in TOPICS}
+    assert counts == {**{topic: r.samples for topic in TOPICS}, **{topic: 1 for topic in DESCRIPTIONS}}
     for topic in TOPICS:
         times = [lt for lt, _ in messages[topic]]
         assert np.allclose(np.array(times) * 1e-9, r.t, atol=1e-9), topic
@@ -654,8 +663,7 @@ def test_an_exception_from_progress_stops_the_run_and_keeps_a_valid_log(scenario
     assert 0 < r.samples < 200
     assert calls == sorted(calls) and len(calls) == 5
     summary, _, _, _ = read_log(path)
-    counts = set(summary.statistics.channel_message_counts.values())
-    assert counts == {r.samples}
+    assert per_sample_counts(summary) == {r.samples}
 
 
 def test_progress_true_draws_a_bar_on_stderr(scenario, capsys):
@@ -675,7 +683,7 @@ def test_a_diverging_run_raises_with_the_partial_result_or_returns_it(tmp_path):
     assert isinstance(e.step, int) and isinstance(e.time, float) and e.reason
     assert f"step {e.step}" in str(e)
     summary, _, _, _ = read_log(path)
-    assert set(summary.statistics.channel_message_counts.values()) == {e.result.samples}
+    assert per_sample_counts(summary) == {e.result.samples}
     r = cc.simulate(sc, duration=2.0, check=False)
     assert r.stopped == str(e) and r.samples == e.result.samples
 
@@ -731,7 +739,9 @@ def test_sigint_stops_a_run_and_leaves_a_readable_log(tmp_path):
     assert proc.returncode != 0
     assert "KeyboardInterrupt" in err
     summary, messages, metadata, _ = read_log(tmp_path / "x.mcap")
-    counts = set(summary.statistics.channel_message_counts.values())
+    per_topic = {summary.channels[i].topic: c for i, c in summary.statistics.channel_message_counts.items()}
+    counts = {c for t, c in per_topic.items() if t not in DESCRIPTIONS}
     assert len(counts) == 1 and counts.pop() > 10
-    assert set(messages) == set(TOPICS)
+    assert all(per_topic[t] == 1 for t in DESCRIPTIONS)
+    assert set(messages) == set(TOPICS) | set(DESCRIPTIONS)
     assert "default carry" in metadata["scenario"]["toml"]

@@ -12,7 +12,7 @@ use std::sync::OnceLock;
 
 use cc_core::algo::kinematics::update_frame_poses;
 use cc_core::closed_chain::{ClosedChainData, forward_dynamics};
-use cc_core::log::{FORCE_SCALE_M_PER_N, McapLog, TOPICS};
+use cc_core::log::{FORCE_SCALE_M_PER_N, McapLog, ROBOT_DESCRIPTION_SCHEMA, ROBOT_DESCRIPTION_TOPIC, TOPICS};
 use cc_core::sample::{Diagnostics, Sample, SampleSink};
 use cc_core::trajectory::ObjectReference;
 use cc_core::{ClosedChainModel, DistributionSpec, Se3};
@@ -24,6 +24,8 @@ use serde_json::Value;
 const SCENARIO: &str = "# test scenario\n[run]\nduration = 0.5\nlog_rate = 100.0\n";
 const DT: f64 = 0.01;
 const COUNT: usize = 50;
+/// Messages once per log: the two arms' robot descriptions (when the URDFs are attached).
+const DESCRIPTIONS: usize = 2;
 
 /// Everything a [`Sample`] borrows, for one instant.
 struct Instant {
@@ -225,7 +227,7 @@ fn log_has_every_topic_schema_metadata_and_attachment() {
     let summary = mcap::Summary::read(&bytes).unwrap().expect("the file has a summary section");
     assert!(!summary.chunk_indexes.is_empty(), "the file is chunked and indexed");
     let stats = summary.stats.as_ref().expect("statistics");
-    assert_eq!(stats.message_count, (COUNT * TOPICS.len()) as u64);
+    assert_eq!(stats.message_count, (COUNT * TOPICS.len() + DESCRIPTIONS) as u64);
     assert_eq!(stats.message_end_time, ((COUNT - 1) as f64 * DT * 1e9).round() as u64);
 
     let mut by_topic = HashMap::new();
@@ -235,13 +237,19 @@ fn log_has_every_topic_schema_metadata_and_attachment() {
         assert_eq!(schema.encoding, "jsonschema", "{}", ch.topic);
         let json: Value = serde_json::from_slice(&schema.data).unwrap();
         assert_eq!(json["title"], schema.name.as_str(), "schema title of {}", ch.topic);
-        assert_eq!(stats.channel_message_counts[&ch.id], COUNT as u64, "{}", ch.topic);
+        let once = ch.topic.starts_with(ROBOT_DESCRIPTION_TOPIC);
+        assert_eq!(stats.channel_message_counts[&ch.id], if once { 1 } else { COUNT as u64 }, "{}", ch.topic);
         by_topic.insert(ch.topic.clone(), (schema.name.clone(), json));
     }
     for (topic, schema_name) in TOPICS {
         assert_eq!(by_topic.get(topic).map(|s| s.0.as_str()), Some(schema_name), "{topic}");
     }
     assert_eq!(TOPICS.map(|t| t.1)[..2], ["foxglove.FrameTransforms", "foxglove.SceneUpdate"]);
+    for i in 1..=DESCRIPTIONS {
+        let topic = format!("{ROBOT_DESCRIPTION_TOPIC}{i}");
+        assert_eq!(by_topic.get(&topic).map(|s| s.0.as_str()), Some(ROBOT_DESCRIPTION_SCHEMA), "{topic}");
+    }
+    assert_eq!(by_topic.len(), TOPICS.len() + DESCRIPTIONS);
 
     // The scenario and the URDFs.
     let metas: Vec<_> = summary.metadata_indexes.iter().map(|i| mcap::read::metadata(&bytes, i).unwrap()).collect();
@@ -262,12 +270,16 @@ fn log_has_every_topic_schema_metadata_and_attachment() {
 
     // Every message: valid against its schema, sim time everywhere, increasing.
     let msgs = messages(&bytes);
-    assert_eq!(msgs.len(), COUNT * TOPICS.len());
+    assert_eq!(msgs.len(), COUNT * TOPICS.len() + DESCRIPTIONS);
     let mut last: HashMap<&str, u64> = HashMap::new();
     let mut seen: HashMap<&str, usize> = HashMap::new();
     for (topic, log_time, publish_time, v) in &msgs {
         validate(&by_topic[topic].1, v, topic).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(log_time, publish_time);
+        if topic.starts_with(ROBOT_DESCRIPTION_TOPIC) {
+            assert_eq!(*log_time, 0, "{topic}: published once, at the start");
+            continue;
+        }
         let n = seen.entry(topic.as_str()).or_default();
         assert_eq!(*log_time, (*n as f64 * DT * 1e9).round() as u64, "{topic} message {n}");
         *n += 1;
@@ -394,14 +406,122 @@ fn wrench_scalars_and_scene_arrows_follow_the_sample() {
     std::fs::remove_file(&path).unwrap();
 }
 
+/// Standard base64 (with padding) → bytes.
+fn base64_decode(s: &str) -> Vec<u8> {
+    let value = |c: u8| match c {
+        b'A'..=b'Z' => c - b'A',
+        b'a'..=b'z' => c - b'a' + 26,
+        b'0'..=b'9' => c - b'0' + 52,
+        b'+' => 62,
+        b'/' => 63,
+        _ => panic!("not base64: {c}"),
+    };
+    assert_eq!(s.len() % 4, 0, "base64 length");
+    let mut out = Vec::new();
+    for chunk in s.as_bytes().chunks(4) {
+        let pad = chunk.iter().filter(|&&c| c == b'=').count();
+        let n = chunk[..4 - pad].iter().enumerate().fold(0u32, |n, (i, &c)| n | (u32::from(value(c)) << (18 - 6 * i)));
+        out.extend_from_slice(&n.to_be_bytes()[1..4 - pad]);
+    }
+    out
+}
+
+/// The `name` attribute of every `<tag …>` start tag of `xml`, in order.
+fn names_of(xml: &str, tag: &str) -> Vec<String> {
+    let open = format!("<{tag} ");
+    xml.match_indices(&open)
+        .map(|(at, _)| {
+            let rest = &xml[at..];
+            let start = rest.find("name=\"").unwrap() + 6;
+            rest[start..start + rest[start..].find('"').unwrap()].to_owned()
+        })
+        .collect()
+}
+
+#[test]
+fn each_arm_urdf_is_published_prefixed_and_joints_follow_the_sample() {
+    let (model, instants) = fixture();
+    let path = tmp("robot_description");
+    write(&path, 3).finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let msgs = messages(&bytes);
+    let tf = &msgs.iter().find(|m| m.0 == "/tf").unwrap().3;
+    let tf_frames: Vec<&str> =
+        tf["transforms"].as_array().unwrap().iter().map(|t| t["child_frame_id"].as_str().unwrap()).collect();
+    let files = urdfs();
+    for (i, arm) in model.arms().iter().enumerate() {
+        let prefix = format!("arm{}/", i + 1);
+        let topic = format!("{ROBOT_DESCRIPTION_TOPIC}{}", i + 1);
+        let found: Vec<_> = msgs.iter().filter(|m| m.0 == topic).collect();
+        assert_eq!(found.len(), 1, "{topic}");
+        let v = &found[0].3;
+        assert_eq!((v["url"].as_str(), v["format"].as_str()), (Some(""), Some("urdf")), "{topic}");
+        let urdf = String::from_utf8(base64_decode(v["data"].as_str().unwrap())).unwrap();
+        // The URDF of this arm (UR5 first, then the Panda), every link and joint name prefixed
+        // and nothing else changed.
+        let original = std::str::from_utf8(&files[i].1).unwrap();
+        let links = names_of(&urdf, "link");
+        let joints = names_of(&urdf, "joint");
+        assert!(!links.is_empty() && links.iter().chain(&joints).all(|n| n.starts_with(&prefix)), "{topic}: {links:?}");
+        assert_eq!(
+            links.iter().map(|n| &n[prefix.len()..]).collect::<Vec<_>>(),
+            names_of(original, "link").iter().map(String::as_str).collect::<Vec<_>>()
+        );
+        let unprefixed = urdf.replace(&format!("\"{prefix}"), "\"");
+        assert_eq!(unprefixed, original, "{topic}: only the names differ from the attached URDF");
+        // Its links are the frames of /tf, its joints the names of /joints.
+        for f in arm.frames() {
+            let name = format!("{prefix}{}", f.name);
+            assert!(links.contains(&name) && tf_frames.contains(&name.as_str()), "{name}");
+        }
+        for j in arm.joint_names() {
+            assert!(joints.contains(&format!("{prefix}{j}")), "{prefix}{j}");
+        }
+    }
+    let joints: Vec<_> = msgs.iter().filter(|m| m.0 == "/joints").collect();
+    assert_eq!(joints.len(), 3);
+    for (n, inst) in instants[..3].iter().enumerate() {
+        let (_, log_time, _, v) = joints[n];
+        assert_eq!(time_ns(&v["timestamp"]), *log_time);
+        let js = v["joints"].as_array().unwrap();
+        assert_eq!(js.len(), model.dof());
+        let names: Vec<String> = model
+            .arms()
+            .iter()
+            .enumerate()
+            .flat_map(|(i, a)| a.joint_names().map(move |j| format!("arm{}/{j}", i + 1)))
+            .collect();
+        for (k, j) in js.iter().enumerate() {
+            assert_eq!(j["name"].as_str(), Some(names[k].as_str()));
+            let got = ["position", "velocity", "effort"].map(|f| j[f].as_f64().unwrap());
+            assert_close(&names[k], &got, &[inst.q[k], inst.qd[k], inst.tau[k]], 1e-15);
+        }
+    }
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
+fn a_log_without_the_urdfs_has_no_robot_description() {
+    let (model, instants) = fixture();
+    let path = tmp("no_description");
+    let mut log = McapLog::create(&path, model, SCENARIO, &[("notes.txt".to_owned(), b"not a URDF".to_vec())]).unwrap();
+    log.record(model, &instants[0].sample()).unwrap();
+    log.finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    let topics: Vec<String> = messages(&bytes).into_iter().map(|m| m.0).collect();
+    assert_eq!(topics.len(), TOPICS.len());
+    assert!(topics.iter().all(|t| !t.starts_with(ROBOT_DESCRIPTION_TOPIC)), "{topics:?}");
+    std::fs::remove_file(&path).unwrap();
+}
+
 #[test]
 fn a_log_dropped_without_finish_is_still_readable() {
     let path = tmp("dropped");
     drop(write(&path, 10));
     let bytes = std::fs::read(&path).unwrap();
     let summary = mcap::Summary::read(&bytes).unwrap().expect("summary written on drop");
-    assert_eq!(summary.stats.unwrap().message_count, (10 * TOPICS.len()) as u64);
-    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len());
+    assert_eq!(summary.stats.unwrap().message_count, (10 * TOPICS.len() + DESCRIPTIONS) as u64);
+    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len() + DESCRIPTIONS);
     std::fs::remove_file(&path).unwrap();
 }
 
@@ -472,7 +592,7 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
     log.finish().unwrap();
     let bytes = std::fs::read(&path).unwrap();
     let msgs = messages(&bytes);
-    assert_eq!(msgs.len(), 3 * TOPICS.len());
+    assert_eq!(msgs.len(), 3 * TOPICS.len() + DESCRIPTIONS);
     assert!(msgs.iter().all(|m| !m.3.to_string().contains("null")), "no null in any message");
     std::fs::remove_file(&path).unwrap();
 }

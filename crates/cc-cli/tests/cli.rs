@@ -202,8 +202,10 @@ fn locked_joint_values_are_checked_by_the_core() {
 // ---------------------------------------------------------------------------------------------
 // Scenarios: simulate, check, bench SCENARIO.
 
-/// The topics every log has (DESIGN §6).
-const TOPICS: [&str; 6] = ["/tf", "/scene", "/joint_states", "/object", "/wrenches", "/diagnostics"];
+/// The topics every log has (DESIGN §6), one message per sample.
+const TOPICS: [&str; 7] = ["/tf", "/scene", "/joint_states", "/object", "/wrenches", "/diagnostics", "/joints"];
+/// The topics with one message per log: each arm's URDF.
+const DESCRIPTIONS: [&str; 2] = ["/robot_description/arm1", "/robot_description/arm2"];
 
 /// A fresh folder under cargo's per-test temporary folder.
 fn temp_dir(name: &str) -> PathBuf {
@@ -291,7 +293,10 @@ fn simulate_writes_a_log_with_every_topic() {
     for topic in TOPICS {
         assert_eq!(contents.counts.get(topic), Some(&50), "{topic}: {:?}", contents.counts);
     }
-    assert_eq!(contents.counts.len(), TOPICS.len(), "{:?}", contents.counts);
+    for topic in DESCRIPTIONS {
+        assert_eq!(contents.counts.get(topic), Some(&1), "{topic}: {:?}", contents.counts);
+    }
+    assert_eq!(contents.counts.len(), TOPICS.len() + DESCRIPTIONS.len(), "{:?}", contents.counts);
     let mut names = contents.attachments.clone();
     names.sort();
     assert_eq!(names, ["panda.urdf", "ur5.urdf"]);
@@ -506,11 +511,12 @@ fn ctrl_c_finishes_the_log_and_exits_130() {
 
     let contents = read_log(&log);
     assert!(contents.finished, "an interrupted log must still be finished");
-    let full_run = (duration * 100.0) as usize * TOPICS.len();
+    let full_run = (duration * 100.0) as usize * TOPICS.len() + DESCRIPTIONS.len();
     let total = contents.total();
     assert!(total > 0 && total < full_run, "{total} messages; a full run has {full_run}");
     // Every sample was written whole: each topic has the same count.
-    let counts: Vec<usize> = contents.counts.values().copied().collect();
+    let counts: Vec<usize> =
+        contents.counts.iter().filter(|(t, _)| !DESCRIPTIONS.contains(&t.as_str())).map(|(_, &c)| c).collect();
     assert_eq!(counts.len(), TOPICS.len(), "{:?}", contents.counts);
     assert!(counts.windows(2).all(|w| w[0] == w[1]), "{:?}", contents.counts);
 }

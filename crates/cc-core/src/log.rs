@@ -12,9 +12,10 @@
 //! log waits for that thread, so every recorded instant is in the file when `finish` returns.
 //!
 //! Messages are JSON (`message_encoding = "json"`); schemas are JSON Schema
-//! (`encoding = "jsonschema"`). `/tf` and `/scene` use Foxglove's well-known schemas, so
-//! Foxglove's 3D panel draws them; the others are ours (`closedchain.*`), with flat numeric
-//! arrays and named scalars because Foxglove's plots cannot index nested arrays.
+//! (`encoding = "jsonschema"`). `/tf`, `/scene`, `/joints` and `/robot_description/arm{i}` use
+//! Foxglove's well-known schemas, so Foxglove's 3D panel draws the arms (from their URDFs), the
+//! object and the arrows with nothing to set up; the others are ours (`closedchain.*`), with
+//! flat numeric arrays and named scalars because Foxglove's plots cannot index nested arrays.
 //!
 //! **Time.** Every message's log time and publish time is the simulated time in ns, and every
 //! message carries the same instant as `timestamp: {sec, nsec}` (in each transform and entity
@@ -24,9 +25,9 @@
 //! [`SampleSink::record`] returns an error naming the topic and the field, writes nothing of
 //! that instant, and the file stays valid up to the previous one.
 //!
-//! **Frames.** Arm `i` (1-based) has its frames prefixed `arm{i}/`, so Foxglove's URDF layer
-//! with frame prefix `arm{i}/` draws it from its URDF (attached to the file). `world` is the
-//! fixed frame; `object` is the object's CoM frame.
+//! **Frames.** Arm `i` (1-based) has its frames prefixed `arm{i}/`; its URDF, published on
+//! `/robot_description/arm{i}` with its link and joint names prefixed the same way, is drawn on
+//! those frames. `world` is the fixed frame; `object` is the object's CoM frame.
 //!
 //! # Topics
 //!
@@ -74,9 +75,12 @@
 //! | | | `schur_condition` | `number` | lower bound of cond(A D⁻¹ Aᵀ) |
 //! | | | `control_step_ns` | `number` | wall time of the last control step, ns |
 //! | | | `torque_limit_violations` | `integer` | joints whose commanded torque exceeded the effort limit |
+//! | `/joints` | `foxglove.JointStates` | `timestamp` | `time` | the instant |
+//! | | | `joints[]` | `JointState` | `{name: arm{i}/<joint>, position: q, velocity: q̇, effort: τ applied}`, arms in order, base to tip |
+//! | `/robot_description/arm{i}` | `foxglove.RobotDescription` | `url`, `format`, `data` | `string` | once, at log time 0: `""`, `"urdf"`, the arm's URDF (base64) with its link and joint names prefixed `arm{i}/`; for each arm whose URDF is among the attachments |
 //!
-//! Every `closedchain.*` message also has `timestamp: {sec, nsec}` (sim time) at the top
-//! level; `/tf` and `/scene` carry it in each transform and each entity, as their schemas
+//! Every `closedchain.*` and `/joints` message also has `timestamp: {sec, nsec}` (sim time) at
+//! the top level; `/tf` and `/scene` carry it in each transform and each entity, as their schemas
 //! define.
 //!
 //! The file also holds a metadata record `scenario` (keys `toml`: the scenario text,
@@ -86,6 +90,7 @@
 mod encode;
 mod json;
 mod layout;
+mod robot_description;
 mod schemas;
 mod snapshot;
 
@@ -107,15 +112,23 @@ use encode::Messages;
 use layout::{Layout, prefix};
 use snapshot::Snapshot;
 
-/// The topics, in the order they are declared in the file: `(topic, schema name)`.
-pub const TOPICS: [(&str, &str); 6] = [
+/// The topics with one message per instant, in the order they are declared in the file:
+/// `(topic, schema name)`.
+pub const TOPICS: [(&str, &str); 7] = [
     ("/tf", "foxglove.FrameTransforms"),
     ("/scene", "foxglove.SceneUpdate"),
     ("/joint_states", "closedchain.JointStates"),
     ("/object", "closedchain.ObjectState"),
     ("/wrenches", "closedchain.Wrenches"),
     ("/diagnostics", "closedchain.Diagnostics"),
+    ("/joints", "foxglove.JointStates"),
 ];
+
+/// Arm `i`'s (1-based) URDF is published once, at log time 0, on `{ROBOT_DESCRIPTION_TOPIC}{i}`
+/// (`/robot_description/arm1`, …) with this schema.
+pub const ROBOT_DESCRIPTION_TOPIC: &str = "/robot_description/arm";
+/// Schema of the robot descriptions.
+pub const ROBOT_DESCRIPTION_SCHEMA: &str = "foxglove.RobotDescription";
 
 /// Message encoding of every channel.
 pub const MESSAGE_ENCODING: &str = "json";
@@ -136,6 +149,7 @@ pub(crate) const JOINT_STATES: usize = 2;
 pub(crate) const OBJECT: usize = 3;
 pub(crate) const WRENCHES: usize = 4;
 pub(crate) const DIAGNOSTICS: usize = 5;
+pub(crate) const JOINTS: usize = 6;
 
 /// Per-grasp scalars of `/wrenches`: `grasp{i}_<suffix>` and what it is.
 pub(crate) const GRASP_SCALARS: [(&str, &str); 10] = [
@@ -235,8 +249,9 @@ impl std::fmt::Debug for McapLog {
 impl McapLog {
     /// Creates (truncates) the file at `path` and writes its header, the `scenario` metadata
     /// record (`scenario_text` under key `toml`), one attachment per `(name, bytes)` (media
-    /// type `application/xml`: the URDFs), and the schemas and channels of every topic for
-    /// `model` (the truth model the samples will come from); starts the writer thread.
+    /// type `application/xml`: the URDFs), the schemas and channels of every topic for
+    /// `model` (the truth model the samples will come from), and each arm's URDF found among
+    /// the attachments on `/robot_description/arm{i}`; starts the writer thread.
     ///
     /// Errors name the path and the reason.
     pub fn create(
@@ -297,7 +312,7 @@ impl McapLog {
                 .map_err(|e| fail(&format!("cannot attach '{name}'"), &e))?;
         }
 
-        let mut channels = [0u16; 6];
+        let mut channels = [0u16; TOPICS.len()];
         for (i, (topic, schema_name)) in TOPICS.iter().enumerate() {
             let schema = match i {
                 TF => schemas::frame_transforms(),
@@ -305,7 +320,8 @@ impl McapLog {
                 JOINT_STATES => schemas::joint_states(model.dof()),
                 OBJECT => schemas::object_state(),
                 WRENCHES => schemas::wrenches(model.k()),
-                _ => schemas::diagnostics(),
+                DIAGNOSTICS => schemas::diagnostics(),
+                _ => schemas::foxglove_joint_states(),
             };
             let bytes =
                 serde_json::to_vec(&schema).map_err(|e| fail(&format!("cannot encode the schema of {topic}"), &e))?;
@@ -315,6 +331,27 @@ impl McapLog {
             channels[i] = writer
                 .add_channel(schema_id, topic, MESSAGE_ENCODING, &BTreeMap::new())
                 .map_err(|e| fail(&format!("cannot write the channel {topic}"), &e))?;
+        }
+        // Each arm's URDF, once (see `robot_description`): Foxglove's 3D panel draws the arms
+        // from these and `/tf`.
+        let descriptions = robot_description::arm_descriptions(model.arms(), attachments);
+        if descriptions.iter().any(Option::is_some) {
+            let bytes = serde_json::to_vec(&schemas::robot_description())
+                .map_err(|e| fail("cannot encode the robot description schema", &e))?;
+            let schema_id = writer
+                .add_schema(ROBOT_DESCRIPTION_SCHEMA, SCHEMA_ENCODING, &bytes)
+                .map_err(|e| fail("cannot write the robot description schema", &e))?;
+            for (i, urdf) in descriptions.iter().enumerate() {
+                let Some(urdf) = urdf else { continue };
+                let topic = format!("{ROBOT_DESCRIPTION_TOPIC}{}", i + 1);
+                let channel = writer
+                    .add_channel(schema_id, &topic, MESSAGE_ENCODING, &BTreeMap::new())
+                    .map_err(|e| fail(&format!("cannot write the channel {topic}"), &e))?;
+                let header = MessageHeader { channel_id: channel, sequence: 0, log_time: 0, publish_time: 0 };
+                writer
+                    .write_to_known_channel(&header, &robot_description::message(urdf))
+                    .map_err(|e| fail(&format!("cannot write {topic}"), &e))?;
+            }
         }
         // The schemas and channels are compressed now, in a chunk of their own, rather than
         // with the last messages when the run is over (where the simulation waits for it).
@@ -331,7 +368,8 @@ impl McapLog {
         }
         let first = Batch::new(&layout);
         let failure = Arc::new(Failure::default());
-        let thread = Writer { writer, path: path.clone(), channels, sequence: [0; 6], messages: Messages::new() };
+        let thread =
+            Writer { writer, path: path.clone(), channels, sequence: [0; TOPICS.len()], messages: Messages::new() };
         let worker = {
             let (layout, failure) = (Arc::clone(&layout), Arc::clone(&failure));
             std::thread::Builder::new()
@@ -438,8 +476,8 @@ impl Drop for McapLog {
 struct Writer {
     writer: mcap::Writer<BufWriter<File>>,
     path: PathBuf,
-    channels: [u16; 6],
-    sequence: [u32; 6],
+    channels: [u16; TOPICS.len()],
+    sequence: [u32; TOPICS.len()],
     messages: Messages,
 }
 

@@ -9,12 +9,14 @@ use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use super::json::{FieldError, Json};
 use super::layout::{Layout, TfSource};
 use super::snapshot::Snapshot;
-use super::{DIAGNOSTICS, FORCE_SCALE_M_PER_N, GRASP_SCALARS, JOINT_STATES, OBJECT, SCENE, TF, TOPICS, WRENCHES};
+use super::{
+    DIAGNOSTICS, FORCE_SCALE_M_PER_N, GRASP_SCALARS, JOINT_STATES, JOINTS, OBJECT, SCENE, TF, TOPICS, WRENCHES,
+};
 use crate::spatial::Se3;
 
 /// The order topics are encoded in: the raw signals first, so a NaN is reported where it
 /// first appears (a joint, a wrench) rather than in a pose derived from it.
-const ENCODE_ORDER: [usize; 6] = [JOINT_STATES, OBJECT, WRENCHES, DIAGNOSTICS, TF, SCENE];
+const ENCODE_ORDER: [usize; TOPICS.len()] = [JOINT_STATES, JOINTS, OBJECT, WRENCHES, DIAGNOSTICS, TF, SCENE];
 
 const OBJECT_COLOR: [f64; 4] = [0.25, 0.5, 0.9, 0.85];
 const DESIRED_COLOR: [f64; 4] = [0.2, 0.85, 0.3, 0.25];
@@ -25,15 +27,22 @@ const INTERNAL_FORCE_COLOR: [f64; 4] = [0.85, 0.1, 0.85, 1.0];
 /// The messages of one instant, one reused buffer per topic (indexed like [`TOPICS`]).
 #[derive(Debug)]
 pub(super) struct Messages {
-    pub buffers: [Vec<u8>; 6],
+    pub buffers: [Vec<u8>; TOPICS.len()],
     /// `"timestamp":{"sec":…,"nsec":…}` of the instant being encoded: every message, transform
     /// and entity carries the same one.
     timestamp: Vec<u8>,
+    /// Where `q`, `q̇` and the applied `τ` are in `/joint_states` (N each, in that order):
+    /// `/joints` copies their text rather than formatting the same numbers again.
+    joint_spans: Vec<(usize, usize)>,
 }
 
 impl Messages {
     pub fn new() -> Self {
-        Self { buffers: std::array::from_fn(|_| Vec::with_capacity(8192)), timestamp: Vec::with_capacity(64) }
+        Self {
+            buffers: std::array::from_fn(|_| Vec::with_capacity(8192)),
+            timestamp: Vec::with_capacity(64),
+            joint_spans: Vec::with_capacity(3 * 64),
+        }
     }
 
     /// Encodes every topic of `s`. On a non-finite number the error names the topic and the
@@ -42,15 +51,22 @@ impl Messages {
         let mut t = Json::new(&mut self.timestamp);
         t.field_time("timestamp", s.ns);
         let ts = &self.timestamp[..];
+        self.joint_spans.clear();
         for topic in ENCODE_ORDER {
-            let mut j = Json::new(&mut self.buffers[topic]);
+            // The topics before this one (`/joints` reads `/joint_states`, encoded before it).
+            let (before, rest) = self.buffers.split_at_mut(topic);
+            let mut j = Json::new(&mut rest[0]);
             j.begin_object();
             // The Foxglove messages carry the time in each transform and entity, ours at the top.
             if topic != TF && topic != SCENE {
                 j.raw(ts);
             }
             let r = match topic {
-                JOINT_STATES => encode_joint_states(&mut j, l, s),
+                JOINT_STATES => encode_joint_states(&mut j, l, s, &mut self.joint_spans),
+                JOINTS => {
+                    encode_joints(&mut j, l, &before[JOINT_STATES], &self.joint_spans);
+                    Ok(())
+                }
                 OBJECT => encode_object(&mut j, s),
                 WRENCHES => encode_wrenches(&mut j, l, s),
                 DIAGNOSTICS => encode_diagnostics(&mut j, s),
@@ -82,23 +98,48 @@ fn arrow_orientation(d: &Vector3<f64>) -> UnitQuaternion<f64> {
         .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI))
 }
 
-fn encode_joint_states(j: &mut Json<'_>, l: &Layout, s: &Snapshot) -> Result<(), FieldError> {
+fn encode_joint_states(
+    j: &mut Json<'_>,
+    l: &Layout,
+    s: &Snapshot,
+    spans: &mut Vec<(usize, usize)>,
+) -> Result<(), FieldError> {
     j.key("name");
     j.raw(&l.joint_names);
-    for (name, xs) in [
-        ("position", &s.q),
-        ("velocity", &s.qd),
-        ("effort_commanded", &s.tau_commanded),
-        ("effort_applied", &s.tau_applied),
-    ] {
-        j.field_f64s(name, xs).map_err(|mut e| {
-            if let Some(i) = xs.iter().position(|x| !x.is_finite()) {
-                e.field = format!("{} ({})", e.field, l.joint_labels[i]);
-            }
-            e
-        })?;
-    }
+    // The error names the joint too.
+    let named = |xs: &[f64], mut e: FieldError| {
+        if let Some(i) = xs.iter().position(|x| !x.is_finite()) {
+            e.field = format!("{} ({})", e.field, l.joint_labels[i]);
+        }
+        e
+    };
+    j.field_f64s_spans("position", &s.q, spans).map_err(|e| named(&s.q, e))?;
+    j.field_f64s_spans("velocity", &s.qd, spans).map_err(|e| named(&s.qd, e))?;
+    j.field_f64s("effort_commanded", &s.tau_commanded).map_err(|e| named(&s.tau_commanded, e))?;
+    j.field_f64s_spans("effort_applied", &s.tau_applied, spans).map_err(|e| named(&s.tau_applied, e))?;
     Ok(())
+}
+
+/// `foxglove.JointStates`: `joints[]` of `{name, position, velocity, effort}` (τ applied), the
+/// numbers' text copied from `/joint_states` (`joint_states` is its message, `spans` where
+/// `q`, `q̇`, `τ` are in it; they are finite, or `/joint_states` failed before this).
+fn encode_joints(j: &mut Json<'_>, l: &Layout, joint_states: &[u8], spans: &[(usize, usize)]) {
+    let n = l.joint_name_members.len();
+    let text = |k: usize| &joint_states[spans[k].0..spans[k].1];
+    j.key("joints");
+    j.begin_array();
+    for (i, name) in l.joint_name_members.iter().enumerate() {
+        j.begin_object();
+        j.raw(name);
+        j.key("position");
+        j.raw(text(i));
+        j.key("velocity");
+        j.raw(text(n + i));
+        j.key("effort");
+        j.raw(text(2 * n + i));
+        j.end_object();
+    }
+    j.end_array();
 }
 
 fn encode_object(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> {

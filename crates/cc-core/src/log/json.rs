@@ -156,6 +156,30 @@ impl<'a> Json<'a> {
         Ok(())
     }
 
+    /// [`Json::field_f64s`], also appending to `spans` where each number's text is in the
+    /// buffer (start, end), so another message can copy it instead of formatting it again.
+    pub fn field_f64s_spans(
+        &mut self,
+        name: &str,
+        xs: &[f64],
+        spans: &mut Vec<(usize, usize)>,
+    ) -> Result<(), FieldError> {
+        if let Some(i) = xs.iter().position(|x| !x.is_finite()) {
+            return Err(FieldError::new(format!("{name}[{i}]"), xs[i]));
+        }
+        self.key(name);
+        self.begin_array();
+        for &x in xs {
+            let before = self.out.len();
+            self.number(x).map_err(|v| FieldError::new(name.to_owned(), v))?;
+            // A number's text never starts with the separator the emitter put before it.
+            let start = if self.out[before] == b',' { before + 1 } else { before };
+            spans.push((start, self.out.len()));
+        }
+        self.end_array();
+        Ok(())
+    }
+
     /// `"name": {"sec": …, "nsec": …}` (a Foxglove `time` or `duration`) from nanoseconds.
     pub fn field_time(&mut self, name: &str, ns: u64) {
         self.key(name);

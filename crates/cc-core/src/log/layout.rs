@@ -45,6 +45,8 @@ pub(super) struct Layout {
     /// `["arm1/…", …]`, pre-encoded.
     pub joint_names: Vec<u8>,
     pub joint_labels: Vec<String>,
+    /// Per joint `"name":"arm1/…"`, pre-encoded (the `/joints` entries).
+    pub joint_name_members: Vec<Vec<u8>>,
     pub transforms: Vec<TfEntry>,
     /// `grasp{i}_<suffix>` keys, `GRASP_SCALARS.len()` per grasp.
     pub grasp_keys: Vec<String>,
@@ -120,6 +122,13 @@ impl Layout {
             }
         }
         joint_names.push(b']');
+        let joint_name_members = joint_labels
+            .iter()
+            .map(|label| {
+                let mut m = b"\"name\":".to_vec();
+                encode_str(&mut m, label).map(|()| m)
+            })
+            .collect::<Result<_, _>>()?;
         let grasp_keys = (0..model.k())
             .flat_map(|i| GRASP_SCALARS.iter().map(move |(suffix, _)| format!("grasp{}_{suffix}", i + 1)))
             .collect();
@@ -149,6 +158,7 @@ impl Layout {
             bodies_per_arm: model.arms().iter().map(|a| a.dof()).collect(),
             joint_names,
             joint_labels,
+            joint_name_members,
             transforms,
             grasp_keys,
             box_size,

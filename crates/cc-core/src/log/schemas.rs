@@ -1,7 +1,8 @@
 //! JSON schemas (encoding `jsonschema`) of the log's topics.
 //!
 //! The Foxglove ones follow the field layout of Foxglove's published JSON schemas
-//! (`foxglove.FrameTransforms`, `foxglove.SceneUpdate` and the types they contain: `time`,
+//! (`foxglove.FrameTransforms`, `foxglove.SceneUpdate`, `foxglove.JointStates`,
+//! `foxglove.RobotDescription` and the types they contain: `time`,
 //! `duration`, `Vector3`, `Quaternion`, `Pose`, `Color`, `Point3`, `KeyValuePair` and the
 //! primitives), with the same titles, property names, types and `required` lists, so Foxglove
 //! recognises them by name and its panels can resolve every field. The descriptions are ours.
@@ -313,6 +314,51 @@ pub(super) fn scene_update() -> Value {
         vec![
             ("deletions", array(deletion, "Entities to delete")),
             ("entities", array(scene_entity(), "Entities to add or replace")),
+        ],
+        &[],
+    )
+}
+
+/// `foxglove.JointStates`: `joints[]` of `foxglove.JointState` (only `name` required).
+pub(super) fn foxglove_joint_states() -> Value {
+    let joint = object(
+        "foxglove.JointState",
+        "The state of one joint",
+        vec![
+            ("name", string("Joint name, `arm{i}/<joint>` as in the arm's robot description")),
+            ("position", number("Joint position, rad (revolute) or m (prismatic)")),
+            ("velocity", number("Joint rate, rad/s or m/s")),
+            ("acceleration", number("Joint acceleration, rad/s² or m/s² (not logged)")),
+            ("effort", number("Joint torque applied, N·m or N")),
+        ],
+        &["position", "velocity", "acceleration", "effort"],
+    );
+    object(
+        "foxglove.JointStates",
+        "The state of every joint of the arms at one instant",
+        vec![
+            ("timestamp", time("Simulated time")),
+            ("joints", array(joint, "Joint states, arms in order, base to tip")),
+        ],
+        &[],
+    )
+}
+
+/// `foxglove.RobotDescription`.
+pub(super) fn robot_description() -> Value {
+    object(
+        "foxglove.RobotDescription",
+        "A robot description; its links are placed by the transform tree (/tf)",
+        vec![
+            ("url", string("URL of the description (empty: `data` holds it)")),
+            ("format", string("Description format: `urdf`")),
+            (
+                "data",
+                with_description(
+                    json!({ "type": "string", "contentEncoding": "base64" }),
+                    "The URDF, link and joint names prefixed `arm{i}/`",
+                ),
+            ),
         ],
         &[],
     )
