@@ -60,6 +60,7 @@ def test_package_exports_its_public_names():
         "SimulationError",
         "SimulationResult",
         "Simulator",
+        "View",
         "__version__",
         "load_scenario",
         "load_scenario_string",
@@ -69,6 +70,7 @@ def test_package_exports_its_public_names():
         "scenario_from_log",
         "simulate",
         "simulate_many",
+        "view",
     }
     assert re.fullmatch(r"\d+\.\d+\.\d+.*", cc.__version__)
     assert issubclass(cc.ModelError, cc.ClosedChainError)
