@@ -76,3 +76,8 @@ pub use error::{DynamicsError, InputError, ModelError};
 pub use reduced::{ObjectTwist, Pseudovelocity, ReducedData};
 pub use sim::Simulator;
 pub use spatial::{Force, Inertia, Motion, Se3, SpatialInertia};
+
+/// The crate README's example, compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
