@@ -104,6 +104,7 @@ class Arm:
         base_link: Optional[str] = None,
         base_pose: Optional[_ArrayLike] = None,
         locked_joints: Optional[Mapping[str, float]] = None,
+        inertia: str = "refuse",
     ) -> "Arm":
         """Reads the arm from ``base_link`` (default: the URDF root) to ``tip_link``.
 
@@ -116,10 +117,19 @@ class Arm:
                 ``ValueError``. Default identity.
             locked_joints: joint name → value (rad or m). Path joints listed here are locked
                 (removed from q); off-path movable joints not listed are locked at 0.
+            inertia: what to do with a moving body (after merging) whose inertia no real body
+                has (not positive semi-definite, or principal moments violating the triangle
+                inequality): ``"refuse"`` (default: ``ModelError`` with the moments),
+                ``"warn"`` (accept it as it is) or ``"fix"`` (replace it by the nearest
+                physical inertia in the Frobenius norm: same principal axes, moments projected
+                onto the physical cone). ``"warn"`` and ``"fix"`` issue a ``UserWarning`` and
+                list it in :attr:`warnings`. Links that never move (a fixed base, links welded
+                to it) are not checked.
 
         Raises:
             ModelError: the URDF cannot be read or the arm cannot be built.
-            ValueError: ``base_pose`` or a locked value is malformed or not finite.
+            ValueError: ``base_pose`` or a locked value is malformed or not finite, or
+                ``inertia`` is not one of the three policies.
         """
 
     @staticmethod
@@ -130,9 +140,14 @@ class Arm:
         base_link: Optional[str] = None,
         base_pose: Optional[_ArrayLike] = None,
         locked_joints: Optional[Mapping[str, float]] = None,
+        inertia: str = "refuse",
     ) -> "Arm":
         """Like :meth:`from_urdf`, from a URDF document in memory (messages say ``<string>``)."""
 
+    @property
+    def warnings(self) -> List[str]:
+        """What was accepted or changed with a warning when the arm was read (an inertia
+        under ``inertia="warn"`` or ``"fix"``); empty for a clean URDF."""
     @property
     def dof(self) -> int:
         """Number of movable joints N."""

@@ -22,7 +22,7 @@ fn assert_rejected(file: &str, needles: &[&str]) {
 
 #[test]
 fn malformed_xml_is_rejected() {
-    assert_rejected("not_xml.urdf", &["document", "not valid URDF XML"]);
+    assert_rejected("not_xml.urdf", &["document", "not well-formed XML"]);
 }
 
 #[test]

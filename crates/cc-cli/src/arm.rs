@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use cc_core::{ArmModel, UrdfOptions};
+use cc_core::{ArmModel, InertiaPolicy, UrdfOptions};
 use clap::Args;
 
 use crate::Failure;
@@ -18,12 +18,22 @@ pub struct ArmSelection {
     /// more. Movable joints off the base–tip path are locked at 0 unless given here.
     #[arg(long = "locked", value_name = "NAME=VALUE", value_parser = parse_locked)]
     pub locked: Vec<(String, f64)>,
+    /// What to do with a moving body whose inertia no real body has (principal moments not
+    /// satisfying the triangle inequality): `refuse` (default), `warn` (accept it, with a
+    /// warning) or `fix` (replace it by the nearest physical inertia in the Frobenius norm).
+    #[arg(long, value_name = "POLICY", default_value_t = InertiaPolicy::Refuse, value_parser = parse_inertia)]
+    pub inertia: InertiaPolicy,
 }
 
 impl ArmSelection {
     /// The core's options for this selection.
     pub fn options(&self) -> UrdfOptions {
-        UrdfOptions { base_link: self.base.clone(), locked_joints: self.locked.clone(), ..UrdfOptions::default() }
+        UrdfOptions {
+            base_link: self.base.clone(),
+            locked_joints: self.locked.clone(),
+            inertia: self.inertia,
+            ..UrdfOptions::default()
+        }
     }
 
     /// Is `joint` locked by the user?
@@ -32,10 +42,24 @@ impl ArmSelection {
     }
 }
 
-/// Reads the arm from `path`, base (or root) to `tip`. Errors are the core's, which name the
-/// file, the element and the reason.
+/// Reads the arm from `path`, base (or root) to `tip`, and prints its warnings (an inertia
+/// accepted or fixed) to stderr. Errors are the core's, which name the file, the line, the
+/// element and the reason.
 pub fn load(path: &Path, tip: &str, selection: &ArmSelection) -> Result<ArmModel, Failure> {
-    Ok(ArmModel::from_urdf_file(path, tip, &selection.options())?)
+    let model = ArmModel::from_urdf_file(path, tip, &selection.options())?;
+    print_warnings(&model);
+    Ok(model)
+}
+
+/// Prints a model's build warnings to stderr, one a line.
+pub fn print_warnings(model: &ArmModel) {
+    for w in model.warnings() {
+        eprintln!("warning: {w}");
+    }
+}
+
+fn parse_inertia(s: &str) -> Result<InertiaPolicy, String> {
+    s.parse()
 }
 
 /// Parses `NAME=VALUE` (the last `=` splits; VALUE a finite number).

@@ -127,12 +127,11 @@ fn default_tip(file: &Path, selection: &ArmSelection) -> Result<String, Failure>
         Err(e) => e,
         Ok(_) => Failure(format!("{}: {fallback}", file.display())),
     };
-    let Ok(xml) = std::fs::read_to_string(file) else {
+    let Ok(xml) = cc_core::urdf_document::read_text(file) else {
         return Err(core_error("", "cannot be read"));
     };
-    let robot = match std::panic::catch_unwind(|| urdf_rs::read_from_string(&xml)) {
-        Ok(Ok(robot)) => robot,
-        _ => return Err(core_error("", "is not valid URDF")),
+    let Ok(robot) = cc_core::urdf_document::parse(&xml) else {
+        return Err(core_error("", "is not valid URDF"));
     };
     let tree = match LinkTree::new(&robot, selection) {
         Some(tree) => tree,
@@ -189,7 +188,7 @@ struct LinkTree<'a> {
 
 impl<'a> LinkTree<'a> {
     /// `None` when the links and joints do not form one tree (the core then says why).
-    fn new(robot: &'a urdf_rs::Robot, selection: &ArmSelection) -> Option<Self> {
+    fn new(robot: &'a cc_core::urdf_document::Document, selection: &ArmSelection) -> Option<Self> {
         let n = robot.links.len();
         let mut index = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
@@ -200,11 +199,11 @@ impl<'a> LinkTree<'a> {
         let mut children = vec![Vec::new(); n];
         let mut has_parent = vec![false; n];
         for j in &robot.joints {
-            let (&p, &c) = (index.get(j.parent.link.as_str())?, index.get(j.child.link.as_str())?);
+            let (&p, &c) = (index.get(j.parent.as_str())?, index.get(j.child.as_str())?);
             if std::mem::replace(&mut has_parent[c], true) {
                 return None;
             }
-            let movable = !matches!(j.joint_type, urdf_rs::JointType::Fixed) && !selection.is_locked(&j.name);
+            let movable = j.kind != cc_core::urdf_document::JointType::Fixed && !selection.is_locked(&j.name);
             children[p].push((c, movable));
         }
         let roots: Vec<usize> = (0..n).filter(|&l| !has_parent[l]).collect();

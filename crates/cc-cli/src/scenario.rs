@@ -20,10 +20,14 @@ pub const DEFAULT_LABEL: &str = "<embedded default>";
 /// Reads the scenario at `path`, or the embedded default. Errors are the core's: they name the
 /// file, the key and the reason.
 pub fn load(path: Option<&Path>) -> Result<Scenario, Failure> {
-    Ok(match path {
+    let sc = match path {
         Some(p) => Scenario::from_file(p)?,
         None => Scenario::default_scenario()?,
-    })
+    };
+    for arm in sc.truth.arms() {
+        crate::arm::print_warnings(arm);
+    }
+    Ok(sc)
 }
 
 /// The internal-force reference of a scenario at one instant, owned.

@@ -27,34 +27,57 @@ pub enum InputError {
         /// The bad value.
         value: f64,
     },
+    /// A result came out NaN or infinite although every input was finite: an input (e.g. a
+    /// velocity of 1e200) is too large for the arithmetic.
+    #[error("{what} is not finite although every input was: an input is too large for this model")]
+    NonFiniteResult {
+        /// Which result (e.g. `"rnea: tau"`).
+        what: &'static str,
+    },
 }
 
 /// A model that cannot be built: a malformed or unsupported URDF, or inconsistent parts.
 ///
-/// The message names the file (when there is one), the element and the reason, e.g.
-/// `panda.urdf: link 'panda_link3' <inertial>: inertia is not positive semi-definite (...)`.
+/// The message names the file (when there is one), the line (when the element has one), the
+/// element and the reason, e.g.
+/// `panda.urdf:123: joint 'panda_joint4' <limit>: attribute 'velocity' is missing`.
 #[derive(Debug, Error, Clone, PartialEq, Eq)]
-#[error("{}{element}: {reason}", source_prefix(.source_name))]
+#[error("{}{element}: {reason}", source_prefix(.source_name, .line))]
 pub struct ModelError {
     /// File path or a label such as `<string>`; `None` when built from parts.
     pub source_name: Option<String>,
+    /// 1-based line of the element in its file, when it comes from one.
+    pub line: Option<usize>,
     /// The element at fault, e.g. `joint 'elbow'` or `link 'tool'`.
     pub element: String,
     /// Why it is rejected.
     pub reason: String,
 }
 
-fn source_prefix(s: &Option<String>) -> String {
-    match s {
-        Some(s) => format!("{s}: "),
-        None => String::new(),
+fn source_prefix(s: &Option<String>, line: &Option<usize>) -> String {
+    match (s, line) {
+        (Some(s), Some(l)) => format!("{s}:{l}: "),
+        (Some(s), None) => format!("{s}: "),
+        (None, Some(l)) => format!("line {l}: "),
+        (None, None) => String::new(),
     }
 }
 
 impl ModelError {
     /// A model error about `element` for `reason`, without a file.
     pub fn new(element: impl Into<String>, reason: impl Into<String>) -> Self {
-        Self { source_name: None, element: element.into(), reason: reason.into() }
+        Self { source_name: None, line: None, element: element.into(), reason: reason.into() }
+    }
+
+    /// The same error, at 1-based `line` of its source.
+    pub fn at_line(mut self, line: usize) -> Self {
+        self.line = Some(line);
+        self
+    }
+
+    /// Where it is: `file:line`, `file`, or `line N` (empty when nothing is known).
+    pub fn place(&self) -> String {
+        source_prefix(&self.source_name, &self.line).trim_end_matches(": ").to_string()
     }
 
     /// The same error, attributed to `source` (a path or label).
@@ -71,6 +94,13 @@ pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<()
         return Err(InputError::Length { what, expected, got: x.len() });
     }
     check_finite(what, x)
+}
+
+/// Checks that a result is finite (one pass over it): `Err(NonFiniteResult)` naming `what`
+/// when an input too large for the arithmetic made it overflow.
+#[inline]
+pub fn check_result(what: &'static str, x: &[f64]) -> Result<(), InputError> {
+    if x.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(InputError::NonFiniteResult { what }) }
 }
 
 /// Checks that every entry of `x` is finite.

@@ -45,6 +45,7 @@ pub mod linalg;
 pub mod log;
 pub mod model;
 pub mod object;
+pub mod physical;
 pub mod reduced;
 #[cfg(feature = "scenario")]
 pub mod run;
@@ -57,6 +58,8 @@ pub mod trajectory;
 pub(crate) mod trig;
 #[cfg(feature = "urdf")]
 pub mod urdf;
+#[cfg(feature = "urdf")]
+pub mod urdf_document;
 
 pub use closed_chain::{ClosedChainData, ClosedChainModel};
 pub use data::ArmData;
@@ -65,6 +68,7 @@ pub use error::{DynamicsError, InputError, ModelError};
 pub use grasp::Grasp;
 pub use model::{ArmModel, ArmParts, Frame, Joint, JointKind, JointLimits};
 pub use object::RigidObject;
+pub use physical::InertiaPolicy;
 pub use spatial::{Force, Inertia, Motion, Se3, SpatialInertia};
 #[cfg(feature = "urdf")]
 pub use urdf::UrdfOptions;

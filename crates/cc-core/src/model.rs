@@ -10,6 +10,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::error::ModelError;
+use crate::physical::{InertiaPolicy, MAX_INERTIA, MAX_LENGTH, MAX_MASS, nearest_physical_inertia};
 use crate::spatial::{Inertia, Se3, unit};
 
 /// The type of a movable joint.
@@ -184,6 +185,15 @@ pub struct ArmModel {
     diagonal_inertia: Vec<bool>,
     /// One per joint, from its placement's rotation.
     placement_rotations: Vec<PlacementRotation>,
+    /// How a non-physical body inertia was treated when the model was built.
+    inertia_policy: InertiaPolicy,
+    /// What was accepted or changed with a warning when the model was built.
+    warnings: Vec<String>,
+}
+
+/// `|x| ≤ max` for every entry.
+fn within(x: &[f64], max: f64) -> bool {
+    x.iter().all(|v| v.abs() <= max)
 }
 
 impl ArmModel {
@@ -192,8 +202,16 @@ impl ArmModel {
     /// Rejected: no joints; `bodies` and `joints` of different lengths; zero or non-finite
     /// axes; a non-rigid placement or base pose; negative mass, non-physical inertia; a massless
     /// movable leaf (the last body has neither mass nor inertia, so `D(q)` is singular); a
-    /// tool frame index out of range; non-finite gravity.
-    pub fn from_parts(mut parts: ArmParts) -> Result<Self, ModelError> {
+    /// tool frame index out of range; non-finite gravity; a mass, offset or inertia beyond the
+    /// bounds of [`crate::physical`].
+    pub fn from_parts(parts: ArmParts) -> Result<Self, ModelError> {
+        Self::from_parts_with(parts, InertiaPolicy::Refuse)
+    }
+
+    /// [`ArmModel::from_parts`], with `inertia` saying what to do with a body whose rotational
+    /// inertia is not physical: refuse, accept with a warning, or replace it by the nearest
+    /// physical one with a warning ([`ArmModel::warnings`]).
+    pub fn from_parts_with(mut parts: ArmParts, inertia: InertiaPolicy) -> Result<Self, ModelError> {
         if parts.joints.is_empty() {
             return Err(ModelError::new(format!("arm '{}'", parts.name), "has no movable joint between base and tip"));
         }
@@ -209,6 +227,12 @@ impl ArmModel {
                 "is not a rigid transform (rotation must be orthonormal, det +1)",
             ));
         }
+        if !within(parts.base_pose.translation.as_slice(), MAX_LENGTH) {
+            return Err(ModelError::new(
+                "base pose",
+                format!("translation {:?} m is beyond ±{MAX_LENGTH:e} m", parts.base_pose.translation.as_slice()),
+            ));
+        }
         if !parts.gravity.iter().all(|x| x.is_finite()) {
             return Err(ModelError::new("gravity", "must be finite"));
         }
@@ -218,6 +242,12 @@ impl ArmModel {
             if !j.placement.is_rigid(1e-9) || !j.placement.translation.iter().all(|x| x.is_finite()) {
                 return Err(ModelError::new(what(), "origin is not a rigid transform"));
             }
+            if !within(j.placement.translation.as_slice(), MAX_LENGTH) {
+                return Err(ModelError::new(
+                    what(),
+                    format!("origin {:?} m is beyond ±{MAX_LENGTH:e} m", j.placement.translation.as_slice()),
+                ));
+            }
             let l = &j.limits;
             if l.lower.is_nan() || l.upper.is_nan() || l.lower > l.upper {
                 return Err(ModelError::new(what(), format!("limit lower {} > upper {}", l.lower, l.upper)));
@@ -226,11 +256,40 @@ impl ArmModel {
                 return Err(ModelError::new(what(), "velocity and effort limits must be ≥ 0"));
             }
         }
-        for (b, j) in parts.bodies.iter().zip(&parts.joints) {
-            validate_inertia(b.mass, &b.inertia_com)
-                .map_err(|r| ModelError::new(format!("body of joint '{}'", j.name), r))?;
+        let mut warnings = Vec::new();
+        for (b, j) in parts.bodies.iter_mut().zip(&parts.joints) {
+            let what = || format!("body of joint '{}'", j.name);
             if !b.com.iter().all(|x| x.is_finite()) {
-                return Err(ModelError::new(format!("body of joint '{}'", j.name), "centre of mass is not finite"));
+                return Err(ModelError::new(what(), "centre of mass is not finite"));
+            }
+            if b.mass.is_finite() && b.mass > MAX_MASS {
+                return Err(ModelError::new(what(), format!("mass {:e} kg is beyond {MAX_MASS:e} kg", b.mass)));
+            }
+            if !within(b.com.as_slice(), MAX_LENGTH) {
+                return Err(ModelError::new(
+                    what(),
+                    format!("centre of mass {:?} m is beyond ±{MAX_LENGTH:e} m", b.com.as_slice()),
+                ));
+            }
+            if b.inertia_com.iter().all(|x| x.is_finite()) && !within(b.inertia_com.as_slice(), MAX_INERTIA) {
+                return Err(ModelError::new(
+                    what(),
+                    format!("inertia entry {:e} kg·m² is beyond ±{MAX_INERTIA:e}", b.inertia_com.amax()),
+                ));
+            }
+            if let Err(r) = validate_inertia(b.mass, &b.inertia_com) {
+                // Mass and finiteness are never a matter of policy.
+                let physical_only = b.mass.is_finite() && b.mass >= 0.0 && b.inertia_com.iter().all(|x| x.is_finite());
+                match inertia {
+                    InertiaPolicy::Warn if physical_only => {
+                        warnings.push(format!("{}: {r}; accepted as it is (inertia policy 'warn')", what()))
+                    }
+                    InertiaPolicy::Fix if physical_only => {
+                        b.inertia_com = nearest_physical_inertia(&b.inertia_com);
+                        warnings.push(format!("{}: {r}; replaced by the nearest physical inertia", what()));
+                    }
+                    _ => return Err(ModelError::new(what(), r)),
+                }
             }
         }
         let (last_j, last_b) = (&parts.joints[parts.joints.len() - 1], &parts.bodies[parts.bodies.len() - 1]);
@@ -274,6 +333,8 @@ impl ArmModel {
             axis_kinds,
             diagonal_inertia,
             placement_rotations,
+            inertia_policy: inertia,
+            warnings,
             name: parts.name,
             base_link: parts.base_link,
             base_pose: parts.base_pose,
@@ -289,14 +350,33 @@ impl ArmModel {
     pub fn with_base_pose(&self, base_pose: Se3) -> Result<Self, ModelError> {
         let mut p = self.to_parts();
         p.base_pose = base_pose;
-        Self::from_parts(p)
+        Ok(Self::from_parts_with(p, self.inertia_policy)?.with_warnings(self.warnings.clone()))
     }
 
     /// A copy with another gravity vector (world axes).
     pub fn with_gravity(&self, gravity: Vector3<f64>) -> Result<Self, ModelError> {
         let mut p = self.to_parts();
         p.gravity = gravity;
-        Self::from_parts(p)
+        Ok(Self::from_parts_with(p, self.inertia_policy)?.with_warnings(self.warnings.clone()))
+    }
+
+    /// The same model with `warnings` as its build warnings (the URDF reader's, which name
+    /// the file, line and link, replace the generic ones).
+    pub(crate) fn with_warnings(mut self, warnings: Vec<String>) -> Self {
+        self.warnings = warnings;
+        self
+    }
+
+    /// What was accepted or changed with a warning when the model was built (a non-physical
+    /// inertia under the `warn` or `fix` policy); empty for a clean model. Front ends print
+    /// them.
+    pub fn warnings(&self) -> &[String] {
+        &self.warnings
+    }
+
+    /// The inertia policy the model was built with.
+    pub fn inertia_policy(&self) -> InertiaPolicy {
+        self.inertia_policy
     }
 
     /// The parts this model was built from (validated, axes normalised).

@@ -111,6 +111,8 @@ struct ArmSpec {
     base_pose: Option<PoseSpec>,
     #[serde(default)]
     locked: std::collections::BTreeMap<String, f64>,
+    /// `"refuse"` (default), `"warn"` or `"fix"`: see [`crate::InertiaPolicy`].
+    inertia: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -279,9 +281,7 @@ impl Scenario {
         Self::from_str_with(&text, &label, &|p: &str| {
             let full = dir.join(p);
             let name = full.file_name().and_then(|f| f.to_str()).unwrap_or(p).to_string();
-            std::fs::read_to_string(&full)
-                .map(|t| (name, t))
-                .map_err(|e| format!("cannot read '{}': {e}", full.display()))
+            crate::urdf_document::read_text(&full).map(|t| (name, t)).map_err(|e| e.to_string())
         })
     }
 
@@ -315,14 +315,21 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         let key = format!("arms[{i}]");
         let (name, xml) = resolve(&a.urdf).map_err(|r| key_err(format!("{key}.urdf"), r))?;
         let base_pose = a.base_pose.unwrap_or_default().se3(&format!("{key}.base_pose"))?;
+        let inertia = match &a.inertia {
+            Some(p) => p.parse().map_err(|r| key_err(format!("{key}.inertia"), r))?,
+            None => crate::InertiaPolicy::Refuse,
+        };
         let opts = UrdfOptions {
             base_link: a.base_link.clone(),
             base_pose,
             locked_joints: a.locked.iter().map(|(k, v)| (k.clone(), *v)).collect(),
             gravity,
+            inertia,
         };
-        let arm = ArmModel::from_urdf_str(&xml, &a.tip, &opts)
-            .map_err(|e| key_err(key.clone(), format!("{}: {}{}", name, e.element, format!(": {}", e.reason))))?;
+        let arm = ArmModel::from_urdf_text(&xml, &name, &a.tip, &opts).map_err(|e| {
+            let line = e.line.map_or_else(String::new, |l| format!(":{l}"));
+            key_err(key.clone(), format!("{name}{line}: {}: {}", e.element, e.reason))
+        })?;
         arms.push(arm);
         if !urdfs.iter().any(|(n, _): &(String, String)| *n == name) {
             urdfs.push((name, xml));

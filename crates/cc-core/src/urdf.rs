@@ -1,8 +1,8 @@
 //! URDF → [`ArmModel`], with every check (DESIGN §2, §9).
 //!
-//! urdf-rs is used as the XML parser only (its helpers that shell out to xacro or panic are
-//! never called, and the parse runs under `catch_unwind` so a parser bug cannot panic the
-//! caller). Everything else — the tree, the path, merging, validation — is here.
+//! The document is read by [`crate::urdf_document`] (a streaming reader: no recursion, every
+//! element with its line, every number checked where it is read). Here: the tree, the path,
+//! merging, and the checks of the merged bodies. Every step is linear in the number of links.
 //!
 //! The chain runs from the base link (default: the URDF root) to the tip link (any link, e.g. a
 //! TCP frame behind fixed joints). Revolute, continuous and prismatic joints on the path become
@@ -10,6 +10,11 @@
 //! path (fingers, another arm) — and path joints the user asks to lock — are locked at the value
 //! given (default 0) and their bodies merged into the body they hang from, as Pinocchio's
 //! reduced model does. Links that do not hang below the base are ignored.
+//!
+//! Inertias are checked where they matter: on the moving bodies after merging (a fixed base,
+//! links welded to it and links not below the base enter no equation). A moving body whose
+//! inertia no real body has is refused, accepted with a warning, or replaced by the nearest
+//! physical one, as [`UrdfOptions::inertia`] says.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -18,7 +23,9 @@ use nalgebra::{Matrix3, Vector3};
 
 use crate::error::ModelError;
 use crate::model::{ArmModel, ArmParts, DEFAULT_GRAVITY, Frame, Joint, JointKind, JointLimits, validate_inertia};
+use crate::physical::{InertiaPolicy, nearest_physical_inertia};
 use crate::spatial::{Inertia, Se3, rotation_about, unit};
+use crate::urdf_document::{self as doc, Document, JointType};
 
 /// Options for reading an arm from a URDF.
 #[derive(Debug, Clone)]
@@ -32,36 +39,41 @@ pub struct UrdfOptions {
     pub locked_joints: Vec<(String, f64)>,
     /// Gravity in world axes.
     pub gravity: Vector3<f64>,
+    /// What to do with a moving body whose inertia is not physical (default: refuse).
+    pub inertia: InertiaPolicy,
 }
 
 impl Default for UrdfOptions {
     fn default() -> Self {
-        Self { base_link: None, base_pose: Se3::identity(), locked_joints: Vec::new(), gravity: DEFAULT_GRAVITY }
+        Self {
+            base_link: None,
+            base_pose: Se3::identity(),
+            locked_joints: Vec::new(),
+            gravity: DEFAULT_GRAVITY,
+            inertia: InertiaPolicy::Refuse,
+        }
     }
 }
 
 impl ArmModel {
-    /// Reads the arm from `base_link` (or the root) to `tip_link` in the URDF file `path`.
+    /// Reads the arm from `base_link` (or the root) to `tip_link` in the URDF file `path`
+    /// (a regular file of at most [`doc::MAX_FILE_BYTES`]; see [`doc::read_text`]).
     pub fn from_urdf_file(path: impl AsRef<Path>, tip_link: &str, options: &UrdfOptions) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let label = path.display().to_string();
-        let xml = std::fs::read_to_string(path)
-            .map_err(|e| ModelError::new("file", format!("cannot be read: {e}")).in_source(label.clone()))?;
+        let xml = doc::read_text(path)?;
         build(&xml, tip_link, options, &label).map_err(|e| e.in_source(label))
     }
 
     /// Reads the arm from a URDF document held in memory (messages say `<string>`).
     pub fn from_urdf_str(xml: &str, tip_link: &str, options: &UrdfOptions) -> Result<Self, ModelError> {
-        build(xml, tip_link, options, "<string>").map_err(|e| e.in_source("<string>"))
+        Self::from_urdf_text(xml, "<string>", tip_link, options)
     }
-}
 
-fn parse(xml: &str) -> Result<urdf_rs::Robot, ModelError> {
-    let parsed = std::panic::catch_unwind(|| urdf_rs::read_from_string(xml));
-    match parsed {
-        Ok(Ok(robot)) => Ok(robot),
-        Ok(Err(e)) => Err(ModelError::new("document", format!("is not valid URDF XML: {e}"))),
-        Err(_) => Err(ModelError::new("document", "the URDF parser failed on this input")),
+    /// Reads the arm from a URDF document held in memory that came from `label` (a file name),
+    /// which errors and warnings name.
+    pub fn from_urdf_text(xml: &str, label: &str, tip_link: &str, options: &UrdfOptions) -> Result<Self, ModelError> {
+        build(xml, tip_link, options, label).map_err(|e| e.in_source(label))
     }
 }
 
@@ -75,7 +87,7 @@ fn link_elem(name: &str) -> String {
 
 /// The parent → child tree of a URDF: links by name, each link's parent joint.
 struct Tree<'a> {
-    robot: &'a urdf_rs::Robot,
+    robot: &'a Document,
     link_index: HashMap<&'a str, usize>,
     /// For each link, the index of the joint whose child it is.
     parent_joint: Vec<Option<usize>>,
@@ -84,11 +96,11 @@ struct Tree<'a> {
 }
 
 impl<'a> Tree<'a> {
-    fn new(robot: &'a urdf_rs::Robot) -> Result<Self, ModelError> {
+    fn new(robot: &'a Document) -> Result<Self, ModelError> {
         let mut link_index = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
             if link_index.insert(l.name.as_str(), i).is_some() {
-                return Err(ModelError::new(link_elem(&l.name), "is defined more than once"));
+                return Err(ModelError::new(link_elem(&l.name), "is defined more than once").at_line(l.line));
             }
         }
         if robot.links.is_empty() {
@@ -99,7 +111,7 @@ impl<'a> Tree<'a> {
         let mut child_joints = vec![Vec::new(); robot.links.len()];
         for (j, joint) in robot.joints.iter().enumerate() {
             if joint_names.insert(joint.name.as_str(), j).is_some() {
-                return Err(ModelError::new(joint_elem(&joint.name), "is defined more than once"));
+                return Err(ModelError::new(joint_elem(&joint.name), "is defined more than once").at_line(joint.line));
             }
             let find = |name: &str, role: &str| {
                 link_index.get(name).copied().ok_or_else(|| {
@@ -107,19 +119,21 @@ impl<'a> Tree<'a> {
                         joint_elem(&joint.name),
                         format!("<{role}> names link '{name}', which does not exist"),
                     )
+                    .at_line(joint.line)
                 })
             };
-            let p = find(&joint.parent.link, "parent")?;
-            let c = find(&joint.child.link, "child")?;
+            let p = find(&joint.parent, "parent")?;
+            let c = find(&joint.child, "child")?;
             if let Some(other) = parent_joint[c] {
-                let other: &urdf_rs::Joint = &robot.joints[other];
+                let other: &doc::Joint = &robot.joints[other];
                 return Err(ModelError::new(
-                    link_elem(&joint.child.link),
+                    link_elem(&joint.child),
                     format!(
                         "is the child of two joints ('{}' and '{}'); a URDF must be a tree",
                         other.name, joint.name
                     ),
-                ));
+                )
+                .at_line(joint.line));
             }
             parent_joint[c] = Some(j);
             child_joints[p].push(j);
@@ -140,21 +154,38 @@ impl<'a> Tree<'a> {
         }
     }
 
+    /// Every walk up the parent joints ends at a root. Each link is walked over once: a walk
+    /// stops at a link an earlier walk finished (linear, not a walk to the root per link).
     fn check_acyclic(&self) -> Result<(), ModelError> {
+        const NEW: u8 = 0;
+        const ON_WALK: u8 = 1;
+        const DONE: u8 = 2;
         let n = self.robot.links.len();
+        let mut state = vec![NEW; n];
+        let mut walk = Vec::new();
         for start in 0..n {
             let mut l = start;
-            let mut steps = 0;
-            while let Some(j) = self.parent_joint[l] {
-                l = self.link_index[self.robot.joints[j].parent.link.as_str()];
-                steps += 1;
-                if steps > n {
-                    return Err(ModelError::new(
-                        link_elem(&self.robot.links[start].name),
-                        format!("lies on a cycle of joints (through joint '{}')", self.robot.joints[j].name),
-                    ));
+            while state[l] == NEW {
+                state[l] = ON_WALK;
+                walk.push(l);
+                match self.parent_joint[l] {
+                    Some(j) => l = self.parent_link(j),
+                    None => break,
                 }
             }
+            if state[l] == ON_WALK && self.parent_joint[l].is_some() {
+                let j = self.parent_joint[l].unwrap_or(0);
+                let link = &self.robot.links[l];
+                return Err(ModelError::new(
+                    link_elem(&link.name),
+                    format!("lies on a cycle of joints (through joint '{}')", self.robot.joints[j].name),
+                )
+                .at_line(link.line));
+            }
+            for &w in &walk {
+                state[w] = DONE;
+            }
+            walk.clear();
         }
         Ok(())
     }
@@ -167,11 +198,11 @@ impl<'a> Tree<'a> {
     }
 
     fn parent_link(&self, joint: usize) -> usize {
-        self.link_index[self.robot.joints[joint].parent.link.as_str()]
+        self.link_index[self.robot.joints[joint].parent.as_str()]
     }
 
     fn child_link(&self, joint: usize) -> usize {
-        self.link_index[self.robot.joints[joint].child.link.as_str()]
+        self.link_index[self.robot.joints[joint].child.as_str()]
     }
 
     fn root(&self) -> usize {
@@ -179,23 +210,19 @@ impl<'a> Tree<'a> {
     }
 }
 
-fn pose(p: &urdf_rs::Pose) -> Result<Se3, String> {
-    let (xyz, rpy) = (*p.xyz, *p.rpy);
-    if !xyz.iter().chain(rpy.iter()).all(|x| x.is_finite()) {
-        return Err("<origin> has a non-finite value".into());
-    }
-    Ok(Se3::from_xyz_rpy(xyz, rpy))
+fn pose(o: &doc::Origin) -> Se3 {
+    Se3::from_xyz_rpy(o.xyz, o.rpy)
 }
 
-fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
-    let elem = || format!("link '{}' <inertial>", link.name);
-    let inertial = &link.inertial;
-    let origin = pose(&inertial.origin).map_err(|r| ModelError::new(elem(), r))?;
-    let i = &inertial.inertia;
-    let raw = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-    validate_inertia(inertial.mass.value, &raw).map_err(|r| ModelError::new(elem(), r))?;
+/// A link's inertia in its own frame (zero without `<inertial>`). The numbers were bounded by
+/// the reader; whether they are physical is checked on the merged moving bodies.
+fn link_inertia(link: &doc::Link) -> Inertia {
+    let Some(inertial) = &link.inertial else { return Inertia::zero() };
+    let origin = pose(&inertial.origin);
+    let [ixx, ixy, ixz, iyy, iyz, izz] = inertial.inertia;
+    let raw = Matrix3::new(ixx, ixy, ixz, ixy, iyy, iyz, ixz, iyz, izz);
     // Rotate the inertia into the link frame (R I Rᵀ); the CoM sits at the origin's xyz.
-    Ok(Inertia::new(inertial.mass.value, origin.translation, origin.rotation * raw * origin.rotation.transpose()))
+    Inertia::new(inertial.mass, origin.translation, origin.rotation * raw * origin.rotation.transpose())
 }
 
 fn joint_motion(kind: JointKind, axis: &Vector3<f64>, q: f64) -> Se3 {
@@ -205,34 +232,19 @@ fn joint_motion(kind: JointKind, axis: &Vector3<f64>, q: f64) -> Se3 {
     }
 }
 
-fn movable_kind(joint: &urdf_rs::Joint) -> Option<JointKind> {
-    match joint.joint_type {
-        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Some(JointKind::Revolute),
-        urdf_rs::JointType::Prismatic => Some(JointKind::Prismatic),
+fn movable_kind(joint: &doc::Joint) -> Option<JointKind> {
+    match joint.kind {
+        JointType::Revolute | JointType::Continuous => Some(JointKind::Revolute),
+        JointType::Prismatic => Some(JointKind::Prismatic),
         _ => None,
     }
 }
 
-fn type_name(t: &urdf_rs::JointType) -> &'static str {
-    match t {
-        urdf_rs::JointType::Revolute => "revolute",
-        urdf_rs::JointType::Continuous => "continuous",
-        urdf_rs::JointType::Prismatic => "prismatic",
-        urdf_rs::JointType::Fixed => "fixed",
-        urdf_rs::JointType::Floating => "floating",
-        urdf_rs::JointType::Planar => "planar",
-        urdf_rs::JointType::Spherical => "spherical",
-    }
-}
-
-fn limits(joint: &urdf_rs::Joint) -> JointLimits {
-    let l = &joint.limit;
-    let no_limit_element = l.lower == 0.0 && l.upper == 0.0 && l.effort == 0.0 && l.velocity == 0.0;
+/// The joint's limits: infinite without `<limit>`; a continuous joint has no position limits.
+fn limits(joint: &doc::Joint) -> JointLimits {
     let mut out = JointLimits::default();
-    if no_limit_element {
-        return out;
-    }
-    if !matches!(joint.joint_type, urdf_rs::JointType::Continuous) {
+    let Some(l) = &joint.limit else { return out };
+    if joint.kind != JointType::Continuous {
         out.lower = l.lower;
         out.upper = l.upper;
     }
@@ -241,28 +253,44 @@ fn limits(joint: &urdf_rs::Joint) -> JointLimits {
     out
 }
 
+/// The element and line to name for body `b` whose inertia is not physical: the one link that
+/// gives it inertia when there is one, else the joint that moves it with the links merged.
+fn body_place(robot: &Document, joint: &Joint, joint_line: usize, links: &[usize]) -> (String, usize) {
+    let with_inertia: Vec<&doc::Link> = links
+        .iter()
+        .map(|&l| &robot.links[l])
+        .filter(|l| l.inertial.as_ref().is_some_and(|i| i.mass > 0.0 || i.inertia != [0.0; 6]))
+        .collect();
+    if let [only] = with_inertia.as_slice() {
+        let line = only.inertial.as_ref().map_or(only.line, |i| i.line);
+        return (format!("link '{}' <inertial>", only.name), line);
+    }
+    let names: Vec<&str> = with_inertia.iter().map(|l| l.name.as_str()).collect();
+    (format!("body moved by joint '{}' (links {} merged)", joint.name, names.join(" + ")), joint_line)
+}
+
 fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Result<ArmModel, ModelError> {
-    let robot = parse(xml)?;
+    let robot = doc::parse(xml)?;
     let tree = Tree::new(&robot)?;
     let base = match &options.base_link {
         Some(name) => tree.link(name, "base")?,
         None => tree.root(),
     };
     let tip = tree.link(tip_link, "tip")?;
+    let joint_index: HashMap<&str, usize> =
+        robot.joints.iter().enumerate().map(|(i, j)| (j.name.as_str(), i)).collect();
 
     let mut locked: HashMap<&str, f64> = HashMap::new();
     for (name, value) in &options.locked_joints {
-        let Some(joint) = robot.joints.iter().find(|j| &j.name == name) else {
+        let Some(joint) = joint_index.get(name.as_str()).map(|&j| &robot.joints[j]) else {
             return Err(ModelError::new(format!("locked joint '{name}'"), "does not exist in the URDF"));
         };
         if movable_kind(joint).is_none() {
             return Err(ModelError::new(
                 format!("locked joint '{name}'"),
-                format!(
-                    "is {}; only revolute, continuous and prismatic joints take a locked value",
-                    type_name(&joint.joint_type)
-                ),
-            ));
+                format!("is {}; only revolute, continuous and prismatic joints take a locked value", joint.kind.name()),
+            )
+            .at_line(joint.line));
         }
         if !value.is_finite() {
             return Err(ModelError::new(format!("locked joint '{name}'"), format!("value {value} is not finite")));
@@ -293,26 +321,30 @@ fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Resul
     let mut body_of_joint: HashMap<usize, usize> = HashMap::new();
     for &j in &path {
         let joint = &robot.joints[j];
-        match joint.joint_type {
-            urdf_rs::JointType::Floating | urdf_rs::JointType::Planar | urdf_rs::JointType::Spherical => {
+        match joint.kind {
+            JointType::Floating | JointType::Planar | JointType::Spherical => {
                 return Err(ModelError::new(
                     joint_elem(&joint.name),
                     format!(
-                        "is {} and lies on the path from base to tip; only revolute, continuous, prismatic and fixed joints are supported there",
-                        type_name(&joint.joint_type)
+                        "is {} and lies on the path from base to tip: unsupported there (only revolute, continuous, prismatic and fixed joints are)",
+                        joint.kind.name()
                     ),
-                ));
+                )
+                .at_line(joint.line));
             }
-            urdf_rs::JointType::Fixed => {}
+            JointType::Fixed => {}
             _ => {
                 if locked.contains_key(joint.name.as_str()) {
                     continue;
                 }
-                if joint.mimic.is_some() {
+                if let Some(leader) = &joint.mimic {
                     return Err(ModelError::new(
                         joint_elem(&joint.name),
-                        "is a mimic joint on the path from base to tip; mimic joints are not supported there (lock it instead)",
-                    ));
+                        format!(
+                            "is a mimic joint (of '{leader}') on the path from base to tip: mimic joints are an unsupported feature there (lock it, or choose a tip before it)"
+                        ),
+                    )
+                    .at_line(joint.line));
                 }
                 let n = body_of_joint.len();
                 body_of_joint.insert(j, n);
@@ -329,6 +361,8 @@ fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Resul
     // Walk the subtree below the base: every link gets (body, pose in body frame).
     let n_bodies = body_of_joint.len();
     let mut bodies = vec![Inertia::zero(); n_bodies];
+    let mut body_links: Vec<Vec<usize>> = vec![Vec::new(); n_bodies];
+    let mut joint_lines = vec![0; n_bodies];
     let mut joints: Vec<Option<Joint>> = vec![None; n_bodies];
     let mut frames = Vec::new();
     let mut tool_frame = 0;
@@ -340,21 +374,21 @@ fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Resul
         let link_ref = &robot.links[link];
         let this_frame = frames.len();
         frames.push(Frame { name: link_ref.name.clone(), body, placement: x_body_link, parent: parent_frame });
-        let inertia = link_inertia(link_ref)?;
         if let Some(b) = body {
-            bodies[b] = bodies[b].merged(&inertia.transformed(&x_body_link));
+            bodies[b] = bodies[b].merged(&link_inertia(link_ref).transformed(&x_body_link));
+            body_links[b].push(link);
         }
         for &j in &tree.child_joints[link] {
             let joint = &robot.joints[j];
-            let origin = pose(&joint.origin).map_err(|r| ModelError::new(joint_elem(&joint.name), r))?;
-            let x_body_joint = x_body_link.compose(&origin);
+            let x_body_joint = x_body_link.compose(&pose(&joint.origin));
             let child = tree.child_link(j);
             let kind = movable_kind(joint);
             let axis = match kind {
                 Some(_) => Some(
-                    unit(&Vector3::from(*joint.axis.xyz))
+                    unit(&Vector3::from(joint.axis))
                         .ok_or_else(|| {
                             ModelError::new(format!("joint '{}' <axis>", joint.name), "is zero or not finite")
+                                .at_line(joint.axis_line)
                         })?
                         .into_inner(),
                 ),
@@ -370,6 +404,7 @@ fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Resul
                     placement: x_body_joint,
                     limits: limits(joint),
                 });
+                joint_lines[k] = joint.line;
                 stack.push((child, Some(k), Se3::identity(), Some(this_frame)));
                 continue;
             }
@@ -388,14 +423,48 @@ fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Resul
     if joints.len() != n_bodies {
         return Err(ModelError::new("robot", "internal error: a path joint was not reached from the base"));
     }
-    ArmModel::from_parts(ArmParts {
-        name: if robot.name.is_empty() { label.to_string() } else { robot.name.clone() },
-        base_link: robot.links[base].name.clone(),
-        base_pose: options.base_pose,
-        joints,
-        bodies,
-        frames,
-        tool_frame,
-        gravity: options.gravity,
-    })
+
+    // The moving bodies' inertias, as the policy says.
+    let mut warnings = Vec::new();
+    for (k, body) in bodies.iter_mut().enumerate() {
+        let Err(reason) = validate_inertia(body.mass, &body.inertia_com) else { continue };
+        let (element, line) = body_place(&robot, &joints[k], joint_lines[k], &body_links[k]);
+        match options.inertia {
+            InertiaPolicy::Refuse => {
+                return Err(ModelError::new(
+                    element,
+                    format!(
+                        "{reason} (to accept it: inertia policy 'warn', or 'fix' for the nearest physical inertia)"
+                    ),
+                )
+                .at_line(line));
+            }
+            InertiaPolicy::Warn => {
+                warnings.push(format!("{label}:{line}: {element}: {reason}; accepted as it is (inertia policy 'warn')"))
+            }
+            InertiaPolicy::Fix => {
+                let fixed = nearest_physical_inertia(&body.inertia_com);
+                let ev = nalgebra::SymmetricEigen::new(fixed).eigenvalues;
+                warnings.push(format!(
+                    "{label}:{line}: {element}: {reason}; replaced by the nearest physical inertia (principal moments {:.6e}, {:.6e}, {:.6e}; inertia policy 'fix')",
+                    ev[0], ev[1], ev[2]
+                ));
+                body.inertia_com = fixed;
+            }
+        }
+    }
+    let model = ArmModel::from_parts_with(
+        ArmParts {
+            name: if robot.name.is_empty() { label.to_string() } else { robot.name.clone() },
+            base_link: robot.links[base].name.clone(),
+            base_pose: options.base_pose,
+            joints,
+            bodies,
+            frames,
+            tool_frame,
+            gravity: options.gravity,
+        },
+        options.inertia,
+    )?;
+    Ok(model.with_warnings(warnings))
 }

@@ -14,7 +14,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use cc_core::algo::{crba, energy, jacobian, kinematics, rnea};
-use cc_core::{ArmData, ArmModel, Se3, UrdfOptions};
+use cc_core::{ArmData, ArmModel, InertiaPolicy, Se3, UrdfOptions};
 
 use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, vector, vector6};
 use crate::errors::{Error, guard, run};
@@ -41,6 +41,7 @@ pub(crate) struct ArmSource {
     tip_link: String,
     base_link: Option<String>,
     locked_joints: Vec<(String, f64)>,
+    inertia: InertiaPolicy,
 }
 
 impl Arm {
@@ -56,8 +57,9 @@ impl Arm {
         tip_link: String,
         base_link: Option<String>,
         locked_joints: Vec<(String, f64)>,
+        inertia: InertiaPolicy,
     ) -> ArmSource {
-        ArmSource { xml, tip_link, base_link, locked_joints }
+        ArmSource { xml, tip_link, base_link, locked_joints, inertia }
     }
 
     /// The URDF text and options it was read with, if known.
@@ -89,13 +91,25 @@ impl Arm {
     }
 }
 
+/// Issues each of the model's build warnings as a Python `UserWarning`.
+fn warn_all(py: Python<'_>, model: &ArmModel) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for w in model.warnings() {
+        let text = std::ffi::CString::new(w.replace('\0', " ")).unwrap_or_default();
+        PyErr::warn(py, &category, &text, 1)?;
+    }
+    Ok(())
+}
+
 /// The URDF options from the keyword arguments, all checked.
 fn options(
     base_link: Option<String>,
     base_pose: Option<&Bound<'_, PyAny>>,
     locked_joints: Option<&Bound<'_, PyDict>>,
+    inertia: &str,
 ) -> PyResult<UrdfOptions> {
     let mut o = UrdfOptions { base_link, ..UrdfOptions::default() };
+    o.inertia = inertia.parse().map_err(|r: String| Error::value(format!("inertia: {r}")))?;
     if let Some(p) = base_pose {
         o.base_pose = rigid_pose("base_pose", p)?;
     }
@@ -129,9 +143,11 @@ impl Arm {
     /// Fixed joints are merged into their parent body; movable joints off the base → tip path,
     /// and those named in `locked_joints` (name → value, rad or m; default 0), are locked and
     /// their bodies merged. `base_pose` (4×4) is X_W_base, the pose of the base link in the
-    /// world. Raises `ModelError` for a malformed or unsupported URDF.
+    /// world. `inertia` ("refuse", "warn" or "fix") says what to do with a moving body whose
+    /// inertia is not physical; "warn" and "fix" issue a `UserWarning`. Raises `ModelError` for
+    /// a malformed or unsupported URDF.
     #[staticmethod]
-    #[pyo3(signature = (path, tip_link, *, base_link=None, base_pose=None, locked_joints=None))]
+    #[pyo3(signature = (path, tip_link, *, base_link=None, base_pose=None, locked_joints=None, inertia="refuse"))]
     fn from_urdf(
         py: Python<'_>,
         path: PathBuf,
@@ -139,22 +155,25 @@ impl Arm {
         base_link: Option<String>,
         base_pose: Option<&Bound<'_, PyAny>>,
         locked_joints: Option<&Bound<'_, PyDict>>,
+        inertia: &str,
     ) -> PyResult<Self> {
-        let o = options(base_link, base_pose, locked_joints)?;
+        let o = options(base_link, base_pose, locked_joints, inertia)?;
         let model = run(py, || Ok(ArmModel::from_urdf_file(&path, &tip_link, &o)?))?;
+        warn_all(py, &model)?;
         // The text was readable a moment ago; if it is not any more, the arm just won't pickle.
-        let source = std::fs::read_to_string(&path).ok().map(|xml| ArmSource {
+        let source = cc_core::urdf_document::read_text(&path).ok().map(|xml| ArmSource {
             xml,
             tip_link,
             base_link: o.base_link.clone(),
             locked_joints: o.locked_joints.clone(),
+            inertia: o.inertia,
         });
         Ok(Self::new(model, source))
     }
 
     /// Like `from_urdf`, from a URDF document in a string (messages say `<string>`).
     #[staticmethod]
-    #[pyo3(signature = (xml, tip_link, *, base_link=None, base_pose=None, locked_joints=None))]
+    #[pyo3(signature = (xml, tip_link, *, base_link=None, base_pose=None, locked_joints=None, inertia="refuse"))]
     fn from_urdf_string(
         py: Python<'_>,
         xml: String,
@@ -162,12 +181,26 @@ impl Arm {
         base_link: Option<String>,
         base_pose: Option<&Bound<'_, PyAny>>,
         locked_joints: Option<&Bound<'_, PyDict>>,
+        inertia: &str,
     ) -> PyResult<Self> {
-        let o = options(base_link, base_pose, locked_joints)?;
+        let o = options(base_link, base_pose, locked_joints, inertia)?;
         let model = run(py, || Ok(ArmModel::from_urdf_str(&xml, &tip_link, &o)?))?;
-        let source =
-            ArmSource { xml, tip_link, base_link: o.base_link.clone(), locked_joints: o.locked_joints.clone() };
+        warn_all(py, &model)?;
+        let source = ArmSource {
+            xml,
+            tip_link,
+            base_link: o.base_link.clone(),
+            locked_joints: o.locked_joints.clone(),
+            inertia: o.inertia,
+        };
         Ok(Self::new(model, Some(source)))
+    }
+
+    /// What was accepted or changed with a warning when the arm was read (an inertia under the
+    /// "warn" or "fix" policy); empty for a clean URDF.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.model.warnings().to_vec()
     }
 
     /// Number of movable joints N.
@@ -356,13 +389,20 @@ impl Arm {
         base_pose: &Bound<'_, PyAny>,
         locked_joints: Vec<(String, f64)>,
         gravity: &Bound<'_, PyAny>,
+        inertia: &str,
     ) -> PyResult<Self> {
         let mut o = UrdfOptions { base_link, locked_joints, ..UrdfOptions::default() };
         o.base_pose = rigid_pose("base_pose", base_pose)?;
         o.gravity = crate::convert::vector3("gravity", gravity)?;
+        o.inertia = inertia.parse().map_err(|r: String| Error::value(format!("inertia: {r}")))?;
         let model = run(py, || Ok(ArmModel::from_urdf_str(&xml, &tip_link, &o)?))?;
-        let source =
-            ArmSource { xml, tip_link, base_link: o.base_link.clone(), locked_joints: o.locked_joints.clone() };
+        let source = ArmSource {
+            xml,
+            tip_link,
+            base_link: o.base_link.clone(),
+            locked_joints: o.locked_joints.clone(),
+            inertia: o.inertia,
+        };
         Ok(Self::new(model, Some(source)))
     }
 
@@ -385,6 +425,7 @@ impl Arm {
             to_py_pose(py, a.model.base_pose()),
             s.locked_joints.clone(),
             to_py_vector(py, a.model.gravity().as_slice()),
+            s.inertia.name(),
         )
             .into_pyobject(py)?;
         Ok((slf.get_type().getattr("_restore")?, args))

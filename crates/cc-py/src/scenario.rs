@@ -50,7 +50,7 @@ fn embedded(path: &str) -> Result<(String, String), String> {
 fn in_dir(dir: &Path, path: &str) -> Result<(String, String), String> {
     let full = dir.join(path);
     let name = full.file_name().and_then(|f| f.to_str()).unwrap_or(path).to_string();
-    std::fs::read_to_string(&full).map(|t| (name, t)).map_err(|e| format!("cannot read '{}': {e}", full.display()))
+    cc_core::urdf_document::read_text(&full).map(|t| (name, t)).map_err(|e| e.to_string())
 }
 
 fn absolute(p: &Path) -> PathBuf {
@@ -80,7 +80,7 @@ fn arm_sources(sc: &core::Scenario) -> Vec<Option<ArmSource>> {
             }
             let m = models.get(i)?;
             let base_link = spec.get("base_link").and_then(|b| b.as_str()).map(str::to_string);
-            Some(Arm::source_of(xml, m.tip_link().to_string(), base_link, locked))
+            Some(Arm::source_of(xml, m.tip_link().to_string(), base_link, locked, m.inertia_policy()))
         })
         .collect()
 }

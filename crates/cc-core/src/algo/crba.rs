@@ -7,7 +7,7 @@ use nalgebra::DMatrix;
 
 use crate::algo::kinematics::{forward_kinematics_with_inertias, world_inertias};
 use crate::data::ArmData;
-use crate::error::{InputError, check_vector};
+use crate::error::{InputError, check_result, check_vector};
 use crate::model::ArmModel;
 use crate::spatial::SpatialInertia;
 
@@ -17,6 +17,7 @@ pub fn crba<'a>(model: &ArmModel, data: &'a mut ArmData, q: &[f64]) -> Result<&'
     check_vector("q", q, model.dof())?;
     forward_kinematics_with_inertias(model, data, q);
     crba_after_fk(model, data);
+    check_result("crba: D(q)", data.mass_matrix.as_slice())?;
     Ok(&data.mass_matrix)
 }
 

@@ -3,7 +3,7 @@
 use crate::algo::kinematics::{forward_kinematics_unchecked, forward_kinematics_with_inertias};
 use crate::algo::rnea::rnea_after_fk;
 use crate::data::ArmData;
-use crate::error::{InputError, check_vector};
+use crate::error::{InputError, check_result, check_vector};
 use crate::model::ArmModel;
 
 /// Kinetic energy `T = ½ q̇ᵀ D(q) q̇ = ½ Σ v_iᵀ I_i v_i`, J.
@@ -12,7 +12,9 @@ pub fn kinetic_energy(model: &ArmModel, data: &mut ArmData, q: &[f64], qd: &[f64
     check_vector("qd", qd, model.dof())?;
     forward_kinematics_with_inertias(model, data, q);
     rnea_after_fk(model, data, Some(qd), None, false, None);
-    Ok(kinetic_energy_after_velocities(data))
+    let t = kinetic_energy_after_velocities(data);
+    check_result("kinetic_energy: T", &[t])?;
+    Ok(t)
 }
 
 /// `T` from the body velocities `data.v` and inertias `data.inertia` already computed.
@@ -24,7 +26,9 @@ pub fn kinetic_energy_after_velocities(data: &ArmData) -> f64 {
 pub fn potential_energy(model: &ArmModel, data: &mut ArmData, q: &[f64]) -> Result<f64, InputError> {
     check_vector("q", q, model.dof())?;
     forward_kinematics_unchecked(model, data, q);
-    Ok(potential_energy_after_fk(model, data))
+    let v = potential_energy_after_fk(model, data);
+    check_result("potential_energy: V", &[v])?;
+    Ok(v)
 }
 
 /// `V` after forward kinematics (from the body poses: `c_i = R_i c_B,i + p_i`).

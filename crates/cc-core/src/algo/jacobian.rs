@@ -8,7 +8,7 @@ use nalgebra::{Matrix6xX, Vector6};
 
 use crate::algo::kinematics::{forward_kinematics, forward_kinematics_unchecked};
 use crate::data::ArmData;
-use crate::error::{InputError, check_vector};
+use crate::error::{InputError, check_result, check_vector};
 use crate::model::ArmModel;
 use crate::spatial::Motion;
 
@@ -16,6 +16,7 @@ use crate::spatial::Motion;
 pub fn jacobian<'a>(model: &ArmModel, data: &'a mut ArmData, q: &[f64]) -> Result<&'a Matrix6xX<f64>, InputError> {
     forward_kinematics(model, data, q)?;
     jacobian_after_fk(model, data);
+    check_result("jacobian: J", data.jacobian.as_slice())?;
     Ok(&data.jacobian)
 }
 
@@ -48,6 +49,7 @@ pub fn jdot_qdot<'a>(
     check_vector("qd", qd, model.dof())?;
     forward_kinematics_unchecked(model, data, q);
     jdot_qdot_after_fk(model, data, qd);
+    check_result("jdot_qdot: J̇q̇", data.jdot_qdot.as_slice())?;
     Ok(&data.jdot_qdot)
 }
 

@@ -173,6 +173,7 @@ pub fn update_frame_poses(model: &ArmModel, data: &mut ArmData) {
 /// The tool pose `X_W_tool` for `q`.
 pub fn tool_pose(model: &ArmModel, data: &mut ArmData, q: &[f64]) -> Result<Se3, InputError> {
     forward_kinematics(model, data, q)?;
+    crate::error::check_result("tool_pose: X_W_tool", data.o_m_tool.translation.as_slice())?;
     Ok(data.o_m_tool)
 }
 

@@ -11,7 +11,7 @@ use nalgebra::{DVector, Vector6};
 
 use crate::algo::kinematics::{forward_kinematics_with_inertias, world_inertias};
 use crate::data::ArmData;
-use crate::error::{InputError, check_vector};
+use crate::error::{InputError, check_result, check_vector};
 use crate::model::ArmModel;
 use crate::spatial::{Force, Motion};
 
@@ -26,6 +26,7 @@ pub fn rnea<'a>(
     check_inputs(model, q, Some(qd), Some(qdd))?;
     forward_kinematics_with_inertias(model, data, q);
     rnea_after_fk(model, data, Some(qd), Some(qdd), true, None);
+    check_result("rnea: tau", data.tau.as_slice())?;
     Ok(&data.tau)
 }
 
@@ -44,6 +45,7 @@ pub fn rnea_with_tool_wrench<'a>(
     crate::error::check_finite("f_c", f_c.as_slice())?;
     forward_kinematics_with_inertias(model, data, q);
     rnea_after_fk(model, data, Some(qd), Some(qdd), true, Some(f_c));
+    check_result("rnea_with_tool_wrench: tau", data.tau.as_slice())?;
     Ok(&data.tau)
 }
 
@@ -53,6 +55,7 @@ pub fn nle<'a>(model: &ArmModel, data: &'a mut ArmData, q: &[f64], qd: &[f64]) -
     check_inputs(model, q, Some(qd), None)?;
     forward_kinematics_with_inertias(model, data, q);
     rnea_after_fk(model, data, Some(qd), None, true, None);
+    check_result("nle: C(q, qd)", data.tau.as_slice())?;
     Ok(&data.tau)
 }
 
@@ -61,6 +64,7 @@ pub fn gravity_torques<'a>(model: &ArmModel, data: &'a mut ArmData, q: &[f64]) -
     check_inputs(model, q, None, None)?;
     forward_kinematics_with_inertias(model, data, q);
     rnea_after_fk(model, data, None, None, true, None);
+    check_result("gravity_torques: G(q)", data.tau.as_slice())?;
     Ok(&data.tau)
 }
 
