@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Runs every test of closedchain on a fresh machine: the Rust tests (unit, integration, doc,
 # and each benchmark once), then builds the Python wheel into a private venv, installs the
-# test dependencies from PyPI (pytest, numpy, pin = Pinocchio, the oracle) and runs pytest.
+# test dependencies from PyPI (pytest, numpy, pin = Pinocchio, the oracle; example-robot-data,
+# the URDF corpus) and runs pytest.
 #
 # Usage: scripts/test.sh            (from anywhere)
 # Env:   CC_VENV=path  venv to use/create (default: .venv in the repository)
@@ -20,7 +21,7 @@ if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
 "$venv/bin/python" -m pip install --quiet --upgrade pip
-"$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest pin mcap matplotlib pandas "dask[distributed]" mypy
+"$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest pin mcap matplotlib pandas "dask[distributed]" mypy example-robot-data
 echo "== Python: building and installing the wheel"
 rm -rf target/wheels
 "$venv/bin/maturin" build --release --quiet --out target/wheels

@@ -371,7 +371,7 @@ BAD_REASONS = {
     "mimic_joint.urdf": "mimic",
     "missing_parent_link.urdf": "does not exist",
     "negative_mass.urdf": "mass -1.2",
-    "not_xml.urdf": "not valid URDF XML",
+    "not_xml.urdf": "not well-formed XML",
     "planar_joint.urdf": "planar",
     "spherical_joint.urdf": "spherical",
     "two_roots.urdf": "several root links",
@@ -392,12 +392,13 @@ def test_every_bad_urdf_raises_model_error_naming_file_and_reason(path: Path):
     message = str(info.value)
     assert isinstance(info.value, cc.ClosedChainError)
     assert path.name in message
-    assert re.search(re.escape(path.name) + r": .+: .+", message), message
+    # file:line: element: reason (the line where the element has one).
+    assert re.search(re.escape(path.name) + r"(:\d+)?: .+: .+", message), message
     assert "tip link 'tool'" not in message, f"rejected for the wrong reason: {message}"
     if path.name in BAD_REASONS:
         assert BAD_REASONS[path.name] in message, message
     # The same document from a string: the same reason, attributed to <string>.
-    with pytest.raises(cc.ModelError, match=r"^<string>: .+: .+") as info2:
+    with pytest.raises(cc.ModelError, match=r"^<string>(:\d+)?: .+: .+") as info2:
         cc.Arm.from_urdf_string(path.read_text(), "tool")
     assert message.split(": ", 1)[1] == str(info2.value).split(": ", 1)[1]
 
@@ -419,7 +420,7 @@ def test_urdf_string_round_trip(panda_path, q7):
     a = cc.Arm.from_urdf(panda_path, "panda_hand_tcp")
     b = cc.Arm.from_urdf_string(panda_path.read_text(), "panda_hand_tcp")
     np.testing.assert_array_equal(a.crba(q7), b.crba(q7))
-    with pytest.raises(cc.ModelError, match=r"^<string>: document: is not valid URDF XML"):
+    with pytest.raises(cc.ModelError, match=r"^<string>:1: document: is not well-formed XML"):
         cc.Arm.from_urdf_string("<robot", "tool")
 
 

@@ -514,3 +514,47 @@ fn ctrl_c_finishes_the_log_and_exits_130() {
     assert_eq!(counts.len(), TOPICS.len(), "{:?}", contents.counts);
     assert!(counts.windows(2).all(|w| w[0] == w[1]), "{:?}", contents.counts);
 }
+
+#[test]
+fn hostile_urdfs_exit_1_with_a_place_never_a_signal() {
+    let deep = format!("<robot name=\"d\">{}{}<link name=\"a\"/></robot>", "<x>".repeat(20_000), "</x>".repeat(20_000));
+    let path = temp_file("deep.urdf", &deep);
+    let out = closedchain(&["info", &path_str(&path), "--tip", "a"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("deep.urdf:1: document: nests elements more than 256 deep"), "{}", stderr(&out));
+    // The same file named in a scenario: check and simulate refuse it the same way.
+    let dir = temp_dir("hostile_scenario");
+    std::fs::write(dir.join("deep.urdf"), &deep).unwrap_or_else(|e| panic!("{e}"));
+    let ur5 = format!("urdf = \"{}/ur5.urdf\"", path_str(&models()));
+    let toml = default_scenario_with(&[(&ur5, "urdf = \"deep.urdf\"")]);
+    std::fs::write(dir.join("s.toml"), toml).unwrap_or_else(|e| panic!("{e}"));
+    let (scenario, log) = (path_str(&dir.join("s.toml")), path_str(&dir.join("s.mcap")));
+    for args in [vec!["check", scenario.as_str()], vec!["simulate", scenario.as_str(), "-o", log.as_str()]] {
+        let cmd = args[0];
+        let out = closedchain(&args);
+        assert_eq!(out.status.code(), Some(1), "{cmd}: {}", stderr(&out));
+        assert!(stderr(&out).contains("deep.urdf:1: document: nests elements"), "{cmd}: {}", stderr(&out));
+    }
+    let out = closedchain(&["info", "/dev/zero", "--tip", "a"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("/dev/zero: file: cannot be read: it is not a regular file"), "{}", stderr(&out));
+}
+
+#[test]
+fn the_inertia_policy_is_chosen_with_a_flag() {
+    let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/urdfs/bad/inertia_triangle.urdf");
+    let out = closedchain(&["info", &path_str(&bad), "--tip", "tool"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(stderr(&out).contains("triangle inequality") && stderr(&out).contains("'fix'"), "{}", stderr(&out));
+    for policy in ["warn", "fix"] {
+        let out = closedchain(&["info", &path_str(&bad), "--tip", "tool", "--inertia", policy]);
+        assert!(out.status.success(), "{policy}: {}", stderr(&out));
+        assert!(
+            stderr(&out).starts_with("warning: ") && stderr(&out).contains(&format!("'{policy}'")),
+            "{}",
+            stderr(&out)
+        );
+    }
+    let out = closedchain(&["info", &path_str(&bad), "--tip", "tool", "--inertia", "balance"]);
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+}

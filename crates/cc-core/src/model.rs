@@ -459,9 +459,14 @@ impl ArmModel {
     }
 }
 
+/// Rotational inertia below which a violation is rounding noise, kg·m² (a 1 g body of 1 mm has
+/// 1e-9).
+pub const INERTIA_NOISE: f64 = 1e-12;
+
 /// Checks a body's mass and rotational inertia about its CoM: mass ≥ 0 and finite; inertia
 /// symmetric, positive semi-definite, and its principal moments satisfy the triangle
-/// inequality (`I₁ + I₂ ≥ I₃`), the condition for a real mass distribution.
+/// inequality (`I₁ + I₂ ≥ I₃`), the condition for a real mass distribution — each to within
+/// 1e-9 of the largest entry or [`INERTIA_NOISE`], whichever is larger.
 pub fn validate_inertia(mass: f64, i: &Matrix3<f64>) -> Result<(), String> {
     if !mass.is_finite() || mass < 0.0 {
         return Err(format!("mass {mass} must be finite and ≥ 0"));
@@ -474,7 +479,9 @@ pub fn validate_inertia(mass: f64, i: &Matrix3<f64>) -> Result<(), String> {
         return Err("inertia is not symmetric".into());
     }
     let ev = SymmetricEigen::new(*i).eigenvalues;
-    let tol = 1e-9 * scale;
+    // Relative to the body's own scale, and never below 1e-12 kg·m²: a numerically zero inertia
+    // written with rounding noise (iCub's −5e-20) is zero, not an unphysical body.
+    let tol = (1e-9 * scale).max(INERTIA_NOISE);
     if ev.iter().any(|&e| e < -tol) {
         return Err(format!(
             "inertia is not positive semi-definite (principal moments {:.6e}, {:.6e}, {:.6e})",
