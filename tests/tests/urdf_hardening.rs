@@ -344,3 +344,36 @@ fn a_mimic_joint_on_the_path_is_an_unsupported_feature_off_it_is_locked() {
   <joint name="finger_joint" type="prismatic"><parent link="l2"/><child link="finger"/><limit effort="1" velocity="1" upper="0.04"/><mimic joint="j2"/></joint>"#;
     assert_eq!(load(&urdf(GOOD_INERTIA, GOOD_LIMIT, "", finger), InertiaPolicy::Refuse).unwrap().dof(), 2);
 }
+
+#[test]
+fn a_scenario_arm_takes_the_inertia_policy_as_a_key() {
+    use cc_core::scenario::{DEFAULT_SCENARIO, EMBEDDED_URDFS, Scenario};
+    // The UR5 with its shoulder's izz made 0.1: 0.015 + 0.015 < 0.1.
+    let good =
+        r#"<inertia ixx="0.014972358333333331" ixy="0" ixz="0" iyy="0.014972358333333331" iyz="0" izz="0.01040625"/>"#;
+    let bad = good.replace("izz=\"0.01040625\"", "izz=\"0.1\"");
+    let load = |text: &str| {
+        Scenario::from_str_with(text, "s.toml", &|p: &str| {
+            let name = std::path::Path::new(p).file_name().and_then(|f| f.to_str()).unwrap_or(p);
+            let (n, t) = EMBEDDED_URDFS.iter().find(|(n, _)| *n == name).ok_or("no such file")?;
+            let t = if *n == "ur5.urdf" { t.replacen(good, &bad, 1) } else { t.to_string() };
+            assert!(*n != "ur5.urdf" || t.contains(&bad), "the UR5 was not edited");
+            Ok((n.to_string(), t))
+        })
+    };
+    let msg = load(DEFAULT_SCENARIO).unwrap_err().to_string();
+    assert!(
+        msg.starts_with("s.toml: arms[0]: ur5.urdf:")
+            && msg.contains("link 'shoulder_link' <inertial>: inertia violates the triangle inequality"),
+        "{msg}"
+    );
+    let with = |policy: &str| {
+        DEFAULT_SCENARIO.replacen("tip = \"tool0\"", &format!("tip = \"tool0\"\ninertia = \"{policy}\""), 1)
+    };
+    let fixed = load(&with("fix")).unwrap();
+    let arm = &fixed.truth.arms()[0];
+    assert_eq!(arm.warnings().len(), 1);
+    assert!(arm.warnings()[0].starts_with("ur5.urdf:") && arm.warnings()[0].contains("'fix'"), "{:?}", arm.warnings());
+    let msg = load(&with("balance")).unwrap_err().to_string();
+    assert!(msg.contains("arms[0].inertia: 'balance' is not an inertia policy"), "{msg}");
+}
