@@ -275,6 +275,11 @@ fn results_that_overflow_are_errors_naming_the_quantity() {
     assert_eq!(e, InputError::NonFiniteResult { what: "rnea: tau" });
     assert!(e.to_string().starts_with("rnea: tau is not finite although every input was"), "{e}");
     assert!(rnea::nle(&m, &mut d, &q, &vec![1e200; n]).is_err());
+    // An axis whose norm overflows is refused when the model is built from parts, too.
+    let mut parts = m.to_parts();
+    parts.joints[0].axis = nalgebra::Vector3::new(0.0, 1e200, 0.0);
+    let msg = ArmModel::from_parts(parts).unwrap_err().to_string();
+    assert!(msg.contains("joint 'panda_joint1': axis is zero or not finite"), "{msg}");
     // A large but representable velocity still gives an answer.
     assert!(rnea::rnea(&m, &mut d, &q, &vec![1e3; n], &qdd).is_ok());
 }

@@ -100,7 +100,12 @@ pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<()
 /// when an input too large for the arithmetic made it overflow.
 #[inline]
 pub fn check_result(what: &'static str, x: &[f64]) -> Result<(), InputError> {
-    if x.iter().all(|v| v.is_finite()) { Ok(()) } else { Err(InputError::NonFiniteResult { what }) }
+    // Without early exit, so the loop vectorises (a 6×7 Jacobian: a few ns, not 25).
+    let mut finite = true;
+    for v in x {
+        finite &= v.is_finite();
+    }
+    if finite { Ok(()) } else { Err(InputError::NonFiniteResult { what }) }
 }
 
 /// Checks that every entry of `x` is finite.

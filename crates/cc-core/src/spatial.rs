@@ -353,9 +353,10 @@ impl SpatialInertia {
     }
 }
 
-/// A unit vector: normalises `v`, or `None` when it is (near) zero or not finite.
+/// A unit vector: normalises `v`, or `None` when it is (near) zero or not finite — or so large
+/// that its norm overflows (`(0, 1e200, 0)` would otherwise normalise to the zero vector).
 pub fn unit(v: &Vector3<f64>) -> Option<Unit<Vector3<f64>>> {
-    if !v.iter().all(|x| x.is_finite()) {
+    if !v.iter().all(|x| x.is_finite()) || !v.norm().is_finite() {
         return None;
     }
     Unit::try_new(*v, 1e-12)
