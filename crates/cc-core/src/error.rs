@@ -100,12 +100,13 @@ pub fn check_vector(what: &'static str, x: &[f64], expected: usize) -> Result<()
 /// when an input too large for the arithmetic made it overflow.
 #[inline]
 pub fn check_result(what: &'static str, x: &[f64]) -> Result<(), InputError> {
-    // Without early exit, so the loop vectorises (a 6×7 Jacobian: a few ns, not 25).
-    let mut finite = true;
+    // On the exponent bits (all ones: inf or NaN), without early exit, so the loop vectorises.
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let mut non_finite = 0u64;
     for v in x {
-        finite &= v.is_finite();
+        non_finite |= u64::from(v.to_bits() & EXPONENT == EXPONENT);
     }
-    if finite { Ok(()) } else { Err(InputError::NonFiniteResult { what }) }
+    if non_finite == 0 { Ok(()) } else { Err(InputError::NonFiniteResult { what }) }
 }
 
 /// Checks that every entry of `x` is finite.
