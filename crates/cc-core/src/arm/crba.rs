@@ -8,7 +8,7 @@ use nalgebra::DMatrix;
 use crate::arm::data::ArmData;
 use crate::arm::kinematics::{forward_kinematics_with_inertias, world_inertias};
 use crate::arm::model::ArmModel;
-use crate::error::{InputError, check_vector};
+use crate::error::{InputError, check_result, check_vector};
 use crate::spatial::SpatialInertia;
 
 /// `D(q)` (N×N, symmetric positive definite, both triangles filled). Result in
@@ -17,6 +17,7 @@ pub fn crba<'a>(model: &ArmModel, data: &'a mut ArmData, q: &[f64]) -> Result<&'
     check_vector("q", q, model.dof())?;
     forward_kinematics_with_inertias(model, data, q);
     crba_after_fk(model, data);
+    check_result("crba: D(q)", data.mass_matrix.as_slice())?;
     Ok(&data.mass_matrix)
 }
 

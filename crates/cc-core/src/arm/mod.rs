@@ -22,11 +22,15 @@ pub mod ik;
 pub mod jacobian;
 pub mod kinematics;
 pub mod model;
+pub mod physical;
 pub mod rnea;
 #[cfg(feature = "urdf")]
 pub mod urdf;
+#[cfg(feature = "urdf")]
+pub mod urdf_document;
 
 pub use data::ArmData;
 pub use model::{ArmModel, ArmParts, Frame, Joint, JointKind, JointLimits};
+pub use physical::InertiaPolicy;
 #[cfg(feature = "urdf")]
 pub use urdf::UrdfOptions;
