@@ -395,6 +395,30 @@ fn wrench_scalars_and_scene_arrows_follow_the_sample() {
 }
 
 #[test]
+fn a_second_log_on_the_same_path_replaces_the_first_only_when_finished() {
+    let path = tmp("replaced");
+    write(&path, 10).finish().unwrap();
+    let mut second = write(&path, 3);
+    // While the second run goes, the first run's log is whole at the path.
+    let bytes = std::fs::read(&path).unwrap();
+    assert!(mcap::Summary::read(&bytes).unwrap().is_some(), "the first log was damaged");
+    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len(), "the first log was replaced too early");
+    second.finish().unwrap();
+    assert!(second.is_complete());
+    assert_eq!(messages(&std::fs::read(&path).unwrap()).len(), 3 * TOPICS.len());
+    // No temporary file is left beside it.
+    let dir = path.parent().unwrap();
+    let stem = path.file_name().unwrap().to_string_lossy().into_owned();
+    let left: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with(&format!(".{stem}")))
+        .collect();
+    assert!(left.is_empty(), "temporary files left: {left:?}");
+    std::fs::remove_file(&path).unwrap();
+}
+
+#[test]
 fn a_log_dropped_without_finish_is_still_readable() {
     let path = tmp("dropped");
     drop(write(&path, 10));
@@ -512,6 +536,7 @@ fn a_full_disk_is_an_error_naming_the_file_not_a_panic() {
         Ok(log) => log,
         Err(err) => {
             assert!(err.contains("/dev/full") && err.contains("cannot"), "{err}");
+            assert!(err.contains("No space left on device"), "the OS error is lost: {err}");
             return;
         }
     };
@@ -524,6 +549,7 @@ fn a_full_disk_is_an_error_naming_the_file_not_a_panic() {
     }
     let err = first_error.or_else(|| log.finish().err()).expect("writing to a full device fails");
     assert!(err.contains("/dev/full") && err.contains("cannot"), "{err}");
+    assert!(err.contains("No space left on device"), "the OS error is lost: {err}");
     // Once broken, every later call says so, and finishing is an error or a no-op, never a panic.
     if !log.is_finished() {
         assert!(log.record(model, &instants[0].sample()).is_err());

@@ -6,6 +6,14 @@
 //! [`SampleSink::finish`], or on drop — so an early return, an error or a panic unwinding
 //! through the run still leaves a complete, readable file.
 //!
+//! **Never a lost or half-written file under the target's name.** The log is written to a
+//! temporary file beside the target and renamed over it when finished (also after an error or
+//! an interrupt: the finished log of what ran): a second run on the same path replaces the
+//! first one's log only once its own is complete, and a run killed half-way leaves the old file
+//! and a `.<name>.<pid>-<n>.partial` file whose complete chunks a reader can still recover. A
+//! failed write reports the OS error (`No space left on device (os error 28)`), and
+//! [`McapLog::is_complete`] says whether the summary and footer were written.
+//!
 //! **A writer thread.** [`SampleSink::record`] checks the sample, copies the numbers the
 //! messages need (a few kB, into a recycled buffer) and returns; a thread of the log encodes
 //! the JSON, compresses and writes, batches of instants at a time, while the simulation goes on. Finishing (or dropping) the
@@ -84,6 +92,7 @@
 //! the caller gives (the URDFs, media type `application/xml`), so a log replays on its own.
 
 mod encode;
+mod file;
 mod json;
 mod layout;
 mod schemas;
@@ -91,8 +100,7 @@ mod snapshot;
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
+use std::io::{BufWriter, Seek, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender, TryRecvError};
@@ -104,6 +112,8 @@ use mcap::records::{MessageHeader, Metadata};
 use crate::closed_chain::ClosedChainModel;
 use crate::sample::{Sample, SampleSink};
 use encode::Messages;
+use file::{Destination, describe};
+pub use file::{refuse_overwriting_inputs, same_file};
 use layout::{Layout, prefix};
 use snapshot::Snapshot;
 
@@ -205,9 +215,17 @@ impl Failure {
     }
 }
 
+/// What the writer thread writes to: the file (a test gives a writer that fails).
+trait Output: Write + Seek + Send {}
+impl<T: Write + Seek + Send> Output for T {}
+
 /// A finished-or-not MCAP log of a run; see the [module documentation](self) for its topics.
 pub struct McapLog {
     path: PathBuf,
+    /// The temporary file and the target it is renamed over when finished.
+    destination: Destination,
+    /// The summary and footer were written and the file is in place.
+    complete: bool,
     layout: Arc<Layout>,
     /// Batches for the writer thread; `None` once finished.
     queue: Option<SyncSender<Box<Batch>>>,
@@ -246,20 +264,42 @@ impl McapLog {
         attachments: &[(String, Vec<u8>)],
     ) -> Result<Self, String> {
         let path = path.as_ref().to_path_buf();
-        let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", path.display());
-        let layout = Layout::new(model).map_err(|e| fail("cannot encode the model's names", &e))?;
-        // A new file rather than a truncated one (as linkers write their output): ext4 flushes a
-        // truncated-and-rewritten file to disk when it is closed (`auto_da_alloc`), a third of a
-        // millisecond at the end of every run. A symbolic link is written through, as before.
-        let replaced = std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file())
-            && std::fs::remove_file(&path).is_ok();
-        let file = match replaced {
-            true => {
-                std::fs::OpenOptions::new().write(true).create_new(true).open(&path).or_else(|_| File::create(&path))
+        let (destination, file) = Destination::open(&path)
+            .map_err(|e| format!("MCAP log {}: cannot create the file: {}", path.display(), describe(&e)))?;
+        Self::start(destination, Box::new(file), model, scenario_text, attachments)
+    }
+
+    /// [`McapLog::create`] on an opened destination and the writer of its file; on an error the
+    /// temporary file is removed (the target is left as it was).
+    fn start(
+        mut destination: Destination,
+        output: Box<dyn Output>,
+        model: &ClosedChainModel,
+        scenario_text: &str,
+        attachments: &[(String, Vec<u8>)],
+    ) -> Result<Self, String> {
+        match Self::start_writing(&destination, output, model, scenario_text, attachments) {
+            Ok(parts) => Ok(Self::from_parts(destination, parts)),
+            Err(e) => {
+                destination.discard();
+                Err(e)
             }
-            false => File::create(&path),
         }
-        .map_err(|e| fail("cannot create the file", &e))?;
+    }
+
+    fn start_writing(
+        destination: &Destination,
+        output: Box<dyn Output>,
+        model: &ClosedChainModel,
+        scenario_text: &str,
+        attachments: &[(String, Vec<u8>)],
+    ) -> Result<Parts, String> {
+        let path = destination.target.clone();
+        let fail =
+            |what: &str, e: &dyn std::error::Error| format!("MCAP log {}: {what}: {}", path.display(), describe(e));
+        let layout = Layout::new(model)
+            .map_err(|e| format!("MCAP log {}: cannot encode the model's names: {e}", path.display()))?;
+        let file = output;
         // zstd level 1 on the writer thread alone: smaller and faster than the default level
         // with zstd's own worker threads, which would compete with the simulation for cores.
         let mut writer = mcap::WriteOptions::new()
@@ -339,8 +379,15 @@ impl McapLog {
                 .spawn(move || thread.run(&layout, &batches, &recycle, &failure))
                 .map_err(|e| fail("cannot start the writer thread", &e))?
         };
-        Ok(Self {
-            path,
+        Ok(Parts { layout, queue, recycled, first, worker, failure })
+    }
+
+    fn from_parts(destination: Destination, p: Parts) -> Self {
+        let Parts { layout, queue, recycled, first, worker, failure } = p;
+        Self {
+            path: destination.target.clone(),
+            destination,
+            complete: false,
             layout,
             queue: Some(queue),
             recycled,
@@ -349,10 +396,11 @@ impl McapLog {
             failure,
             check: Messages::new(),
             recorded: 0,
-        })
+        }
     }
 
-    /// The file being written.
+    /// The file being written: the target path (the log is written beside it and renamed over
+    /// it when finished).
     pub fn path(&self) -> &Path {
         &self.path
     }
@@ -361,6 +409,23 @@ impl McapLog {
     pub fn is_finished(&self) -> bool {
         self.queue.is_none()
     }
+
+    /// True once the log is finished with its summary section and footer and is in place at
+    /// [`McapLog::path`]: only then is it complete. False before [`SampleSink::finish`] and
+    /// after a write that failed (the file then holds what was written, without its footer).
+    pub fn is_complete(&self) -> bool {
+        self.complete
+    }
+}
+
+/// What [`McapLog::start_writing`] makes: everything of a log but its destination.
+struct Parts {
+    layout: Arc<Layout>,
+    queue: SyncSender<Box<Batch>>,
+    recycled: Receiver<Box<Batch>>,
+    first: Box<Batch>,
+    worker: JoinHandle<Result<(), String>>,
+    failure: Arc<Failure>,
 }
 
 impl SampleSink for McapLog {
@@ -403,8 +468,9 @@ impl SampleSink for McapLog {
     }
 
     /// Waits for the writer thread to write every recorded instant, the last chunk, the
-    /// summary section and the footer, and to flush the file. Idempotent: later calls do
-    /// nothing.
+    /// summary section and the footer, and to flush the file; then renames it over the target
+    /// (also when writing failed: the file then holds what could be written, and the error
+    /// says why). Idempotent: later calls do nothing.
     fn finish(&mut self) -> Result<(), String> {
         let Some(queue) = self.queue.take() else { return Ok(()) };
         if let Some(batch) = self.filling.take().filter(|b| b.len > 0) {
@@ -420,10 +486,20 @@ impl SampleSink for McapLog {
             Some(Err(_)) => Err(format!("MCAP log {}: the writer thread panicked", self.path.display())),
             None => Ok(()),
         };
-        match self.failure.take() {
+        let finished = match self.failure.take() {
             Some(e) => Err(e),
             None => finished,
-        }
+        };
+        let placed = self.destination.commit().map_err(|e| {
+            format!(
+                "MCAP log {}: cannot rename {} into place: {}",
+                self.path.display(),
+                self.destination.writing().display(),
+                describe(&e)
+            )
+        });
+        self.complete = finished.is_ok() && placed.is_ok();
+        finished.and(placed)
     }
 }
 
@@ -436,7 +512,7 @@ impl Drop for McapLog {
 
 /// The writer thread's side: the MCAP writer and the messages of the instant being written.
 struct Writer {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<BufWriter<Box<dyn Output>>>,
     path: PathBuf,
     channels: [u16; 6],
     sequence: [u32; 6],
@@ -479,8 +555,16 @@ impl Writer {
             // A full recycling queue only means this batch is freed.
             let _ = recycle.try_send(batch);
         }
-        let fail = |what: &str, e: &dyn std::fmt::Display| format!("MCAP log {}: {what}: {e}", self.path.display());
-        self.writer.finish().map_err(|e| fail("cannot finish the file", &e))?;
+        let fail = |what: &str, e: &dyn std::error::Error| {
+            format!("MCAP log {}: {what}: {}", self.path.display(), describe(e))
+        };
+        if failure.broken.load(Ordering::Acquire) {
+            return Err(format!(
+                "MCAP log {}: the summary and footer were not written (an earlier write failed)",
+                self.path.display()
+            ));
+        }
+        self.writer.finish().map_err(|e| fail("cannot finish the file (its summary and footer)", &e))?;
         self.writer.into_inner().into_inner().map_err(|e| fail("cannot flush the file", e.error()))?;
         Ok(())
     }
@@ -501,11 +585,77 @@ impl Writer {
                 publish_time: s.ns,
             };
             if let Err(e) = self.writer.write_to_known_channel(&header, &self.messages.buffers[topic]) {
-                failure.set(here(&format!("cannot write {name}: {e}")));
+                failure.set(here(&format!("cannot write {name}: {}", describe(&e))));
                 failure.broken.store(true, Ordering::Release);
                 return;
             }
             self.sequence[topic] = self.sequence[topic].wrapping_add(1);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::io::Cursor;
+    use std::sync::atomic::AtomicU64;
+
+    use super::*;
+    use crate::scenario::Scenario;
+
+    /// A disk that fills up: accepts `budget` bytes, then fails every write with ENOSPC.
+    struct FillingDisk {
+        inner: Cursor<Vec<u8>>,
+        written: Arc<AtomicU64>,
+        budget: Arc<AtomicU64>,
+    }
+
+    impl Write for FillingDisk {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            let w = self.written.load(Ordering::SeqCst);
+            if w + buf.len() as u64 > self.budget.load(Ordering::SeqCst) {
+                return Err(std::io::Error::from_raw_os_error(28));
+            }
+            self.written.fetch_add(buf.len() as u64, Ordering::SeqCst);
+            self.inner.write(buf)
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    impl Seek for FillingDisk {
+        fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+            self.inner.seek(pos)
+        }
+    }
+
+    #[test]
+    fn a_disk_that_fills_up_mid_run_gives_the_os_error_and_an_incomplete_log() {
+        let sc = Scenario::default_scenario().expect("default scenario");
+        let target = std::env::temp_dir().join(format!("cc-log-enospc-{}.mcap", std::process::id()));
+        let (destination, _file) = Destination::open(&target).expect("open");
+        let (written, budget) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicU64::new(u64::MAX)));
+        let disk = FillingDisk { inner: Cursor::new(Vec::new()), written: written.clone(), budget: budget.clone() };
+        let mut log = McapLog::start(destination, Box::new(disk), &sc.truth, &sc.text, &[]).expect("header fits");
+        // The header and schemas are written; the disk is full from the next chunk on.
+        budget.store(written.load(Ordering::SeqCst), Ordering::SeqCst);
+        let stop = AtomicBool::new(false);
+        let summary = crate::run::run(&sc, Some(6.0), Some(&mut log), &stop, &mut |_| {});
+        let reason = summary.stopped.expect("the run reports the full disk");
+        assert!(reason.contains("No space left on device"), "the OS error is lost: {reason}");
+        assert!(reason.contains(&target.display().to_string()), "{reason}");
+        assert!(log.is_finished() && !log.is_complete(), "a log without its footer is not complete");
+        let _ = std::fs::remove_file(&target);
+    }
+
+    #[test]
+    fn a_finished_log_is_complete_and_in_place() {
+        let sc = Scenario::default_scenario().expect("default scenario");
+        let target = std::env::temp_dir().join(format!("cc-log-complete-{}.mcap", std::process::id()));
+        let mut log = McapLog::create(&target, &sc.truth, &sc.text, &[]).expect("create");
+        assert!(!log.is_complete() && !target.exists(), "the target appears before the log is finished");
+        log.finish().expect("finish");
+        assert!(log.is_complete() && target.exists());
+        let _ = std::fs::remove_file(&target);
     }
 }
