@@ -66,6 +66,21 @@ fn bad_scenarios_name_the_key_and_the_reason() {
         (DEFAULT_SCENARIO.replace("rate = 100.0", "rate = 0.0"), "log.rate"),
         (DEFAULT_SCENARIO.replace("[log]", "[log]\ncolour = 1"), "unknown field `colour`"),
         (DEFAULT_SCENARIO.replace("duration = 1.5", "duration = -1.5"), "trajectory.waypoints[0]"),
+        // The run's length: less than one step, or beyond the step bound.
+        (DEFAULT_SCENARIO.replace("duration = 6.0", "duration = 0.001"), "simulation.dt"),
+        (DEFAULT_SCENARIO.replace("dt = 0.002", "dt = 1e-12"), "simulation.max_steps"),
+        (DEFAULT_SCENARIO.replace("substeps = 1", "substeps = 1000000"), "simulation.max_steps"),
+        (DEFAULT_SCENARIO.replace("substeps = 1", "substeps = 1000000"), "3.000e9 integration steps"),
+        // Gravity and the object: named by their own keys.
+        (
+            DEFAULT_SCENARIO.replace(
+                "name = ",
+                "gravity = [0.0, nan, -9.81]
+name = ",
+            ),
+            "gravity",
+        ),
+        (DEFAULT_SCENARIO.replace("mass = 3.0", "mass = 1e12"), "object.mass"),
         // A grasp no arm can reach: the assembly fails with the residual.
         (DEFAULT_SCENARIO.replace("xyz = [0.15, 0.0, 0.0]", "xyz = [2.5, 0.0, 0.0]"), "residual"),
     ];
@@ -78,6 +93,55 @@ fn bad_scenarios_name_the_key_and_the_reason() {
     let no_object = DEFAULT_SCENARIO.replace("[object]", "[objekt]");
     let err = from_text(&no_object).unwrap_err();
     assert!(err.contains("objekt") || err.contains("object"), "{err}");
+}
+
+#[test]
+fn the_step_bound_is_a_key_and_long_runs_are_warned_about() {
+    // 3e9 integration steps: refused by default, accepted when the user raises the bound.
+    let long = DEFAULT_SCENARIO.replace("substeps = 1", "substeps = 1000000\nmax_steps = 4_000_000_000");
+    let s = from_text(&long).unwrap();
+    let length = s.run_length(None).unwrap();
+    assert_eq!((length.control_steps, length.substeps, length.integration_steps()), (3000, 1_000_000, 3_000_000_000));
+    let warning = length.warning().expect("a warning for a run of 3e9 steps");
+    assert!(warning.contains("3000000000 integration steps"), "{warning}");
+    // A shorter `--duration` is checked too, and the default run has no warning.
+    let s = Scenario::default_scenario().unwrap();
+    assert!(s.run_length(None).unwrap().warning().is_none());
+    let err = s.run_length(Some(0.0005)).unwrap_err().to_string();
+    assert!(err.contains("simulation.dt") && err.contains("less than one step"), "{err}");
+    let summary = run(&s, Some(0.0005), None, &AtomicBool::new(false), &mut |_| {});
+    assert!(summary.stopped.as_deref().is_some_and(|m| m.contains("simulation.dt")), "{:?}", summary.stopped);
+    assert_eq!(summary.steps, 0);
+}
+
+/// Records the time of every sample.
+struct Times(Vec<f64>);
+
+impl cc_core::sample::SampleSink for Times {
+    fn record(&mut self, _: &cc_core::ClosedChainModel, s: &cc_core::sample::Sample<'_>) -> Result<(), String> {
+        self.0.push(s.time);
+        Ok(())
+    }
+    fn finish(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+}
+
+#[test]
+fn the_final_instant_is_logged() {
+    let s = Scenario::default_scenario().unwrap();
+    // dt = 2 ms, 100 Hz: a sample every 5 steps, then the final instant when it is not one.
+    for (duration, samples) in [(0.5, 51), (0.503, 52)] {
+        let mut times = Times(Vec::new());
+        let summary = run(&s, Some(duration), Some(&mut times), &AtomicBool::new(false), &mut |_| {});
+        assert!(summary.stopped.is_none(), "{:?}", summary.stopped);
+        let steps = (duration / s.sim.dt).round();
+        assert_eq!(summary.steps, steps as usize);
+        let last = *times.0.last().unwrap();
+        assert!((last - steps * s.sim.dt).abs() < 1e-9, "{duration} s: the last sample is at {last} s");
+        assert_eq!(times.0.len(), samples, "{:?}", times.0);
+        assert!(times.0.windows(2).all(|w| w[1] > w[0]), "{:?}", times.0);
+    }
 }
 
 #[test]

@@ -11,6 +11,10 @@ use crate::sample::{Diagnostics, Sample, SampleSink};
 use crate::scenario::{InternalForce, Scenario};
 use crate::sim::Simulator;
 
+/// Longest wall time between two calls of the progress callback of [`run`] (when a control
+/// step is shorter).
+pub const PROGRESS_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
+
 /// Statistics of a run.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Summary {
@@ -66,7 +70,8 @@ impl Summary {
 impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let row = |f: &mut std::fmt::Formatter<'_>, k: &str, v: String| writeln!(f, "  {k:<28} {v}");
-        writeln!(f, "{}", self.name)?;
+        // A name from a file: no raw control characters on the user's terminal.
+        writeln!(f, "{}", crate::error::printable(&self.name))?;
         row(f, "simulated", format!("{:.3} s in {} control steps", self.sim_time, self.steps))?;
         row(
             f,
@@ -107,16 +112,23 @@ impl std::fmt::Display for Summary {
         )?;
         row(f, "wall time", format!("{:.3} s ({:.1}× real time)", self.wall_time, self.real_time_factor()))?;
         if let Some(s) = &self.stopped {
-            row(f, "STOPPED EARLY", s.clone())?;
+            row(f, "STOPPED EARLY", crate::error::printable(s).into_owned())?;
         }
         Ok(())
     }
 }
 
 /// Runs `scenario` for `duration` s (default: the scenario's), recording samples at the log rate
-/// into `sink` (when given), calling `progress` with the completed fraction about 100 times,
-/// and stopping cleanly when `stop` becomes true. The sink is finished on every path. The
-/// summary is returned even when the run stops early (`stopped` says why).
+/// into `sink` (when given) and the final instant `t = duration` too, calling `progress` with
+/// the completed fraction about 100 times and at least every [`PROGRESS_PERIOD`] of wall time
+/// (so that a caller can poll for Ctrl-C between control periods however long the run), and
+/// stopping cleanly when `stop` becomes true. The sink is finished on every path. The summary
+/// is returned even when the run stops early (`stopped` says why); a run the scenario's
+/// [`Scenario::run_length`] refuses (`dt` longer than the duration, more than
+/// `simulation.max_steps` integration steps) stops before its first step.
+///
+/// The statistics cover every evaluated instant, the final one included; `steps` counts the
+/// control steps integrated (the final instant is evaluated, not stepped).
 pub fn run(
     scenario: &Scenario,
     duration: Option<f64>,
@@ -129,7 +141,7 @@ pub fn run(
     let mut sums = Sums::default();
     let result = run_inner(scenario, duration, &mut sink, stop, progress, &mut summary, &mut sums);
     // RMS and means from whatever ran, also after an early stop.
-    let s = summary.steps.max(1) as f64;
+    let s = sums.instants.max(1) as f64;
     summary.position_error_rms = (sums.position / s).sqrt();
     summary.rotation_error_rms = (sums.rotation / s).sqrt();
     summary.eps_error_rms = (sums.eps / s).sqrt();
@@ -153,6 +165,8 @@ struct Sums {
     rotation: f64,
     eps: f64,
     control_ns: f64,
+    /// Instants evaluated (the control steps and the final instant).
+    instants: usize,
 }
 
 fn run_inner(
@@ -164,10 +178,8 @@ fn run_inner(
     out: &mut Summary,
     sums: &mut Sums,
 ) -> Result<(), String> {
+    let length = sc.run_length(duration).map_err(|e| e.to_string())?;
     let duration = duration.unwrap_or(sc.duration);
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(format!("duration {duration} must be finite and > 0"));
-    }
     let truth = &sc.truth;
     let (n, k) = (truth.dof(), truth.k());
     let c = truth.constraint_dim();
@@ -178,9 +190,10 @@ fn run_inner(
     // evaluation at the controller's state reuses the controller's per-arm terms.
     let share_arms = sim.truth().arms() == ctrl.model().arms();
     let dt = sc.sim.dt;
-    let steps = (duration / dt).round().max(1.0) as usize;
+    let steps = usize::try_from(length.control_steps).map_err(|_| format!("{duration} s is too many steps"))?;
     let log_every = ((1.0 / sc.log_rate) / dt).round().max(1.0) as usize;
     let progress_every = (steps / 100).max(1);
+    let mut last_progress = Instant::now();
 
     // Squeeze geometry: tool points in the object frame (constant).
     let points_obj: Vec<_> = truth.grasps().iter().map(|g| g.x_tool_object.inverse().translation).collect();
@@ -193,7 +206,9 @@ fn run_inner(
     let effort: Vec<f64> = truth.arms().iter().flat_map(|a| a.joints().iter().map(|j| j.limits.effort)).collect();
     out.torque_peaks = vec![(0.0, 0.0); k];
 
-    for step in 0..steps {
+    // The last pass evaluates and logs the final instant (t = duration) without stepping.
+    for step in 0..=steps {
+        let last = step == steps;
         if stop.load(Ordering::Relaxed) {
             return Err(format!("interrupted at t = {:.3} s", sim.time()));
         }
@@ -236,6 +251,7 @@ fn run_inner(
         sums.rotation += er * er;
         sums.eps += eps_err * eps_err;
         sums.control_ns += step_ns;
+        sums.instants += 1;
         out.position_error_max = out.position_error_max.max(ep);
         out.rotation_error_max = out.rotation_error_max.max(er);
         out.eps_error_max = out.eps_error_max.max(eps_err);
@@ -258,10 +274,8 @@ fn run_inner(
                 }
             }
         }
-        out.steps = step + 1;
-
         if let Some(s) = sink.as_mut() {
-            if step % log_every == 0 {
+            if step % log_every == 0 || last {
                 let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
                 let sample = Sample {
                     time: t,
@@ -288,11 +302,16 @@ fn run_inner(
                 s.record(truth, &sample).map_err(|e| format!("logging failed at t = {t:.4} s: {e}"))?;
             }
         }
+        if last {
+            break;
+        }
         let stepped = sim.step(tau.as_slice());
+        out.steps = step + 1;
         out.sim_time = sim.time();
         out.work = sim.work();
         stepped.map_err(|e| e.to_string())?;
-        if step % progress_every == 0 {
+        if step % progress_every == 0 || last_progress.elapsed() >= PROGRESS_PERIOD {
+            last_progress = Instant::now();
             progress((step + 1) as f64 / steps as f64);
         }
     }

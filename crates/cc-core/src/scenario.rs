@@ -36,11 +36,21 @@
 //! substeps = 1
 //! integrator = "rk4"             # or "semi_implicit_euler"
 //! baumgarte = { omega = 20.0, zeta = 1.0 }
+//! max_steps = 10_000_000         # refuse runs of more integration steps (duration/dt × substeps)
 //! [log]
 //! rate = 100.0                   # Hz
 //! ```
+//!
+//! **Run length.** A run takes `round(duration / dt)` control steps of `substeps` integration
+//! steps each. `dt` larger than the duration is refused (the run would be less than one step),
+//! and so is a run of more than `simulation.max_steps` integration steps (default
+//! [`MAX_STEPS`], about 100 s of wall time for two 6–7-joint arms): `dt = 1e-12` or
+//! `substeps = 1000000` would otherwise pass and then never end. Raise the key to run such a
+//! run anyway; above [`LONG_RUN_STEPS`] `check` and `simulate` warn with the step count
+//! ([`RunLength::warning`]).
 
-use std::path::Path;
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Matrix3, Vector3};
 use serde::Deserialize;
@@ -193,6 +203,7 @@ struct SimSpec {
     project_q: bool,
     #[serde(default)]
     project_qd: bool,
+    max_steps: Option<u64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -254,6 +265,52 @@ pub struct Scenario {
     pub log_rate: f64,
     /// The URDF files used, `(file name, text)`, for log attachments.
     pub urdfs: Vec<(String, String)>,
+    /// The files it was read from (the scenario file, then its URDFs; empty for a text or the
+    /// embedded default): a log must not be written over them.
+    pub sources: Vec<PathBuf>,
+    /// Most integration steps a run may take (`simulation.max_steps`).
+    pub max_steps: u64,
+}
+
+/// Default of `simulation.max_steps`: integration steps (control steps × substeps) above which
+/// a run is refused, about 100 s of wall time for the default scenario's arms (≈ 10 µs per
+/// step).
+pub const MAX_STEPS: u64 = 10_000_000;
+
+/// Integration steps above which a run is long enough (≈ 10 s) to be warned about.
+pub const LONG_RUN_STEPS: u64 = 1_000_000;
+
+/// Largest `object.mass`, kg: far beyond any payload two arms lift, and small enough that the
+/// closed-chain mass matrix stays numerically positive definite next to arm links of grams.
+pub const MAX_OBJECT_MASS: f64 = 1e6;
+
+/// How many steps a run takes: see [`Scenario::run_length`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RunLength {
+    /// Control steps, `round(duration / dt)`.
+    pub control_steps: u64,
+    /// Integration steps per control step.
+    pub substeps: u64,
+}
+
+impl RunLength {
+    /// Control steps × substeps.
+    pub fn integration_steps(&self) -> u64 {
+        self.control_steps.saturating_mul(self.substeps)
+    }
+
+    /// A warning for a run above [`LONG_RUN_STEPS`] integration steps, with the count.
+    pub fn warning(&self) -> Option<String> {
+        let total = self.integration_steps();
+        (total > LONG_RUN_STEPS).then(|| {
+            format!(
+                "a long run: {} control steps × {} substeps = {total} integration steps (≈ {:.0} s of wall time at 10 µs per step)",
+                self.control_steps,
+                self.substeps,
+                total as f64 * 1e-5
+            )
+        })
+    }
 }
 
 impl Scenario {
@@ -276,13 +333,24 @@ impl Scenario {
         let text = std::fs::read_to_string(path)
             .map_err(|e| ModelError::new("file", format!("cannot be read: {e}")).in_source(&label))?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_str_with(&text, &label, &|p: &str| {
+        let sources = RefCell::new(vec![path.to_path_buf()]);
+        let mut scenario = Self::from_str_with(&text, &label, &|p: &str| {
             let full = dir.join(p);
             let name = full.file_name().and_then(|f| f.to_str()).unwrap_or(p).to_string();
+            sources.borrow_mut().push(full.clone());
             std::fs::read_to_string(&full)
                 .map(|t| (name, t))
                 .map_err(|e| format!("cannot read '{}': {e}", full.display()))
-        })
+        })?;
+        scenario.sources = sources.into_inner();
+        Ok(scenario)
+    }
+
+    /// The steps a run of `duration` s (None: the scenario's) takes. Errors (naming
+    /// `simulation.dt` or `simulation.max_steps`) when `dt` is larger than the duration or the
+    /// run would take more than `simulation.max_steps` integration steps.
+    pub fn run_length(&self, duration: Option<f64>) -> Result<RunLength, ModelError> {
+        run_length(duration.unwrap_or(self.duration), &self.sim, self.max_steps)
     }
 
     /// Parses scenario `text` (`label` names it in errors); `resolve` maps a `urdf = "…"` entry to
@@ -300,9 +368,40 @@ fn key_err(key: impl Into<String>, reason: impl Into<String>) -> ModelError {
     ModelError::new(key, reason)
 }
 
+/// See [`Scenario::run_length`].
+fn run_length(duration: f64, sim: &SimOptions, max_steps: u64) -> Result<RunLength, ModelError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(key_err("simulation.duration", format!("{duration} must be finite and > 0 (s)")));
+    }
+    let steps = (duration / sim.dt).round();
+    if sim.dt > duration {
+        return Err(key_err(
+            "simulation.dt",
+            format!("{} s is longer than the run's duration {duration} s: the run would be less than one step", sim.dt),
+        ));
+    }
+    let length = RunLength { control_steps: steps.min(u64::MAX as f64) as u64, substeps: sim.substeps as u64 };
+    if length.integration_steps() > max_steps {
+        return Err(key_err(
+            "simulation.max_steps",
+            format!(
+                "the run would take {:.3e} integration steps (duration {duration} s / dt {} s = {:.3e} control steps × {} substeps), more than the limit {max_steps}; raise `simulation.max_steps` to run it anyway",
+                steps * sim.substeps as f64,
+                sim.dt,
+                steps,
+                sim.substeps
+            ),
+        ));
+    }
+    Ok(length)
+}
+
 fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>) -> Result<Scenario, ModelError> {
     let file: File = toml::from_str(text).map_err(|e| key_err("scenario", format!("is not a valid scenario: {e}")))?;
     let gravity = match file.gravity {
+        Some(g) if !g.iter().all(|x| x.is_finite()) => {
+            return Err(key_err("gravity", format!("{g:?} must be three finite numbers (m/s²)")));
+        }
         Some(g) => Vector3::from(g),
         None => DEFAULT_GRAVITY,
     };
@@ -329,6 +428,12 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         }
     }
     let o = &file.object;
+    if !(o.mass.is_finite() && o.mass > 0.0 && o.mass <= MAX_OBJECT_MASS) {
+        return Err(key_err(
+            "object.mass",
+            format!("{} kg must be finite, > 0 and at most {MAX_OBJECT_MASS:e} kg", o.mass),
+        ));
+    }
     let mut object = match (o.inertia, o.box_size) {
         (Some(i), _) => RigidObject::new(o.mass, Matrix3::from_row_slice(&i.concat()))?,
         (None, Some(b)) => RigidObject::solid_box(o.mass, Vector3::from(b))?,
@@ -504,6 +609,8 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
     if !(duration.is_finite() && duration > 0.0) {
         return Err(key_err("simulation.duration", format!("{duration} must be finite and > 0")));
     }
+    let max_steps = s.and_then(|s| s.max_steps).unwrap_or(MAX_STEPS);
+    run_length(duration, &sim, max_steps)?;
     let log_rate = file.log.and_then(|l| l.rate).unwrap_or(100.0);
     if !(log_rate.is_finite() && log_rate > 0.0) {
         return Err(key_err("log.rate", format!("{log_rate} must be finite and > 0 (Hz)")));
@@ -527,5 +634,7 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         duration,
         log_rate,
         urdfs,
+        sources: Vec::new(),
+        max_steps,
     })
 }
