@@ -123,3 +123,22 @@ pub enum DynamicsError {
         pivot: usize,
     },
 }
+
+/// `text` safe to print on a terminal: every control character but newline and tab is escaped
+/// (`\u{1b}` for ESC), so a name from a file (an ANSI escape in a scenario name, a carriage
+/// return in a link name) cannot move the cursor, recolour or clear the user's terminal.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let unsafe_char = |c: char| c.is_control() && c != '\n' && c != '\t';
+    if !text.chars().any(unsafe_char) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len() + 8);
+    for c in text.chars() {
+        if unsafe_char(c) {
+            out.extend(c.escape_unicode());
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}

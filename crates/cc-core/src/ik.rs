@@ -157,9 +157,13 @@ pub fn assemble(
         match best {
             Some((_, sol)) => q[off..off + n].copy_from_slice(&sol),
             None => {
-                let why = last_err.map_or_else(String::new, |e| e.reason);
+                // No attempt at all (restarts = 0 and no guess) is not "unreachable".
+                let why = last_err.map_or_else(
+                    || "no attempt was made: restarts must be ≥ 1 without an initial guess".to_string(),
+                    |e| e.reason,
+                );
                 return Err(ModelError::new(
-                    format!("assembly of arm {i} ('{}')", arm.name()),
+                    format!("assembly of arm {} ('{}')", i + 1, arm.name()),
                     format!("its grasp pose is not reachable ({} restarts): {why}", restarts),
                 ));
             }

@@ -61,12 +61,18 @@ pub fn squeeze_of(points: &[Vector3<f64>], f: &DVector<f64>, i: usize, j: usize)
 fn grasp_line(points: &[Vector3<f64>], i: usize, j: usize) -> Result<Vector3<f64>, ModelError> {
     let k = points.len();
     if i >= k || j >= k || i == j {
-        return Err(ModelError::new("squeeze", format!("needs two different grasps out of {k}, got {i} and {j}")));
+        return Err(ModelError::new(
+            "squeeze",
+            format!("needs two different grasps out of 1..={k} (counted from 1), got {} and {}", i + 1, j + 1),
+        ));
     }
     let d = points[j] - points[i];
     let n = d.norm();
     if !(n > 1e-9) {
-        return Err(ModelError::new("squeeze", format!("tool points of grasps {i} and {j} coincide")));
+        return Err(ModelError::new(
+            "squeeze",
+            format!("tool points of grasps {} and {} (counted from 1) coincide", i + 1, j + 1),
+        ));
     }
     Ok(d / n)
 }
