@@ -86,6 +86,16 @@ fn describe(sc: &Scenario, init: &Initial, label: &str) -> String {
         s.substeps,
         num(sc.log_rate)
     );
+    if let Ok(length) = sc.run_length(None) {
+        let _ = writeln!(
+            out,
+            "run length {} control steps × {} substep(s) = {} integration steps (limit {})",
+            length.control_steps,
+            length.substeps,
+            length.integration_steps(),
+            sc.max_steps
+        );
+    }
 
     let _ = writeln!(out, "initial q (rad or m, base to tip)");
     for (i, arm) in truth.arms().iter().enumerate() {
@@ -124,6 +134,9 @@ fn describe(sc: &Scenario, init: &Initial, label: &str) -> String {
     }
 
     let mut warnings = truth.warnings();
+    if let Some(w) = sc.run_length(None).ok().and_then(|l| l.warning()) {
+        warnings.push(w);
+    }
     if init.controller.report().limit_violations > 0 {
         warnings.push(format!(
             "{} joint(s) need more torque than their effort limit just to hold the object",

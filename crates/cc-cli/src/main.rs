@@ -9,7 +9,8 @@
 //! - `bench`    — [`bench`]: ns per call on a user's scenario or robot.
 //!
 //! Exit codes: 0 success, 1 failure (bad scenario or model, unknown link, I/O, a run that
-//! stopped early), 2 usage, 130 a simulation interrupted by Ctrl-C (its log finished). Errors go
+//! stopped early), 2 usage, 130 a simulation interrupted by Ctrl-C, SIGTERM or SIGHUP (its log
+//! finished). Errors go
 //! to stderr as `closedchain: error: …` naming the thing at fault and why; nothing panics.
 
 mod arm;
@@ -38,8 +39,8 @@ enum Command {
     /// Run a scenario (default: the embedded one) and write its MCAP log; print the summary.
     ///
     /// Exit status: 0 when the run completes; 1 for a bad scenario, a log that cannot be
-    /// written, or a run that stops early (the log up to then stays complete); 130 when
-    /// interrupted by Ctrl-C (the log is finished first).
+    /// written, or a run that stops early (the log up to then is finished); 130 when
+    /// interrupted by Ctrl-C, SIGTERM or SIGHUP (the log is finished first).
     Simulate(simulate::SimulateArgs),
     /// Validate and assemble a scenario (default: the embedded one) and print its initial state:
     /// arms, object, grasps, distribution, q, grasp residual, cond(A D⁻¹ Aᵀ), holding torques.
@@ -53,7 +54,8 @@ enum Command {
     Bench(bench::BenchArgs),
 }
 
-/// Exit code of a simulation stopped by Ctrl-C (128 + SIGINT, as shells report it).
+/// Exit code of a simulation stopped by Ctrl-C, SIGTERM or SIGHUP (128 + SIGINT, as shells
+/// report Ctrl-C; the log is finished either way).
 pub const EXIT_INTERRUPTED: u8 = 130;
 
 /// Why a subcommand failed; printed to stderr, exit code 1.
@@ -84,9 +86,11 @@ pub fn usage_error(message: &str) -> ! {
     Cli::command().error(clap::error::ErrorKind::ArgumentConflict, message).exit()
 }
 
-/// Writes `text` to stdout. A closed pipe (`closedchain info … | head`) is not an error.
+/// Writes `text` to stdout, control characters from names in files escaped
+/// ([`cc_core::error::printable`]). A closed pipe (`closedchain info … | head`) is not an error.
 pub fn emit(text: &str) -> Result<(), Failure> {
     let mut out = std::io::stdout().lock();
+    let text = cc_core::error::printable(text);
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
         Ok(()) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
@@ -112,7 +116,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            let _ = writeln!(std::io::stderr(), "closedchain: error: {e}");
+            let _ = writeln!(std::io::stderr(), "closedchain: error: {}", cc_core::error::printable(&e.0));
             ExitCode::FAILURE
         }
     }

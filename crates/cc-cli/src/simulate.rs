@@ -6,10 +6,17 @@
 //! At the end the run's summary table and the log's path and size are printed on stdout.
 //!
 //! Exit codes: 0 when the run completes; 1 when the scenario is bad (the message names the file
-//! and the key), the log cannot be written, or the run stops early (the message says why; the
-//! log up to that instant is complete and readable); 130 when interrupted by Ctrl-C (SIGINT):
-//! the run stops at the next control step, the log is finished, the summary is printed.
-//! A second Ctrl-C exits at once, without finishing the log.
+//! and the key), the log cannot be written (the OS error is given), or the run stops early (the
+//! message says why, and whether the log up to that instant is complete); 130 when interrupted
+//! by Ctrl-C (SIGINT), SIGTERM or SIGHUP: the run stops at the next control step, the log is
+//! finished, the summary is printed. A second signal exits at once, without finishing the log
+//! (the target is then left as it was, beside a `.partial` file).
+//!
+//! The log is written beside the target and renamed over it when finished
+//! ([`cc_core::log`]); an output that is one of the run's input files (the scenario, a URDF) is
+//! refused before anything is written. A run the scenario's step bound refuses
+//! ([`cc_core::scenario::Scenario::run_length`]) fails before the log is created; a long one is
+//! warned about with its step count.
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -17,7 +24,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use cc_core::log::McapLog;
+use cc_core::log::{McapLog, refuse_overwriting_inputs};
 use cc_core::run::run as run_scenario;
 use cc_core::sample::SampleSink;
 use clap::Args;
@@ -44,7 +51,7 @@ pub struct SimulateArgs {
     pub no_progress: bool,
 }
 
-/// Set by the SIGINT handler; the run checks it before every control step.
+/// Set by the SIGINT/SIGTERM/SIGHUP handler; the run checks it before every control step.
 static STOP: AtomicBool = AtomicBool::new(false);
 
 /// `closedchain simulate`.
@@ -53,6 +60,11 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, Failure> {
     install_interrupt_handler();
     let sc = scenario::load(args.scenario.as_deref())?;
     let output = args.output.clone().unwrap_or_else(|| default_output(args.scenario.as_deref()));
+    refuse_overwriting_inputs(&output, &sc.sources).map_err(Failure)?;
+    let length = sc.run_length(args.duration)?;
+    if let Some(warning) = length.warning() {
+        let _ = writeln!(std::io::stderr(), "closedchain: warning: {warning}");
+    }
     let attachments: Vec<(String, Vec<u8>)> =
         sc.urdfs.iter().map(|(name, text)| (name.clone(), text.as_bytes().to_vec())).collect();
     let mut log = McapLog::create(&output, &sc.truth, &sc.text, &attachments).map_err(Failure)?;
@@ -62,35 +74,39 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, Failure> {
     let mut bar = ProgressBar::new(show, duration);
     if show {
         let label = args.scenario.as_ref().map_or(DEFAULT_LABEL.to_string(), |p| p.display().to_string());
-        let _ =
-            writeln!(std::io::stderr(), "simulating '{}' ({label}) for {duration} s → {}", sc.name, output.display());
+        let line = format!("simulating '{}' ({label}) for {duration} s → {}", sc.name, output.display());
+        let _ = writeln!(std::io::stderr(), "{}", cc_core::error::printable(&line));
     }
     let summary = {
         let sink: &mut dyn SampleSink = &mut log;
         run_scenario(&sc, Some(duration), Some(sink), &STOP, &mut |f| bar.draw(f))
     };
     bar.clear();
-    // The run finished the log on every path; finishing again is a no-op, and dropping it
-    // would too. Drop it now so the size below is the final one.
+    // The run finished the log on every path (finishing again is a no-op); whether its summary
+    // and footer were written and it is in place decides what is said about it below.
+    let complete = log.is_complete();
     drop(log);
     let interrupted = STOP.load(Ordering::SeqCst) && summary.stopped.is_some();
 
     let size = std::fs::metadata(&output).map(|m| m.len()).unwrap_or(0);
-    emit(&format!("{summary}log {} ({})\n", output.display(), human_size(size)))?;
+    let state = if complete { "" } else { ", INCOMPLETE: no summary or footer" };
+    emit(&format!("{summary}log {} ({}{state})\n", output.display(), human_size(size)))?;
+    let log_state = match complete {
+        true => format!("the log up to then is complete: {}", output.display()),
+        false => format!(
+            "the log is INCOMPLETE (its summary and footer were not written): {}; read_log recovers its complete chunks",
+            output.display()
+        ),
+    };
     match &summary.stopped {
-        None => Ok(ExitCode::SUCCESS),
+        None if complete => Ok(ExitCode::SUCCESS),
+        None => Err(Failure(log_state)),
         Some(reason) if interrupted => {
-            let _ = writeln!(
-                std::io::stderr(),
-                "closedchain: {reason} (Ctrl-C); the log up to then is complete: {}",
-                output.display()
-            );
+            let message = format!("closedchain: {reason} (Ctrl-C, SIGTERM or SIGHUP); {log_state}");
+            let _ = writeln!(std::io::stderr(), "{}", cc_core::error::printable(&message));
             Ok(ExitCode::from(EXIT_INTERRUPTED))
         }
-        Some(reason) => Err(Failure(format!(
-            "the run stopped early: {reason}; the log up to then is complete: {}",
-            output.display()
-        ))),
+        Some(reason) => Err(Failure(format!("the run stopped early: {reason}; {log_state}"))),
     }
 }
 
@@ -100,8 +116,9 @@ fn default_output(scenario: Option<&Path>) -> PathBuf {
     PathBuf::from(format!("{}.mcap", stem.unwrap_or("default")))
 }
 
-/// The first Ctrl-C asks the run to stop (it finishes the log); a second one exits at once.
-/// If no handler can be installed, Ctrl-C keeps its default effect (the log is then cut short).
+/// The first Ctrl-C, SIGTERM or SIGHUP asks the run to stop (it finishes the log); a second one
+/// exits at once. If no handler can be installed, they keep their default effect (the log is
+/// then cut short: the target is left as it was, beside the `.partial` file).
 fn install_interrupt_handler() {
     let installed = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
@@ -110,8 +127,10 @@ fn install_interrupt_handler() {
         }
     });
     if let Err(e) = installed {
-        let _ =
-            writeln!(std::io::stderr(), "closedchain: warning: cannot handle Ctrl-C ({e}); it will cut the log short");
+        let _ = writeln!(
+            std::io::stderr(),
+            "closedchain: warning: cannot handle Ctrl-C/SIGTERM ({e}); they will cut the log short"
+        );
     }
 }
 

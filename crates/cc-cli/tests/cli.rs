@@ -287,9 +287,9 @@ fn simulate_writes_a_log_with_every_topic() {
 
     let contents = read_log(&log);
     assert!(contents.finished, "the log has no summary section");
-    // 0.5 s at 100 Hz: 50 samples, each on every topic.
+    // 0.5 s at 100 Hz: 50 samples and the final instant (t = 0.5 s), each on every topic.
     for topic in TOPICS {
-        assert_eq!(contents.counts.get(topic), Some(&50), "{topic}: {:?}", contents.counts);
+        assert_eq!(contents.counts.get(topic), Some(&51), "{topic}: {:?}", contents.counts);
     }
     assert_eq!(contents.counts.len(), TOPICS.len(), "{:?}", contents.counts);
     let mut names = contents.attachments.clone();
@@ -467,50 +467,188 @@ fn bench_forms_do_not_mix() {
     }
 }
 
-/// Sends SIGINT to `pid` with the system's `kill` (the workspace denies the unsafe libc call).
-fn interrupt(pid: u32) {
-    let status = Command::new("kill").args(["-INT", &pid.to_string()]).status();
-    assert!(status.as_ref().is_ok_and(|s| s.success()), "kill -INT {pid} failed: {status:?}");
+/// Sends `signal` (`INT`, `TERM`, `HUP`, `KILL`) to `pid` with the system's `kill` (the
+/// workspace denies the unsafe libc call).
+fn send(signal: &str, pid: u32) {
+    let status = Command::new("kill").args([&format!("-{signal}"), &pid.to_string()]).status();
+    assert!(status.as_ref().is_ok_and(|s| s.success()), "kill -{signal} {pid} failed: {status:?}");
 }
 
+/// Starts a one-hour `simulate` writing `log` and waits until the run is under way (its
+/// temporary log exists beside `log`: the handler is installed by then).
 #[cfg(unix)]
-#[test]
-fn ctrl_c_finishes_the_log_and_exits_130() {
+fn start_long_run(log: &Path) -> std::process::Child {
     use std::process::Stdio;
     use std::time::{Duration, Instant};
-
-    let dir = temp_dir("interrupted");
-    let log = dir.join("long.mcap");
     // Long enough that no build of the run finishes it in the second it is given.
-    let duration = 3600.0;
     let child = Command::new(env!("CARGO_BIN_EXE_closedchain"))
-        .args(["simulate", "--duration", &duration.to_string(), "-o", &path_str(&log), "--no-progress"])
+        .args(["simulate", "--duration", "3600", "-o", &path_str(log), "--no-progress"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap_or_else(|e| panic!("cannot run closedchain: {e}"));
-    // Once the log exists the handler is installed and the run is under way.
+    let dir = log.parent().unwrap_or_else(|| panic!("{} has no folder", log.display()));
     let t0 = Instant::now();
-    while !log.exists() && t0.elapsed() < Duration::from_secs(30) {
+    let started = || std::fs::read_dir(dir).is_ok_and(|mut d| d.next().is_some());
+    while !started() && t0.elapsed() < Duration::from_secs(30) {
         std::thread::sleep(Duration::from_millis(20));
     }
     std::thread::sleep(Duration::from_millis(1000));
-    interrupt(child.id());
+    child
+}
+
+/// Interrupts a long run with `signal`: exit 130, the summary printed, the log finished.
+#[cfg(unix)]
+fn a_signal_finishes_the_log_and_exits_130(signal: &str) {
+    let dir = temp_dir(&format!("interrupted_{signal}"));
+    let log = dir.join("long.mcap");
+    let child = start_long_run(&log);
+    assert!(!log.exists(), "the target appears before the log is finished");
+    send(signal, child.id());
     let out = child.wait_with_output().unwrap_or_else(|e| panic!("{e}"));
     let msg = stderr(&out);
     assert!(!msg.contains("panicked"), "{msg}");
-    assert_eq!(out.status.code(), Some(130), "{msg}\n{}", stdout(&out));
-    assert!(msg.contains("interrupted"), "{msg}");
+    assert_eq!(out.status.code(), Some(130), "SIG{signal}: {msg}\n{}", stdout(&out));
+    assert!(msg.contains("interrupted") && msg.contains("the log up to then is complete"), "{msg}");
     let text = stdout(&out);
     assert!(text.contains("STOPPED EARLY") && text.contains(&path_str(&log)), "{text}");
 
     let contents = read_log(&log);
-    assert!(contents.finished, "an interrupted log must still be finished");
-    let full_run = (duration * 100.0) as usize * TOPICS.len();
+    assert!(contents.finished, "an interrupted log must still be finished (SIG{signal})");
+    let full_run = 3600 * 100 * TOPICS.len();
     let total = contents.total();
     assert!(total > 0 && total < full_run, "{total} messages; a full run has {full_run}");
     // Every sample was written whole: each topic has the same count.
     let counts: Vec<usize> = contents.counts.values().copied().collect();
     assert_eq!(counts.len(), TOPICS.len(), "{:?}", contents.counts);
     assert!(counts.windows(2).all(|w| w[0] == w[1]), "{:?}", contents.counts);
+    // Only the log is left in the folder: the temporary file was renamed into place.
+    assert_eq!(std::fs::read_dir(&dir).map(|d| d.count()).unwrap_or(0), 1, "a temporary file is left");
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_finishes_the_log_and_exits_130() {
+    a_signal_finishes_the_log_and_exits_130("INT");
+}
+
+#[cfg(unix)]
+#[test]
+fn sigterm_finishes_the_log_and_exits_130() {
+    a_signal_finishes_the_log_and_exits_130("TERM");
+}
+
+#[cfg(unix)]
+#[test]
+fn sighup_finishes_the_log_and_exits_130() {
+    a_signal_finishes_the_log_and_exits_130("HUP");
+}
+
+#[cfg(unix)]
+#[test]
+fn sigkill_leaves_the_previous_log_whole() {
+    let dir = temp_dir("killed");
+    let log = dir.join("run.mcap");
+    let out = closedchain(&["simulate", "--duration", "0.2", "-o", &path_str(&log), "--no-progress"]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    let first = std::fs::read(&log).unwrap_or_else(|e| panic!("{e}"));
+    let mut child = start_long_run(&log);
+    send("KILL", child.id());
+    let _ = child.wait();
+    // The first run's log is untouched; the killed run's is the `.partial` file beside it.
+    assert_eq!(std::fs::read(&log).unwrap_or_else(|e| panic!("{e}")), first, "the first log was lost");
+    let partial: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{e}"))
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".partial"))
+        .collect();
+    assert_eq!(partial.len(), 1, "the killed run's partial log");
+    assert!(partial[0].metadata().map(|m| m.len()).unwrap_or(0) > 0);
+}
+
+#[test]
+fn a_log_over_its_own_scenario_is_refused() {
+    let dir = temp_dir("same_file");
+    let scenario = dir.join("my.toml");
+    let text = default_scenario_with(&[]);
+    std::fs::write(&scenario, &text).unwrap_or_else(|e| panic!("{e}"));
+    // The same file however it is spelled: the path, `./`, a symbolic link; a URDF too.
+    let spelled = dir.join(".").join("my.toml");
+    let link = dir.join("link.mcap");
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(&scenario, &link).unwrap_or_else(|e| panic!("{e}"));
+    let urdf = models().join("ur5.urdf");
+    let urdf_text = std::fs::read(&urdf).unwrap_or_else(|e| panic!("{e}"));
+    let mut outputs = vec![scenario.clone(), spelled, urdf.clone()];
+    if cfg!(unix) {
+        outputs.push(link);
+    }
+    for output in outputs {
+        let out = closedchain(&["simulate", &path_str(&scenario), "-o", &path_str(&output), "--duration", "0.1"]);
+        assert_eq!(out.status.code(), Some(1), "{}: {}", output.display(), stderr(&out));
+        assert!(stderr(&out).contains("refused") && stderr(&out).contains("input file"), "{}", stderr(&out));
+    }
+    assert_eq!(std::fs::read_to_string(&scenario).unwrap_or_default(), text, "the scenario was damaged");
+    assert_eq!(std::fs::read(&urdf).unwrap_or_default(), urdf_text, "the URDF was damaged");
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_gives_the_os_error_and_no_false_complete() {
+    let out = closedchain(&["simulate", "--duration", "0.2", "-o", "/dev/full", "--no-progress"]);
+    let msg = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("/dev/full") && msg.contains("No space left on device"), "{msg}");
+    assert!(!msg.contains("is complete"), "a log without its footer is called complete: {msg}");
+}
+
+#[test]
+fn runs_too_long_or_too_short_are_refused_before_any_log() {
+    let dir = temp_dir("run_length");
+    for (name, edit, needle) in [
+        ("tiny_dt", ("dt = 0.002", "dt = 1e-12"), "simulation.max_steps"),
+        ("substeps", ("substeps = 1", "substeps = 1000000"), "simulation.max_steps"),
+        ("big_dt", ("dt = 0.002", "dt = 10.0"), "simulation.dt"),
+    ] {
+        let scenario = dir.join(format!("{name}.toml"));
+        std::fs::write(&scenario, default_scenario_with(&[edit])).unwrap_or_else(|e| panic!("{e}"));
+        for command in ["check", "simulate"] {
+            let t0 = std::time::Instant::now();
+            let out = closedchain(&[command, &path_str(&scenario)]);
+            assert_eq!(out.status.code(), Some(1), "{command} {name}: {}", stderr(&out));
+            assert!(stderr(&out).contains(needle), "{command} {name}: {}", stderr(&out));
+            assert!(t0.elapsed().as_secs() < 20, "{command} {name} took {:?}", t0.elapsed());
+        }
+    }
+    // `--duration` shorter than dt, on the command line.
+    let out = closedchain(&["simulate", "--duration", "0.001", "-o", &path_str(&dir.join("x.mcap"))]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert!(stderr(&out).contains("less than one step"), "{}", stderr(&out));
+    assert!(!dir.join("x.mcap").exists());
+    // A long run the user allows: a warning with the step count.
+    let scenario = dir.join("allowed.toml");
+    let edit = ("substeps = 1", "substeps = 500\nmax_steps = 2_000_000");
+    std::fs::write(&scenario, default_scenario_with(&[edit])).unwrap_or_else(|e| panic!("{e}"));
+    let out = closedchain(&["check", &path_str(&scenario)]);
+    assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
+    assert!(stdout(&out).contains("1500000 integration steps"), "{}", stdout(&out));
+    assert!(stdout(&out).contains("a long run"), "{}", stdout(&out));
+}
+
+#[test]
+fn control_characters_in_names_are_escaped() {
+    let dir = temp_dir("ansi");
+    let scenario = dir.join("ansi.toml");
+    let text = default_scenario_with(&[("name = \"default carry", "name = \"\\u001b[2J\\u001b[31mred\\rcarry")]);
+    std::fs::write(&scenario, text).unwrap_or_else(|e| panic!("{e}"));
+    for args in [vec!["check".to_string(), path_str(&scenario)], {
+        let log = path_str(&dir.join("ansi.mcap"));
+        vec!["simulate".into(), path_str(&scenario), "--duration".into(), "0.05".into(), "-o".into(), log]
+    }] {
+        let out = closedchain(&args.iter().map(String::as_str).collect::<Vec<_>>());
+        assert_eq!(out.status.code(), Some(0), "{args:?}: {}", stderr(&out));
+        let all = format!("{}{}", stdout(&out), stderr(&out));
+        assert!(!all.contains('\u{1b}') && !all.contains('\r'), "a raw control character: {all:?}");
+        assert!(all.contains("\\u{1b}[31mred\\u{d}carry"), "the name is not shown escaped: {all}");
+    }
 }
