@@ -83,7 +83,7 @@ from closedchain._native import (
     load_scenario_string,
 )
 from closedchain._simulation import SimulationResult, simulate
-from closedchain._log import read_log, scenario_from_log
+from closedchain._log import LogIncompleteWarning, read_log, scenario_from_log
 from closedchain.plot import plot, plot_frame
 from closedchain._sweep import simulate_many
 
@@ -97,6 +97,7 @@ __all__ = [
     "DynamicsError",
     "DynamicsResult",
     "Gains",
+    "LogIncompleteWarning",
     "MinimumJerk",
     "ModelError",
     "RigidObject",

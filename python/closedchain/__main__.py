@@ -6,12 +6,15 @@ reads a log (``closedchain simulate`` or ``simulate(..., log=)``) with :func:`re
 the overview of :func:`closedchain.plot` to ``-o`` (default ``RUN.png``) and the 3-D view of
 :func:`closedchain.plot_frame` at time ``--at`` (default: the last sample) to
 ``--frame-output`` (default ``RUN_frame.png``, next to ``-o``). Renders with Agg (no display).
+An unfinished log (its writer was killed) is plotted from the samples its complete chunks hold,
+and a line on stderr says so (``log is incomplete: N samples recovered up to t = … s``).
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from pathlib import Path
 from typing import List, Optional
 
@@ -20,13 +23,17 @@ def _plot(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from closedchain._log import read_log
+    from closedchain._log import LogIncompleteWarning, read_log
     from closedchain.plot import plot, plot_frame
 
     log = Path(args.log)
     out = Path(args.output) if args.output else log.with_suffix(".png")
     frame_out = Path(args.frame_output) if args.frame_output else out.with_name(out.stem + "_frame" + out.suffix)
-    result = read_log(log)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", LogIncompleteWarning)
+        result = read_log(log)
+    if result.incomplete is not None:
+        print(f"warning: {log}: {result.incomplete}", file=sys.stderr)
     plot(result).savefig(out, dpi=args.dpi)
     print(f"wrote {out}")
     if result.scenario is None:

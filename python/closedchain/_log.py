@@ -14,6 +14,15 @@ so the result carries it (``result.scenario``) for plots and for what the log do
   ``wall_time``/``real_time_factor`` are NaN and ``steps`` is None). ``summary["source"]`` is
   ``"recomputed from the logged samples"``.
 
+**Unfinished logs.** A log whose writer was killed (SIGKILL, power loss, a full disk) has no
+summary section or footer, and the indexed reader refuses it. It is then read by streaming its
+records from the start: every complete chunk (its CRC checked) is recovered, the cut one is
+dropped, and only the samples every topic holds are kept. Such a result says so: a
+:class:`LogIncompleteWarning` and ``result.incomplete`` read ``"log is incomplete: N samples
+recovered up to t = … s"`` (also the summary's ``stopped``). An unfinished log of a run in
+progress is the ``.<name>.<pid>-<n>.partial`` file beside the target (the target itself is
+written only when the log is finished).
+
 Reading needs the ``mcap`` package (``pip install closedchain[log]``).
 """
 
@@ -24,6 +33,7 @@ import math
 import os
 import re
 import tempfile
+import warnings
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
@@ -32,7 +42,12 @@ import numpy as np
 from closedchain._native import Scenario, load_scenario_string
 from closedchain._simulation import SimulationResult, summary_table
 
-__all__ = ["read_log", "scenario_from_log"]
+__all__ = ["LogIncompleteWarning", "read_log", "scenario_from_log"]
+
+
+class LogIncompleteWarning(UserWarning):
+    """An MCAP log was not finished (no summary or footer): only its complete chunks were read."""
+
 
 _TOPICS = ("/joint_states", "/object", "/wrenches", "/diagnostics")
 _DIAGNOSTICS = (
@@ -57,21 +72,69 @@ def _reader_module() -> Any:
     return make_reader
 
 
-def _read(path: Path) -> Tuple[Dict[str, List[Tuple[int, Dict[str, Any]]]], Dict[str, Dict[str, str]], Dict[str, bytes]]:
+_Messages = Dict[str, List[Tuple[int, Dict[str, Any]]]]
+
+
+def _read(path: Path) -> Tuple[_Messages, Dict[str, Dict[str, str]], Dict[str, bytes], bool]:
+    """The log's messages per topic, metadata and attachments, and whether it was finished
+    (read through its index); an unfinished one is streamed (:func:`_stream`)."""
     make_reader = _reader_module()
-    messages: Dict[str, List[Tuple[int, Dict[str, Any]]]] = {t: [] for t in _TOPICS}
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        for _, channel, message in reader.iter_messages(topics=list(_TOPICS), log_time_order=True):
-            messages[channel.topic].append((message.log_time, json.loads(message.data)))
+    messages: _Messages = {t: [] for t in _TOPICS}
     metadata: Dict[str, Dict[str, str]] = {}
     attachments: Dict[str, bytes] = {}
+    try:
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            for _, channel, message in reader.iter_messages(topics=list(_TOPICS), log_time_order=True):
+                messages[channel.topic].append((message.log_time, json.loads(message.data)))
+        with open(path, "rb") as f:
+            reader = make_reader(f)
+            for m in reader.iter_metadata():
+                metadata[m.name] = dict(m.metadata)
+            for a in reader.iter_attachments():
+                attachments[a.name] = bytes(a.data)
+        return messages, metadata, attachments, True
+    except (OSError, ImportError, MemoryError):
+        raise
+    except Exception:
+        # No footer or summary (an unfinished log), or a damaged index: stream it.
+        return (*_stream(path), False)
+
+
+def _stream(path: Path) -> Tuple[_Messages, Dict[str, Dict[str, str]], Dict[str, bytes]]:
+    """Every record of `path` from its start until the first one that is cut or damaged: the
+    messages of complete chunks (CRCs checked), metadata and attachments."""
+    from mcap.records import Attachment, Channel, Message, Metadata
+    from mcap.stream_reader import StreamReader
+
+    messages: _Messages = {t: [] for t in _TOPICS}
+    metadata: Dict[str, Dict[str, str]] = {}
+    attachments: Dict[str, bytes] = {}
+    topics: Dict[int, str] = {}
     with open(path, "rb") as f:
-        reader = make_reader(f)
-        for m in reader.iter_metadata():
-            metadata[m.name] = dict(m.metadata)
-        for a in reader.iter_attachments():
-            attachments[a.name] = bytes(a.data)
+        # A record longer than the file is damage, not a reason to allocate it.
+        size = os.fstat(f.fileno()).st_size
+        reader = StreamReader(f, validate_crcs=True, record_size_limit=max(size, 1))
+        try:
+            for record in reader.records:
+                if isinstance(record, Channel):
+                    topics[record.id] = record.topic
+                elif isinstance(record, Message):
+                    topic = topics.get(record.channel_id)
+                    if topic in messages:
+                        messages[topic].append((record.log_time, json.loads(record.data)))
+                elif isinstance(record, Metadata):
+                    metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Attachment):
+                    attachments[record.name] = bytes(record.data)
+        except (OSError, MemoryError):
+            raise
+        except Exception:
+            # The end of what was written: a cut record or chunk (EndOfFile, a short read, a bad
+            # CRC, a zstd frame cut short, JSON cut short). Everything before it is kept.
+            pass
+    for rows in messages.values():
+        rows.sort(key=lambda row: row[0])
     return messages, metadata, attachments
 
 
@@ -119,7 +182,7 @@ def scenario_from_log(path: Union[str, "os.PathLike[str]"]) -> Scenario:
         ValueError: the log has no scenario metadata.
         ModelError: the scenario cannot be rebuilt.
     """
-    _, metadata, attachments = _read(Path(path))
+    _, metadata, attachments, _ = _read(Path(path))
     text = metadata.get("scenario", {}).get("toml")
     if text is None:
         raise ValueError(f"{path}: no 'scenario' metadata record with a 'toml' key")
@@ -196,22 +259,34 @@ def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenari
         scenario: the scenario to attach to the result; None: rebuilt from the log's metadata
             and attachments (``result.scenario`` is None if that fails).
 
-    The summary is recomputed from the logged samples (see the module docstring).
+    The summary is recomputed from the logged samples (see the module docstring). An
+    unfinished log (no summary section or footer: its writer was killed) is read by streaming
+    its complete chunks; the result's ``incomplete`` (and its summary's ``stopped``) then reads
+    ``"log is incomplete: N samples recovered up to t = … s"``, and a
+    :class:`LogIncompleteWarning` says the same.
 
     Raises:
         ImportError: the ``mcap`` package is not installed.
         FileNotFoundError: no such file.
-        ValueError: the file holds no ``/joint_states`` messages, or the topics disagree in
-            their number of messages.
+        ValueError: the file holds no ``/joint_states`` messages or no sample on every topic
+            (also when an unfinished log holds not one complete chunk of messages).
     """
     path = Path(path)
-    messages, metadata, attachments = _read(path)
+    messages, metadata, attachments, finished = _read(path)
     counts = {topic: len(messages[topic]) for topic in _TOPICS}
-    if counts["/joint_states"] == 0:
-        raise ValueError(f"{path}: no /joint_states messages; is it a closedchain log?")
     n = min(counts.values())
+    if n == 0:
+        why = "" if finished else " (the log is incomplete: not one whole sample could be recovered)"
+        what = "no /joint_states messages" if counts["/joint_states"] == 0 else f"no complete sample on {', '.join(_TOPICS)}"
+        raise ValueError(f"{path}: {what}{why}; is it a closedchain log?")
     stopped = None
-    if len(set(counts.values())) != 1:
+    incomplete = None
+    if not finished:
+        t_end = messages["/joint_states"][n - 1][0] * 1e-9
+        incomplete = f"log is incomplete: {n} samples recovered up to t = {t_end:g} s"
+        stopped = incomplete
+        warnings.warn(f"{path}: {incomplete}", LogIncompleteWarning, stacklevel=2)
+    elif len(set(counts.values())) != 1:
         # A run cut short mid-sample: keep the samples every topic holds.
         stopped = f"incomplete log: messages per topic {counts}"
 
@@ -270,6 +345,7 @@ def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenari
         joint_names=list(js[0]["name"]),
         log=path,
         scenario=scenario,
+        incomplete=incomplete,
     )
 
 

@@ -101,6 +101,9 @@ class SimulationResult:
         log: the MCAP file written (or read, for :func:`read_log`), or None.
         scenario: the :class:`Scenario` that was run (rebuilt from the log's metadata by
             :func:`read_log`), or None; plots take the arms, limits and object from it.
+        incomplete: for :func:`read_log` of an unfinished log (its writer was killed, the
+            machine lost power, the disk filled up): ``"log is incomplete: N samples recovered
+            up to t = … s"``; None for a finished log and for :func:`simulate`.
     """
 
     t: _Array = _array()
@@ -134,6 +137,7 @@ class SimulationResult:
     joint_names: List[str] = field(default_factory=list, repr=False)
     log: Optional[Path] = None
     scenario: Optional[Scenario] = field(default=None, repr=False, compare=False)
+    incomplete: Optional[str] = field(default=None, repr=False)
 
     @property
     def samples(self) -> int:
@@ -311,7 +315,9 @@ def simulate(
         log: a path: also write the MCAP log the command-line program writes (topics
             ``/tf``, ``/scene``, ``/joint_states``, ``/object``, ``/wrenches``, ``/diagnostics``;
             the scenario text as metadata; the URDFs attached). The file is complete and
-            readable after a normal end, a divergence or Ctrl-C.
+            readable after a normal end, a divergence or Ctrl-C. It is written beside the
+            path and renamed over it when finished (a file already there stays whole until
+            then); a path that is the scenario's own file or one of its URDFs is refused.
         progress: True: a progress bar on stderr; a callable: called with the completed
             fraction (0–1) about 100 times; False: nothing.
         check: when the run stops early (divergence, a singular state, a log failure), raise
@@ -322,9 +328,16 @@ def simulate(
     progress call; the log is finished, then the exception is raised with the partial result as
     its ``result`` attribute.
 
+    A run longer than ``simulation.max_steps`` integration steps (duration / dt × substeps,
+    default 10⁷), or with ``dt`` longer than the duration, is refused before it starts; one of
+    more than 10⁶ steps gives a ``RuntimeWarning`` with the step count. Ctrl-C is honoured
+    within about 0.1 s plus one control period, however long the run. The last sample is the
+    final instant, ``t = duration``.
+
     Raises:
         ValueError: a bad ``duration``.
-        OSError: the log file cannot be created.
+        ModelError: the run is too long or shorter than one step (names the key).
+        OSError: the log file cannot be created (the OS error is given), or is an input file.
         SimulationError: the run stopped early and ``check`` is true.
         KeyboardInterrupt: Ctrl-C.
     """

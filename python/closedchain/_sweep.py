@@ -67,7 +67,8 @@ def simulate_many(
 
     The GIL is released for the whole batch. Ctrl-C (or an exception from ``progress``) stops
     every run at its next step; the exception is then raised with the partial results (in
-    order) as its ``results`` attribute.
+    order) as its ``results`` attribute. An exception from the last call of ``progress``
+    (1.0, once every run has finished) is raised the same way, with the finished results.
 
     Raises:
         TypeError: an item is not a :class:`Scenario`, or ``workers`` is not an int.

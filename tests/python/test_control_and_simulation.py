@@ -511,8 +511,9 @@ def test_missing_scenario_file_raises_model_error(tmp_path):
 def test_simulate_returns_every_signal_with_consistent_shapes(logged_run, scenario):
     r, _ = logged_run
     t = r.samples
-    assert t == 100  # 1 s at 100 Hz
+    assert t == 101  # 1 s at 100 Hz, and the final instant t = 1 s
     assert np.allclose(r.t, np.arange(t) / scenario.log_rate, atol=1e-9)
+    assert r.t[-1] == pytest.approx(1.0, abs=1e-12)
     n, k = 13, 2
     shapes = {
         "q": (t, n),

@@ -6,7 +6,10 @@
 
 use nalgebra::{DMatrix, DVector, Dim, Matrix, Matrix3, Matrix4, RawStorage, Vector3, Vector6};
 use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayLikeDyn, PyArrayMethods,
+    PyUntypedArray, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 
 use cc_core::Se3;
@@ -16,8 +19,17 @@ use crate::errors::Error;
 /// Tolerance on `RᵀR − I` and `det R − 1` for a pose to count as rigid (the core's).
 const RIGID_TOL: f64 = 1e-9;
 
-/// `x` as a float64 array of any shape, or the conversion error naming `what`.
+/// `x` as a float64 array of any shape, or the conversion error naming `what`. A complex array
+/// is a `TypeError`: numpy's cast to float64 would drop the imaginary part with only a warning.
 fn as_f64_array<'py>(what: &str, x: &Bound<'py, PyAny>) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+    if let Ok(a) = x.cast::<PyUntypedArray>()
+        && a.dtype().kind() == b'c'
+    {
+        return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+            "{what}: expected real numbers (float64), got a complex array (dtype {}); pass .real explicitly if the imaginary part is zero",
+            a.dtype()
+        )));
+    }
     x.extract::<PyArrayLikeDyn<'py, f64, AllowTypeChange>>().map_err(|e| {
         let py = x.py();
         // Keep numpy's exception type (TypeError, ValueError), add which argument it was.

@@ -248,6 +248,22 @@ fn check_duration(duration: Option<f64>) -> PyResult<()> {
     }
 }
 
+/// Checks the run's length before it starts ([`CoreScenario::run_length`]: `dt` longer than the
+/// duration, more than `simulation.max_steps` integration steps: `closedchain.ModelError`
+/// naming the key) and warns (`RuntimeWarning`, with the step count) about a long one. `what`
+/// prefixes the messages (`scenarios[3]: `).
+fn check_run_length(py: Python<'_>, sc: &CoreScenario, duration: Option<f64>, what: &str) -> PyResult<()> {
+    let length = sc.run_length(duration).map_err(|mut e| {
+        e.element = format!("{what}{}", e.element);
+        Error::Model(e)
+    })?;
+    if let Some(w) = length.warning() {
+        let category = py.get_type::<pyo3::exceptions::PyRuntimeWarning>();
+        py.import("warnings")?.call_method1("warn", (format!("{what}{w}"), category, 3))?;
+    }
+    Ok(())
+}
+
 /// Runs `sc` for `duration` s (None: its own) with [`cc_core::run::run`] — its own controller
 /// and simulator — recording every logged sample into a [`Recorder`] (teed into `log` when
 /// given). Call without the GIL. A panic in the core (a bug) is caught: the recorder keeps what
@@ -290,6 +306,10 @@ pub fn simulate<'py>(
 ) -> PyResult<RunOutput<'py>> {
     let sc = &scenario.get().scenario;
     check_duration(duration)?;
+    check_run_length(py, sc, duration, "")?;
+    if let Some(path) = &log {
+        cc_core::log::refuse_overwriting_inputs(path, &sc.sources).map_err(PyOSError::new_err)?;
+    }
     let stop = AtomicBool::new(false);
     let pending: Mutex<Option<PyErr>> = Mutex::new(None);
     let outcome = py.detach(|| {
@@ -374,6 +394,9 @@ pub fn simulate_many<'py>(
         bound.push(sc);
     }
     let cores: Vec<&CoreScenario> = bound.iter().map(|b| &b.get().scenario).collect();
+    for (i, sc) in cores.iter().enumerate() {
+        check_run_length(py, sc, duration, &format!("scenarios[{i}]: "))?;
+    }
     let n = cores.len();
     if n == 0 {
         return Ok((Vec::new(), None));
@@ -441,10 +464,13 @@ pub fn simulate_many<'py>(
         Ok(v) => v,
         Err(payload) => return Err(Error::Internal(panic_message(&*payload)).into()),
     };
+    // The last progress call may raise too: the finished runs are not lost, the exception is
+    // raised with them (as `results`) like any other from `progress`.
     if pending.is_none()
         && let Some(p) = &progress
+        && let Err(e) = p.call1(py, (1.0,))
     {
-        p.call1(py, (1.0,))?;
+        pending = Some(e);
     }
     let mut results = Vec::with_capacity(n);
     for ((summary, recorder), sc) in outputs.into_iter().zip(&cores) {

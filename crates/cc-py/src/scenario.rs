@@ -98,7 +98,18 @@ impl Scenario {
         let base_dir = base_dir.map(|d| absolute(&d));
         let sc = run(py, || {
             let r = match &base_dir {
-                Some(dir) => core::Scenario::from_str_with(&text, &label, &|p: &str| in_dir(dir, p)),
+                Some(dir) => {
+                    // The URDF files it reads: a log must not be written over them.
+                    let read = std::cell::RefCell::new(Vec::new());
+                    let r = core::Scenario::from_str_with(&text, &label, &|p: &str| {
+                        read.borrow_mut().push(dir.join(p));
+                        in_dir(dir, p)
+                    });
+                    r.map(|mut sc| {
+                        sc.sources = read.into_inner();
+                        sc
+                    })
+                }
                 None => core::Scenario::from_str_with(&text, &label, &embedded),
             };
             Ok(r?)
