@@ -1,6 +1,8 @@
 //! Scenario files and whole runs: the embedded default carries its box, and bad scenarios say
 //! what is wrong and where.
 
+#![allow(clippy::unwrap_used)]
+
 use std::sync::atomic::AtomicBool;
 
 use cc_core::run::run;

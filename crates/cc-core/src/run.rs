@@ -274,33 +274,33 @@ fn run_inner(
                 }
             }
         }
-        if let Some(s) = sink.as_mut() {
-            if step % log_every == 0 || last {
-                let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
-                let sample = Sample {
-                    time: t,
-                    q: q.as_slice(),
-                    qd: qd.as_slice(),
-                    tau_commanded: ctrl.tau_unsaturated().as_slice(),
-                    tau_applied: tau.as_slice(),
-                    truth: sim.data(),
-                    reference: &reference,
-                    pose_error: pe,
-                    eps: eps_true.as_slice(),
-                    eps_desired: ctrl.eps_desired().as_slice(),
-                    diagnostics: Diagnostics {
-                        grasp_error_m: grasp.translation,
-                        grasp_error_rad: grasp.rotation,
-                        a_qdot_norm: a_qdot,
-                        energy_balance: balance,
-                        energy,
-                        schur_condition: sim.data().schur_condition_estimate,
-                        control_step_ns: step_ns,
-                        torque_limit_violations: ctrl.report().limit_violations,
-                    },
-                };
-                s.record(truth, &sample).map_err(|e| format!("logging failed at t = {t:.4} s: {e}"))?;
-            }
+        if let Some(s) = sink.as_mut()
+            && (step % log_every == 0 || last)
+        {
+            let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
+            let sample = Sample {
+                time: t,
+                q: q.as_slice(),
+                qd: qd.as_slice(),
+                tau_commanded: ctrl.tau_unsaturated().as_slice(),
+                tau_applied: tau.as_slice(),
+                truth: sim.data(),
+                reference: &reference,
+                pose_error: pe,
+                eps: eps_true.as_slice(),
+                eps_desired: ctrl.eps_desired().as_slice(),
+                diagnostics: Diagnostics {
+                    grasp_error_m: grasp.translation,
+                    grasp_error_rad: grasp.rotation,
+                    a_qdot_norm: a_qdot,
+                    energy_balance: balance,
+                    energy,
+                    schur_condition: sim.data().schur_condition_estimate,
+                    control_step_ns: step_ns,
+                    torque_limit_violations: ctrl.report().limit_violations,
+                },
+            };
+            s.record(truth, &sample).map_err(|e| format!("logging failed at t = {t:.4} s: {e}"))?;
         }
         if last {
             break;
