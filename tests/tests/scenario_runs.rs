@@ -83,6 +83,11 @@ name = ",
             "gravity",
         ),
         (DEFAULT_SCENARIO.replace("mass = 3.0", "mass = 1e12"), "object.mass"),
+        (
+            DEFAULT_SCENARIO.replace("box = [0.3, 0.3, 0.2]", "inertia = [[1e12, 0, 0], [0, 1e12, 0], [0, 0, 1e12]]"),
+            "object.inertia",
+        ),
+        (DEFAULT_SCENARIO.replace("box = [0.3, 0.3, 0.2]", "box = [1e4, 1, 1]"), "object.box"),
         // A grasp no arm can reach: the assembly fails with the residual.
         (DEFAULT_SCENARIO.replace("xyz = [0.15, 0.0, 0.0]", "xyz = [2.5, 0.0, 0.0]"), "residual"),
     ];

@@ -284,6 +284,11 @@ pub const LONG_RUN_STEPS: u64 = 1_000_000;
 /// closed-chain mass matrix stays numerically positive definite next to arm links of grams.
 pub const MAX_OBJECT_MASS: f64 = 1e6;
 
+/// Largest entry of the object's inertia (given, or of its box), kg·m²: a 10⁶ kg object about
+/// a metre across; beyond about 10¹¹ the closed-chain mass matrix is no longer numerically
+/// positive definite next to the arms' links.
+pub const MAX_OBJECT_INERTIA: f64 = 1e6;
+
 /// How many steps a run takes: see [`Scenario::run_length`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RunLength {
@@ -441,6 +446,14 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
     };
     if let (Some(b), Some(_)) = (o.box_size, o.inertia) {
         object = object.with_box_size(Vector3::from(b))?;
+    }
+    let largest = object.inertia().amax();
+    if largest > MAX_OBJECT_INERTIA {
+        let key = if o.inertia.is_some() { "object.inertia" } else { "object.box" };
+        return Err(key_err(
+            key,
+            format!("gives an inertia entry of {largest:e} kg·m², more than {MAX_OBJECT_INERTIA:e} kg·m²"),
+        ));
     }
     let start_pose = o.pose.unwrap_or_default().se3("object.pose")?;
     if file.grasps.len() != arms.len() {
