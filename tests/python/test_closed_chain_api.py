@@ -575,9 +575,9 @@ def test_internal_load_helpers_reject_bad_arguments(chain, state):
         bad = w.copy()
         bad[1, 2] = np.nan
         chain.null_space_projection(q, bad)
-    with pytest.raises(ValueError, match="needs two different grasps out of 2, got 1 and 1"):
+    with pytest.raises(ValueError, match=r"needs two different grasps out of 1\.\.=2 \(counted from 1\), got 2 and 2"):
         chain.squeeze_wrenches(q, 1.0, 1, 1)
-    with pytest.raises(ValueError, match="got 0 and 2"):
+    with pytest.raises(ValueError, match="got 1 and 3"):
         chain.squeeze_of(q, w, 0, 2)
     with pytest.raises(ValueError, match="a grasp index must be ≥ 0, got -1"):
         chain.squeeze_of(q, w, -1, 0)
@@ -603,7 +603,7 @@ def test_assemble_puts_every_tool_at_its_grasp(chain):
 
 def test_unreachable_assembly_names_the_arm_and_the_residual(chain):
     far = pose(np.eye(3), (3.0, 0.0, 0.45))
-    with pytest.raises(cc.ModelError, match=r"assembly of arm 0 \('ur5'\).*residual"):
+    with pytest.raises(cc.ModelError, match=r"assembly of arm 1 \('ur5'\).*residual"):
         chain.assemble(far, restarts=2)
     with pytest.raises(ValueError, match="q0: expected length 13, got 12"):
         chain.assemble(nominal_object_pose(), q0=np.zeros(12))

@@ -53,6 +53,7 @@ def test_package_exports_its_public_names():
         "DynamicsError",
         "DynamicsResult",
         "Gains",
+        "LogIncompleteWarning",
         "MinimumJerk",
         "ModelError",
         "RigidObject",
