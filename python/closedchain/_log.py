@@ -277,7 +277,9 @@ def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenari
     n = min(counts.values())
     if n == 0:
         why = "" if finished else " (the log is incomplete: not one whole sample could be recovered)"
-        what = "no /joint_states messages" if counts["/joint_states"] == 0 else f"no complete sample on {', '.join(_TOPICS)}"
+        what = "no /joint_states messages"
+        if counts["/joint_states"] > 0:
+            what = f"no complete sample on {', '.join(_TOPICS)}"
         raise ValueError(f"{path}: {what}{why}; is it a closedchain log?")
     stopped = None
     incomplete = None

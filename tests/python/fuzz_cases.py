@@ -41,8 +41,14 @@ SEED = 13
 SCENARIO_DIR = REPO_ROOT / "scenarios"
 
 #: Replacements for a number: the non-finite, the huge, the tiny and the plainly wrong.
-BAD_NUMBERS = ["nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e200", "1e-308", "0", "-1", "1e12", "", "abc", "1 2 3", "0x10", "--1"]
-TOML_BAD_NUMBERS = ["nan", "inf", "-inf", "1e308", "-1e308", "1e-300", "0", "-1", "1e12", "1e-12", "\"x\"", "[]", "true", "1000000000"]
+BAD_NUMBERS = [
+    "nan", "NaN", "inf", "-inf", "1e308", "-1e308", "1e200", "1e-308",
+    "0", "-1", "1e12", "", "abc", "1 2 3", "0x10", "--1",
+]  # fmt: skip
+TOML_BAD_NUMBERS = [
+    "nan", "inf", "-inf", "1e308", "-1e308", "1e-300", "0", "-1",
+    "1e12", "1e-12", "\"x\"", "[]", "true", "1000000000",
+]  # fmt: skip
 
 _NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?(?![\w.])")
 
@@ -278,7 +284,8 @@ def make_cases(count_urdf: int, count_scenario: int, seed: int = SEED) -> List[C
             mutated = umutate(utext, rng)
             sc = re.sub(r'urdf = "[^"]*ur5\.urdf"', 'urdf = "mutated.urdf"', base, count=1)
             sc = sc.replace('tip = "tool0"', f'tip = "{deepest_leaf(utext)}"', 1)
-            cases.append(Case("scenario", f"{path.name}+{upath.name}:{uname}#{n}", sc, files={"mutated.urdf": mutated}))
+            name = f"{path.name}+{upath.name}:{uname}#{n}"
+            cases.append(Case("scenario", name, sc, files={"mutated.urdf": mutated}))
             continue
         name, mutate = SCENARIO_MUTATIONS[rng.randrange(len(SCENARIO_MUTATIONS))]
         cases.append(Case("scenario", f"{path.name}:{name}#{n}", mutate(base, rng)))
@@ -294,7 +301,13 @@ def known_cases() -> List[Case]:
     deep_sc = re.sub(r'urdf = "[^"]*ur5\.urdf"', 'urdf = "deep.urdf"', scenario, count=1)
     return [
         Case("urdf", "ur5.urdf nested 20000 deep", deep, tip="tool0", known="deep"),
-        Case("scenario", "default.toml naming a URDF nested 20000 deep", deep_sc, files={"deep.urdf": deep}, known="deep"),
+        Case(
+            "scenario",
+            "default.toml naming a URDF nested 20000 deep",
+            deep_sc,
+            files={"deep.urdf": deep},
+            known="deep",
+        ),
         Case("urdf", "a chain of 20000 fixed joints", long_chain(20_000), tip="f19999", known="long"),
     ]
 
@@ -352,7 +365,8 @@ def check_api(case: Case) -> Tuple[str, str]:
             return _clean_error(e, "")
         if not _all_finite(out):
             # Issue 13 item 5 (bounds on physical parameters, on the URDF branch).
-            return "nonfinite", "a URDF of finite numbers gives a non-finite output at q = 0 (rnea/gravity/crba/jacobian/mass)"
+            why = "a URDF of finite numbers gives a non-finite output at q = 0 (rnea/gravity/crba/jacobian/mass)"
+            return "nonfinite", why
         return "ok", ""
     with tempfile.TemporaryDirectory(prefix="cc-fuzz-") as d:
         for name, text in (case.files or {}).items():

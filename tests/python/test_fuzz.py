@@ -81,7 +81,8 @@ def _run_api(nu: int, ns: int, workdir: Path) -> Tuple[Dict[int, Tuple[str, str]
                 time.sleep(0.05)
         if current is None:
             if p.returncode != 0:
-                pytest.fail(f"the fuzz worker failed outside a case (exit {p.returncode}): {err_path.read_text()[-2000:]}")
+                tail = err_path.read_text()[-2000:]
+                pytest.fail(f"the fuzz worker failed outside a case (exit {p.returncode}): {tail}")
             break
         why = f"no answer within {CASE_TIMEOUT:g} s (a hang)" if hung else f"the process died (exit {p.returncode})"
         results[current] = ("bad", f"{why}: {err_path.read_text()[-500:]}")
