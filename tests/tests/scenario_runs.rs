@@ -73,6 +73,10 @@ fn bad_scenarios_name_the_key_and_the_reason() {
         (DEFAULT_SCENARIO.replace("dt = 0.002", "dt = 1e-12"), "simulation.max_steps"),
         (DEFAULT_SCENARIO.replace("substeps = 1", "substeps = 1000000"), "simulation.max_steps"),
         (DEFAULT_SCENARIO.replace("substeps = 1", "substeps = 1000000"), "3.000e9 integration steps"),
+        (
+            DEFAULT_SCENARIO.replace("duration = 6.0", "duration = 1e308"),
+            "more than 1.8e308 integration steps (duration 1e308 s",
+        ),
         // Gravity and the object: named by their own keys.
         (
             DEFAULT_SCENARIO.replace(

@@ -373,6 +373,17 @@ fn key_err(key: impl Into<String>, reason: impl Into<String>) -> ModelError {
     ModelError::new(key, reason)
 }
 
+/// A step count for a message: `3.000e9`, or `more than 1.8e308` when it overflowed.
+fn count(x: f64) -> String {
+    if x.is_finite() { format!("{x:.3e}") } else { "more than 1.8e308".to_string() }
+}
+
+/// A number of seconds for a message: as written up to 10⁶, else in `e` notation (not 300
+/// digits).
+fn short(x: f64) -> String {
+    if x.abs() < 1e6 { format!("{x}") } else { format!("{x:e}") }
+}
+
 /// See [`Scenario::run_length`].
 fn run_length(duration: f64, sim: &SimOptions, max_steps: u64) -> Result<RunLength, ModelError> {
     if !(duration.is_finite() && duration > 0.0) {
@@ -382,7 +393,11 @@ fn run_length(duration: f64, sim: &SimOptions, max_steps: u64) -> Result<RunLeng
     if sim.dt > duration {
         return Err(key_err(
             "simulation.dt",
-            format!("{} s is longer than the run's duration {duration} s: the run would be less than one step", sim.dt),
+            format!(
+                "{} s is longer than the run's duration {} s: the run would be less than one step",
+                short(sim.dt),
+                short(duration)
+            ),
         ));
     }
     let length = RunLength { control_steps: steps.min(u64::MAX as f64) as u64, substeps: sim.substeps as u64 };
@@ -390,10 +405,11 @@ fn run_length(duration: f64, sim: &SimOptions, max_steps: u64) -> Result<RunLeng
         return Err(key_err(
             "simulation.max_steps",
             format!(
-                "the run would take {:.3e} integration steps (duration {duration} s / dt {} s = {:.3e} control steps × {} substeps), more than the limit {max_steps}; raise `simulation.max_steps` to run it anyway",
-                steps * sim.substeps as f64,
-                sim.dt,
-                steps,
+                "the run would take {} integration steps (duration {} s / dt {} s = {} control steps × {} substeps), more than the limit {max_steps}; raise `simulation.max_steps` to run it anyway",
+                count(steps * sim.substeps as f64),
+                short(duration),
+                short(sim.dt),
+                count(steps),
                 sim.substeps
             ),
         ));
