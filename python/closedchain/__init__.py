@@ -85,7 +85,7 @@ from closedchain._native import (
     load_scenario_string,
 )
 from closedchain._simulation import SimulationResult, simulate
-from closedchain._log import read_log, scenario_from_log
+from closedchain._log import LogIncompleteWarning, read_log, scenario_from_log
 from closedchain.plot import plot, plot_frame
 from closedchain._sweep import simulate_many
 from closedchain.view import View, view
@@ -100,6 +100,7 @@ __all__ = [
     "DynamicsError",
     "DynamicsResult",
     "Gains",
+    "LogIncompleteWarning",
     "MinimumJerk",
     "ModelError",
     "RigidObject",
