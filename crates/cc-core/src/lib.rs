@@ -59,6 +59,8 @@ pub(crate) mod math;
 pub mod reduced;
 pub mod sim;
 pub mod spatial;
+#[cfg(feature = "urdf")]
+pub(crate) mod text_file;
 
 #[cfg(feature = "urdf")]
 pub use arm::UrdfOptions;

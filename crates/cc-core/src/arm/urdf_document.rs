@@ -15,7 +15,6 @@
 //! Every number must be finite, and masses, offsets and inertias lie within the bounds of
 //! [`crate::arm::physical`].
 
-use std::io::Read;
 use std::path::Path;
 
 use quick_xml::events::{BytesStart, Event};
@@ -161,29 +160,10 @@ pub struct Document {
     pub joints: Vec<Joint>,
 }
 
-/// Reads a URDF file as text: only a regular file (a FIFO, `/dev/zero` or a directory is refused
-/// before it is opened, so nothing blocks or reads forever), at most [`MAX_FILE_BYTES`], UTF-8.
-/// Errors name `path`.
+/// Reads a URDF file as text: a regular file of at most [`MAX_FILE_BYTES`], UTF-8 (see
+/// [`crate::text_file::read_bounded`]). Errors name `path`.
 pub fn read_text(path: &Path) -> Result<String, ModelError> {
-    let label = path.display().to_string();
-    let err = |reason: String| ModelError::new("file", reason).in_source(label.clone());
-    let meta = std::fs::metadata(path).map_err(|e| err(format!("cannot be read: {e}")))?;
-    if !meta.is_file() {
-        let what = if meta.is_dir() { "a directory" } else { "not a regular file (a device, FIFO or socket)" };
-        return Err(err(format!("cannot be read: it is {what}")));
-    }
-    if meta.len() > MAX_FILE_BYTES {
-        return Err(err(format!("is {} bytes; a URDF may have at most {MAX_FILE_BYTES}", meta.len())));
-    }
-    let file = std::fs::File::open(path).map_err(|e| err(format!("cannot be read: {e}")))?;
-    let mut bytes = Vec::new();
-    // The size may change between the look and the read: read one byte past the cap at most.
-    file.take(MAX_FILE_BYTES + 1).read_to_end(&mut bytes).map_err(|e| err(format!("cannot be read: {e}")))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        return Err(err(format!("has more than {MAX_FILE_BYTES} bytes, the most a URDF may have")));
-    }
-    String::from_utf8(bytes)
-        .map_err(|e| err(format!("is not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to())))
+    crate::text_file::read_bounded(path, "a URDF", MAX_FILE_BYTES)
 }
 
 /// Line numbers of byte offsets, for offsets asked in increasing order (linear overall).

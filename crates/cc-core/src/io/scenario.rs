@@ -68,6 +68,10 @@ use crate::error::ModelError;
 use crate::sim::{Integrator, SimOptions};
 use crate::spatial::Se3;
 
+/// Largest scenario file read, bytes (a scenario is a page of TOML; its URDFs are read
+/// separately, each under [`crate::arm::urdf_document::MAX_FILE_BYTES`]).
+pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
+
 /// The embedded default scenario: the shipped UR5 and Panda carrying a 3 kg box along a path
 /// while squeezing it with 20 N.
 pub const DEFAULT_SCENARIO: &str = include_str!("../../../../scenarios/default.toml");
@@ -333,12 +337,12 @@ impl Scenario {
         })
     }
 
-    /// Reads a scenario file; URDF paths are relative to its folder.
+    /// Reads a scenario file (a regular file of at most [`MAX_SCENARIO_BYTES`], UTF-8); URDF
+    /// paths are relative to its folder.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Self, ModelError> {
         let path = path.as_ref();
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ModelError::new("file", format!("cannot be read: {e}")).in_source(&label))?;
+        let text = crate::text_file::read_bounded(path, "a scenario", MAX_SCENARIO_BYTES)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let sources = RefCell::new(vec![path.to_path_buf()]);
         let mut scenario = Self::from_str_with(&text, &label, &|p: &str| {
