@@ -522,10 +522,10 @@ fn a_second_log_on_the_same_path_replaces_the_first_only_when_finished() {
     // While the second run goes, the first run's log is whole at the path.
     let bytes = std::fs::read(&path).unwrap();
     assert!(mcap::Summary::read(&bytes).unwrap().is_some(), "the first log was damaged");
-    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len(), "the first log was replaced too early");
+    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len() + DESCRIPTIONS, "the first log was replaced too early");
     second.finish().unwrap();
     assert!(second.is_complete());
-    assert_eq!(messages(&std::fs::read(&path).unwrap()).len(), 3 * TOPICS.len());
+    assert_eq!(messages(&std::fs::read(&path).unwrap()).len(), 3 * TOPICS.len() + DESCRIPTIONS);
     // No temporary file is left beside it.
     let dir = path.parent().unwrap();
     let stem = path.file_name().unwrap().to_string_lossy().into_owned();
