@@ -981,9 +981,16 @@ def _simulate(
     duration: Optional[float] = None,
     log: Optional[str] = None,
     progress: Optional[Callable[[float], None]] = None,
-) -> Tuple[Dict[str, npt.NDArray[Any]], Dict[str, Any], str, Optional[BaseException]]:
+) -> Tuple[
+    Dict[str, npt.NDArray[Any]],
+    Dict[str, Any],
+    str,
+    Optional[BaseException],
+    Optional[Tuple[Optional[int], Optional[float], str]],
+]:
     """The native half of ``closedchain.simulate``: (signals, summary, summary table, the
-    exception that stopped the run from Python or None)."""
+    exception that stopped the run from Python or None, and why the run stopped early as
+    ``(step, time, reason)`` or None)."""
 
 def _simulate_many(
     scenarios: Sequence[Scenario],

@@ -8,7 +8,6 @@ as ``closedchain simulate``); this module turns what it returns into a :class:`S
 from __future__ import annotations
 
 import os
-import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -295,9 +294,6 @@ def _progress_bar(stream: Any = None) -> Callable[[float], None]:
     return show
 
 
-_AT = re.compile(r"at step (\d+) \(t = ([-+0-9.eE]+) s\)")
-
-
 def simulate(
     scenario: Scenario,
     *,
@@ -343,7 +339,7 @@ def simulate(
     """
     callback = _progress_callback(progress)
     log_path = None if log is None else Path(log)
-    signals, summary, text, error = _simulate(
+    signals, summary, text, error, stop = _simulate(
         scenario, duration, None if log_path is None else str(log_path), callback
     )
     names = [f"arm{i + 1}/{j}" for i, arm in enumerate(scenario.truth.arms) for j in arm.joint_names]
@@ -362,12 +358,10 @@ def simulate(
             pass
         raise error
     stopped = result.stopped
-    if stopped is not None and check:
-        m = _AT.search(stopped)
+    if stopped is not None and stop is not None and check:
+        # The core's fields, not a parse of its message.
         err = SimulationError(stopped)
-        err.step = int(m.group(1)) if m else None
-        err.time = float(m.group(2)) if m else None
-        err.reason = stopped.split(": ", 1)[1] if m and ": " in stopped else stopped
+        err.step, err.time, err.reason = stop
         err.result = result
         raise err
     return result

@@ -8,6 +8,7 @@ metadata, attachments), including a run killed by SIGINT.
 from __future__ import annotations
 
 import ast
+import errno
 import json
 import os
 import pickle
@@ -683,6 +684,10 @@ def test_a_diverging_run_raises_with_the_partial_result_or_returns_it(tmp_path):
     assert e.result is not None and e.result.stopped == str(e)
     assert isinstance(e.step, int) and isinstance(e.time, float) and e.reason
     assert f"step {e.step}" in str(e)
+    # The attributes are the core's values, not a parse of the text: the reason is the
+    # divergence itself, and the time the step's (to the message's six digits).
+    assert e.reason in str(e) and not e.reason.startswith("simulation")
+    assert f"(t = {e.time:.6f} s)" in str(e)
     summary, _, _, _ = read_log(path)
     assert per_sample_counts(summary) == {e.result.samples}
     r = cc.simulate(sc, duration=2.0, check=False)
@@ -692,8 +697,9 @@ def test_a_diverging_run_raises_with_the_partial_result_or_returns_it(tmp_path):
 def test_simulate_rejects_bad_arguments(scenario, tmp_path):
     with pytest.raises(ValueError, match="duration is -1"):
         cc.simulate(scenario, duration=-1.0)
-    with pytest.raises(OSError, match="cannot create the file"):
+    with pytest.raises(OSError, match="cannot create the file") as info:
         cc.simulate(scenario, duration=0.1, log=tmp_path / "no" / "such" / "dir.mcap")
+    assert info.value.errno == errno.ENOENT, "the OS error number reaches Python"
     with pytest.raises(TypeError, match="progress"):
         cc.simulate(scenario, duration=0.1, progress="yes")  # type: ignore[arg-type]
 

@@ -13,7 +13,9 @@ use std::sync::OnceLock;
 use cc_core::arm::kinematics::update_frame_poses;
 use cc_core::chain::{ClosedChainData, forward_dynamics};
 use cc_core::control::trajectory::ObjectReference;
-use cc_core::io::log::{FORCE_SCALE_M_PER_N, McapLog, ROBOT_DESCRIPTION_SCHEMA, ROBOT_DESCRIPTION_TOPIC, TOPICS};
+use cc_core::io::log::{
+    FORCE_SCALE_M_PER_N, LogError, McapLog, ROBOT_DESCRIPTION_SCHEMA, ROBOT_DESCRIPTION_TOPIC, TOPICS,
+};
 use cc_core::io::sample::{Diagnostics, Sample, SampleSink};
 use cc_core::{ClosedChainModel, DistributionSpec, Se3};
 use cc_tests::chain::{chain_of, random_states};
@@ -522,10 +524,10 @@ fn a_second_log_on_the_same_path_replaces_the_first_only_when_finished() {
     // While the second run goes, the first run's log is whole at the path.
     let bytes = std::fs::read(&path).unwrap();
     assert!(mcap::Summary::read(&bytes).unwrap().is_some(), "the first log was damaged");
-    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len(), "the first log was replaced too early");
+    assert_eq!(messages(&bytes).len(), 10 * TOPICS.len() + DESCRIPTIONS, "the first log was replaced too early");
     second.finish().unwrap();
     assert!(second.is_complete());
-    assert_eq!(messages(&std::fs::read(&path).unwrap()).len(), 3 * TOPICS.len());
+    assert_eq!(messages(&std::fs::read(&path).unwrap()).len(), 3 * TOPICS.len() + DESCRIPTIONS);
     // No temporary file is left beside it.
     let dir = path.parent().unwrap();
     let stem = path.file_name().unwrap().to_string_lossy().into_owned();
@@ -580,6 +582,8 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
     let mut s = instants[2].sample();
     s.tau_commanded = &tau;
     let err = log.record(model, &s).unwrap_err();
+    assert!(matches!(&err, LogError::Instant { time, .. } if *time == s.time), "{err:?}");
+    let err = err.to_string();
     let joint = format!("arm1/{}", model.arms()[0].joints()[2].name);
     for part in ["/joint_states", "effort_commanded[2]", joint.as_str(), "NaN", path.to_str().unwrap()] {
         assert!(err.contains(part), "error lacks {part:?}: {err}");
@@ -587,12 +591,12 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
 
     let mut s = instants[2].sample();
     s.diagnostics.energy = f64::INFINITY;
-    let err = log.record(model, &s).unwrap_err();
+    let err = log.record(model, &s).unwrap_err().to_string();
     assert!(err.contains("/diagnostics") && err.contains("`energy`") && err.contains("inf"), "{err}");
 
     let mut s = instants[2].sample();
     s.pose_error[4] = f64::NAN;
-    let err = log.record(model, &s).unwrap_err();
+    let err = log.record(model, &s).unwrap_err().to_string();
     assert!(err.contains("/object") && err.contains("pose_error[4]"), "{err}");
 
     // A body pose: the log places the frames from them; the first transform it spoils is that
@@ -601,7 +605,7 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
     truth.arms[1].o_m_i[3].translation.y = f64::NAN;
     let mut s = instants[2].sample();
     s.truth = &truth;
-    let err = log.record(model, &s).unwrap_err();
+    let err = log.record(model, &s).unwrap_err().to_string();
     let frames = model.arms()[1].frames();
     let on_body = frames.iter().position(|f| f.body == Some(3)).expect("a link on body 3");
     let link = format!("arm2/{}", frames[on_body].name);
@@ -609,7 +613,7 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
 
     let mut s = instants[2].sample();
     s.time = f64::NAN;
-    assert!(log.record(model, &s).unwrap_err().contains("time"));
+    assert!(log.record(model, &s).unwrap_err().to_string().contains("time"));
 
     // A good instant after the errors is still logged; nothing of the bad ones is.
     log.record(model, &instants[2].sample()).unwrap();
@@ -626,6 +630,8 @@ fn bad_input_is_an_error_not_a_panic() {
     let (model, instants) = fixture();
     let missing = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("no/such/dir/run.mcap");
     let err = McapLog::create(&missing, model, SCENARIO, &[]).unwrap_err();
+    assert_eq!(err.os_code(), Some(2), "ENOENT is kept: {err:?}");
+    let err = err.to_string();
     assert!(err.contains(missing.to_str().unwrap()) && err.contains("cannot create"), "{err}");
 
     let path = tmp("bad_input");
@@ -633,12 +639,12 @@ fn bad_input_is_an_error_not_a_panic() {
     let short = vec![0.0; model.dof() - 1];
     let mut s = instants[0].sample();
     s.q = &short;
-    let err = log.record(model, &s).unwrap_err();
+    let err = log.record(model, &s).unwrap_err().to_string();
     assert!(err.contains("sample.q") && err.contains(&format!("expected {}", model.dof())), "{err}");
     let other = chain_of(&["ur5", "ur5"], DistributionSpec::example3());
-    assert!(log.record(&other, &instants[0].sample()).unwrap_err().contains("not the one"));
+    assert!(log.record(&other, &instants[0].sample()).unwrap_err().to_string().contains("not the one"));
     log.finish().unwrap();
-    assert!(log.record(model, &instants[0].sample()).unwrap_err().contains("already finished"));
+    assert!(log.record(model, &instants[0].sample()).unwrap_err().to_string().contains("already finished"));
     std::fs::remove_file(&path).unwrap();
 }
 
@@ -655,6 +661,8 @@ fn a_full_disk_is_an_error_naming_the_file_not_a_panic() {
     let mut log = match McapLog::create(&full, model, SCENARIO, &urdfs()) {
         Ok(log) => log,
         Err(err) => {
+            assert_eq!(err.os_code(), Some(28), "ENOSPC is kept: {err:?}");
+            let err = err.to_string();
             assert!(err.contains("/dev/full") && err.contains("cannot"), "{err}");
             assert!(err.contains("No space left on device"), "the OS error is lost: {err}");
             return;
@@ -668,6 +676,8 @@ fn a_full_disk_is_an_error_naming_the_file_not_a_panic() {
         }
     }
     let err = first_error.or_else(|| log.finish().err()).expect("writing to a full device fails");
+    assert_eq!(err.os_code(), Some(28), "ENOSPC is kept: {err:?}");
+    let err = err.to_string();
     assert!(err.contains("/dev/full") && err.contains("cannot"), "{err}");
     assert!(err.contains("No space left on device"), "the OS error is lost: {err}");
     // Once broken, every later call says so, and finishing is an error or a no-op, never a panic.

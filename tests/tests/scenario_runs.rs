@@ -51,7 +51,9 @@ fn default_scenario_tracks_and_squeezes() {
 fn an_interrupted_run_stops_and_says_so() {
     let s = Scenario::default_scenario().unwrap();
     let summary = run(&s, Some(1.0), None, &AtomicBool::new(true), &mut |_| {});
-    assert!(summary.stopped.as_deref().is_some_and(|m| m.contains("interrupted")), "{:?}", summary.stopped);
+    let stop = summary.stopped.expect("the run says why it stopped");
+    assert_eq!((stop.is_interrupt(), stop.step(), stop.time()), (true, Some(0), Some(0.0)), "{stop:?}");
+    assert_eq!(stop.to_string(), "interrupted at step 0 (t = 0.000 s)");
 }
 
 #[test]
@@ -121,7 +123,10 @@ fn the_step_bound_is_a_key_and_long_runs_are_warned_about() {
     let err = s.run_length(Some(0.0005)).unwrap_err().to_string();
     assert!(err.contains("simulation.dt") && err.contains("less than one step"), "{err}");
     let summary = run(&s, Some(0.0005), None, &AtomicBool::new(false), &mut |_| {});
-    assert!(summary.stopped.as_deref().is_some_and(|m| m.contains("simulation.dt")), "{:?}", summary.stopped);
+    match &summary.stopped {
+        Some(cc_core::io::run::RunStop::Refused(e)) => assert!(e.element.contains("simulation.dt"), "{e:?}"),
+        other => panic!("refused before the first step, with the key: {other:?}"),
+    }
     assert_eq!(summary.steps, 0);
 }
 
@@ -129,11 +134,15 @@ fn the_step_bound_is_a_key_and_long_runs_are_warned_about() {
 struct Times(Vec<f64>);
 
 impl cc_core::io::sample::SampleSink for Times {
-    fn record(&mut self, _: &cc_core::ClosedChainModel, s: &cc_core::io::sample::Sample<'_>) -> Result<(), String> {
+    fn record(
+        &mut self,
+        _: &cc_core::ClosedChainModel,
+        s: &cc_core::io::sample::Sample<'_>,
+    ) -> Result<(), cc_core::io::log::LogError> {
         self.0.push(s.time);
         Ok(())
     }
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), cc_core::io::log::LogError> {
         Ok(())
     }
 }

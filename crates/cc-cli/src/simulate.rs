@@ -25,7 +25,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use cc_core::io::log::{McapLog, refuse_overwriting_inputs};
-use cc_core::io::run::run as run_scenario;
+use cc_core::io::run::{RunStop, run as run_scenario};
 use cc_core::io::sample::SampleSink;
 use clap::Args;
 
@@ -60,14 +60,14 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, Failure> {
     install_interrupt_handler();
     let sc = scenario::load(args.scenario.as_deref())?;
     let output = args.output.clone().unwrap_or_else(|| default_output(args.scenario.as_deref()));
-    refuse_overwriting_inputs(&output, &sc.sources).map_err(Failure)?;
+    refuse_overwriting_inputs(&output, &sc.sources).map_err(|e| Failure(e.to_string()))?;
     let length = sc.run_length(args.duration)?;
     if let Some(warning) = length.warning() {
         let _ = writeln!(std::io::stderr(), "closedchain: warning: {warning}");
     }
     let attachments: Vec<(String, Vec<u8>)> =
         sc.urdfs.iter().map(|(name, text)| (name.clone(), text.as_bytes().to_vec())).collect();
-    let mut log = McapLog::create(&output, &sc.truth, &sc.text, &attachments).map_err(Failure)?;
+    let mut log = McapLog::create(&output, &sc.truth, &sc.text, &attachments).map_err(|e| Failure(e.to_string()))?;
 
     let duration = args.duration.unwrap_or(sc.duration);
     let show = !args.no_progress && std::io::stderr().is_terminal();
@@ -86,7 +86,7 @@ pub fn run(args: &SimulateArgs) -> Result<ExitCode, Failure> {
     // and footer were written and it is in place decides what is said about it below.
     let complete = log.is_complete();
     drop(log);
-    let interrupted = STOP.load(Ordering::SeqCst) && summary.stopped.is_some();
+    let interrupted = summary.stopped.as_ref().is_some_and(RunStop::is_interrupt);
 
     let size = std::fs::metadata(&output).map(|m| m.len()).unwrap_or(0);
     let state = if complete { "" } else { ", INCOMPLETE: no summary or footer" };

@@ -394,22 +394,9 @@ impl ClosedChain {
         qd0: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (q, v0) = (self.joints("q", q)?, self.joints("qd0", qd0)?);
-        let v = self.at_configuration(py, &q, |d| {
-            let v0 = DVector::from_column_slice(&v0);
-            let svd = d.a.clone().svd(false, true);
-            let mut v = v0.clone();
-            if let Some(vt) = svd.v_t {
-                let s_max = svd.singular_values.max();
-                let tol = 1e-12 * s_max * d.a.ncols() as f64;
-                for (r, s) in svd.singular_values.iter().enumerate() {
-                    if *s > tol {
-                        let row = vt.row(r);
-                        let c = row.dot(&v0.transpose());
-                        v -= row.transpose() * c;
-                    }
-                }
-            }
-            Ok(v)
+        let v = run(py, || {
+            let mut ws = self.ws();
+            Ok(chain::consistent_velocity(&self.model, &mut ws.data, &q, &v0)?)
         })?;
         Ok(to_py_vector(py, v.as_slice()))
     }

@@ -24,8 +24,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use cc_core::ClosedChainModel;
-use cc_core::io::log::McapLog;
-use cc_core::io::run::{Summary, run};
+use cc_core::io::log::{LogError, McapLog};
+use cc_core::io::run::{RunStop, Summary, run};
 use cc_core::io::sample::{Sample, SampleSink};
 use cc_core::io::scenario::Scenario as CoreScenario;
 
@@ -165,7 +165,7 @@ impl Recorder {
 }
 
 impl SampleSink for Recorder {
-    fn record(&mut self, model: &ClosedChainModel, s: &Sample<'_>) -> Result<(), String> {
+    fn record(&mut self, model: &ClosedChainModel, s: &Sample<'_>) -> Result<(), LogError> {
         // The log first: a sample it refuses (a NaN) is kept by neither, so both hold the same.
         if let Some(log) = self.log.as_mut() {
             log.record(model, s)?;
@@ -203,7 +203,7 @@ impl SampleSink for Recorder {
         Ok(())
     }
 
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LogError> {
         match self.log.as_mut() {
             Some(log) => log.finish(),
             None => Ok(()),
@@ -234,7 +234,7 @@ fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict
     d.set_item("steps_over_limit", s.steps_over_limit)?;
     d.set_item("control_step_ns_mean", s.control_step_ns_mean)?;
     d.set_item("control_step_ns_max", s.control_step_ns_max)?;
-    d.set_item("stopped", s.stopped.as_deref())?;
+    d.set_item("stopped", s.stopped.as_ref().map(ToString::to_string))?;
     Ok(d)
 }
 
@@ -288,9 +288,12 @@ pub(crate) fn record_run(
 }
 
 /// What [`simulate`] hands the Python half: the signals, the summary as a dict, the summary
-/// table, and the exception that stopped the run from Python (Ctrl-C, or the progress
-/// callable's), if any.
-type RunOutput<'py> = (Bound<'py, PyDict>, Bound<'py, PyDict>, String, Option<Py<PyAny>>);
+/// table, the exception that stopped the run from Python (Ctrl-C, or the progress callable's),
+/// if any, and why the run stopped early as fields — `(step, time, reason)` of
+/// [`cc_core::io::run::RunStop`], so `SimulationError`'s attributes come from the core's values,
+/// not from its message.
+type RunOutput<'py> =
+    (Bound<'py, PyDict>, Bound<'py, PyDict>, String, Option<Py<PyAny>>, Option<(Option<usize>, Option<f64>, String)>);
 
 /// Runs `scenario` for `duration` s (default: its own) and returns every sample at the log
 /// rate; with `log`, writes the MCAP log (attachments: the scenario's URDFs). `progress` is
@@ -308,7 +311,7 @@ pub fn simulate<'py>(
     check_duration(duration)?;
     check_run_length(py, sc, duration, "")?;
     if let Some(path) = &log {
-        cc_core::io::log::refuse_overwriting_inputs(path, &sc.sources).map_err(PyOSError::new_err)?;
+        cc_core::io::log::refuse_overwriting_inputs(path, &sc.sources).map_err(os_error)?;
     }
     let stop = AtomicBool::new(false);
     let pending: Mutex<Option<PyErr>> = Mutex::new(None);
@@ -322,7 +325,7 @@ pub fn simulate<'py>(
                 }));
                 match created {
                     Ok(Ok(m)) => Some(m),
-                    Ok(Err(message)) => return Err(PyOSError::new_err(message)),
+                    Ok(Err(e)) => return Err(os_error(e)),
                     Err(payload) => return Err(Error::Internal(panic_message(&*payload)).into()),
                 }
             }
@@ -352,7 +355,17 @@ pub fn simulate<'py>(
     let signals = recorder.into_arrays(py)?;
     let text = summary.to_string();
     let error = pending.into_inner().unwrap_or_else(|p| p.into_inner()).map(|e| e.into_value(py).into_any());
-    Ok((signals, summary_dict(py, &summary)?, text, error))
+    let stop = summary.stopped.as_ref().map(|s| (s.step(), s.time(), s.reason()));
+    Ok((signals, summary_dict(py, &summary)?, text, error, stop))
+}
+
+/// A log that cannot be created as an `OSError` with its `errno` when the OS gave one
+/// (`e.errno == errno.ENOSPC`) and the whole message (path, what failed, the OS's words).
+fn os_error(e: LogError) -> PyErr {
+    match e.os_code() {
+        Some(code) => PyOSError::new_err((code, e.to_string())),
+        None => PyOSError::new_err(e.to_string()),
+    }
 }
 
 /// What [`simulate_many`] hands the Python half: per run (in input order) its signals, summary
@@ -476,7 +489,7 @@ pub fn simulate_many<'py>(
     for ((summary, recorder), sc) in outputs.into_iter().zip(&cores) {
         let summary = summary.unwrap_or_else(|message| Summary {
             name: sc.name.clone(),
-            stopped: Some(format!("internal error in closedchain's core (a bug; please report it): {message}")),
+            stopped: Some(RunStop::Internal(message)),
             ..Summary::default()
         });
         let signals = recorder.into_arrays(py)?;

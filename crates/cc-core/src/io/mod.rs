@@ -3,6 +3,7 @@
 
 #[cfg(feature = "mcap")]
 pub mod log;
+pub mod log_error;
 #[cfg(feature = "scenario")]
 pub mod run;
 pub mod sample;

@@ -7,9 +7,11 @@ use std::time::Instant;
 use nalgebra::DVector;
 
 use crate::control::{Controller, InternalForceReference};
+use crate::error::{DynamicsError, ModelError};
+use crate::io::log_error::LogError;
 use crate::io::sample::{Diagnostics, Sample, SampleSink};
 use crate::io::scenario::{InternalForce, Scenario};
-use crate::sim::Simulator;
+use crate::sim::{SimError, Simulator};
 
 /// Longest wall time between two calls of the progress callback of [`run`] (when a control
 /// step is shorter).
@@ -57,7 +59,109 @@ pub struct Summary {
     /// Max control step time, ns.
     pub control_step_ns_max: f64,
     /// Why the run ended early, if it did.
-    pub stopped: Option<String>,
+    pub stopped: Option<RunStop>,
+}
+
+/// Why a run ended before its duration, with the step and the simulated time where there are
+/// any. The message of each says the same in words (`… at step 12 (t = 0.0240 s): …`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunStop {
+    /// The scenario cannot be run as given, before its first step: its length
+    /// ([`Scenario::run_length`]), its initial state or its controller is refused (the error
+    /// names the key).
+    #[error("{0}")]
+    Refused(ModelError),
+    /// The caller's stop flag was raised (Ctrl-C, a signal, an exception in a progress callback).
+    #[error("interrupted at step {step} (t = {time:.3} s)")]
+    Interrupted {
+        /// Control steps completed.
+        step: usize,
+        /// Simulated time, s.
+        time: f64,
+    },
+    /// The controller has no answer at this state (e.g. an arm at a singularity).
+    #[error("the controller failed at step {step} (t = {time:.4} s): {source}")]
+    Controller {
+        /// Control steps completed.
+        step: usize,
+        /// Simulated time, s.
+        time: f64,
+        /// The controller's error.
+        source: DynamicsError,
+    },
+    /// The truth's dynamics have no answer at this state and torque.
+    #[error("the dynamics failed at step {step} (t = {time:.4} s): {source}")]
+    Dynamics {
+        /// Control steps completed.
+        step: usize,
+        /// Simulated time, s.
+        time: f64,
+        /// The dynamics' error.
+        source: DynamicsError,
+    },
+    /// The simulator stopped: the state diverged or a step could not be solved (the error has
+    /// its step and time).
+    #[error(transparent)]
+    Simulation(SimError),
+    /// Recording an instant failed (the record up to the previous instant is kept).
+    #[error("logging failed at step {step} (t = {time:.4} s): {source}")]
+    Log {
+        /// Control steps completed.
+        step: usize,
+        /// Simulated time, s.
+        time: f64,
+        /// The record's error.
+        source: LogError,
+    },
+    /// The record could not be finished (its summary and footer); the run itself ended.
+    #[error("the log could not be finished: {0}")]
+    LogUnfinished(LogError),
+    /// A bug: the run panicked (caught at a binding's boundary). Please report it.
+    #[error("internal error in closedchain's core (a bug; please report it): {0}")]
+    Internal(String),
+}
+
+impl RunStop {
+    /// Control steps completed when the run stopped (None: before it started or after it ended).
+    pub fn step(&self) -> Option<usize> {
+        match self {
+            Self::Interrupted { step, .. }
+            | Self::Controller { step, .. }
+            | Self::Dynamics { step, .. }
+            | Self::Log { step, .. } => Some(*step),
+            Self::Simulation(e) => e.step(),
+            Self::Refused(_) | Self::LogUnfinished(_) | Self::Internal(_) => None,
+        }
+    }
+
+    /// Simulated time when the run stopped, s.
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            Self::Interrupted { time, .. }
+            | Self::Controller { time, .. }
+            | Self::Dynamics { time, .. }
+            | Self::Log { time, .. } => Some(*time),
+            Self::Simulation(e) => e.time(),
+            Self::Refused(_) | Self::LogUnfinished(_) | Self::Internal(_) => None,
+        }
+    }
+
+    /// Why, without the step and time: the underlying error's message.
+    pub fn reason(&self) -> String {
+        match self {
+            Self::Interrupted { .. } => "interrupted".to_owned(),
+            Self::Controller { source, .. } | Self::Dynamics { source, .. } => source.to_string(),
+            Self::Log { source, .. } | Self::LogUnfinished(source) => source.to_string(),
+            Self::Simulation(e) => e.reason(),
+            Self::Refused(e) => e.to_string(),
+            Self::Internal(m) => m.clone(),
+        }
+    }
+
+    /// True for [`RunStop::Interrupted`].
+    pub fn is_interrupt(&self) -> bool {
+        matches!(self, Self::Interrupted { .. })
+    }
 }
 
 impl Summary {
@@ -112,7 +216,7 @@ impl std::fmt::Display for Summary {
         )?;
         row(f, "wall time", format!("{:.3} s ({:.1}× real time)", self.wall_time, self.real_time_factor()))?;
         if let Some(s) = &self.stopped {
-            row(f, "STOPPED EARLY", crate::error::printable(s).into_owned())?;
+            row(f, "STOPPED EARLY", crate::error::printable(&s.to_string()).into_owned())?;
         }
         Ok(())
     }
@@ -148,7 +252,7 @@ pub fn run(
     summary.control_step_ns_mean = sums.control_ns / s;
     if let Some(s) = sink.as_mut() {
         if let Err(e) = s.finish() {
-            summary.stopped.get_or_insert(format!("the log could not be finished: {e}"));
+            summary.stopped.get_or_insert(RunStop::LogUnfinished(e));
         }
     }
     if let Err(e) = result {
@@ -177,20 +281,26 @@ fn run_inner(
     progress: &mut dyn FnMut(f64),
     out: &mut Summary,
     sums: &mut Sums,
-) -> Result<(), String> {
-    let length = sc.run_length(duration).map_err(|e| e.to_string())?;
+) -> Result<(), RunStop> {
+    let length = sc.run_length(duration).map_err(RunStop::Refused)?;
     let duration = duration.unwrap_or(sc.duration);
     let truth = &sc.truth;
     let (n, k) = (truth.dof(), truth.k());
     let c = truth.constraint_dim();
     let qd0 = vec![0.0; n];
-    let mut sim = Simulator::new(truth, &sc.q0, &qd0, sc.sim).map_err(|e| e.to_string())?;
-    let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone()).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::new(truth, &sc.q0, &qd0, sc.sim).map_err(RunStop::Refused)?;
+    let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone())
+        .map_err(|e| RunStop::Refused(ModelError::new("controller", e.to_string())))?;
     // With equal arm models (the model error is in the payload and the grasps), the truth's
     // evaluation at the controller's state reuses the controller's per-arm terms.
     let share_arms = sim.truth().arms() == ctrl.model().arms();
     let dt = sc.sim.dt;
-    let steps = usize::try_from(length.control_steps).map_err(|_| format!("{duration} s is too many steps"))?;
+    let steps = usize::try_from(length.control_steps).map_err(|_| {
+        RunStop::Refused(ModelError::new(
+            "duration",
+            format!("{duration} s is more control steps than this machine can count"),
+        ))
+    })?;
     let log_every = ((1.0 / sc.log_rate) / dt).round().max(1.0) as usize;
     let progress_every = (steps / 100).max(1);
     let mut last_progress = Instant::now();
@@ -210,7 +320,7 @@ fn run_inner(
     for step in 0..=steps {
         let last = step == steps;
         if stop.load(Ordering::Relaxed) {
-            return Err(format!("interrupted at t = {:.3} s", sim.time()));
+            return Err(RunStop::Interrupted { step, time: sim.time() });
         }
         let t = sim.time();
         let reference = sc.trajectory.sample(t);
@@ -231,12 +341,12 @@ fn run_inner(
         let meas = if have_measurement { Some(measured.as_slice()) } else { None };
         let cmd = ctrl
             .step_with(q.as_slice(), qd.as_slice(), &reference, internal, meas, dt)
-            .map_err(|e| format!("controller failed at t = {t:.4} s: {e}"))?;
+            .map_err(|source| RunStop::Controller { step, time: t, source })?;
         tau.copy_from(cmd);
         let step_ns = t0.elapsed().as_nanos() as f64;
         // The truth at this state and torque: the wrist sensors, the log.
         let arms = if share_arms { Some(ctrl.arms_mut()) } else { None };
-        sim.evaluate_sharing(tau.as_slice(), arms).map_err(|e| format!("dynamics failed at t = {t:.4} s: {e}"))?;
+        sim.evaluate_sharing(tau.as_slice(), arms).map_err(|source| RunStop::Dynamics { step, time: t, source })?;
         measured.copy_from(&sim.data().wrenches);
         have_measurement = true;
         let m = &ctrl.reduced_data().m;
@@ -300,7 +410,7 @@ fn run_inner(
                     torque_limit_violations: ctrl.report().limit_violations,
                 },
             };
-            s.record(truth, &sample).map_err(|e| format!("logging failed at t = {t:.4} s: {e}"))?;
+            s.record(truth, &sample).map_err(|source| RunStop::Log { step, time: t, source })?;
         }
         if last {
             break;
@@ -309,7 +419,7 @@ fn run_inner(
         out.steps = step + 1;
         out.sim_time = sim.time();
         out.work = sim.work();
-        stepped.map_err(|e| e.to_string())?;
+        stepped.map_err(RunStop::Simulation)?;
         if step % progress_every == 0 || last_progress.elapsed() >= PROGRESS_PERIOD {
             last_progress = Instant::now();
             progress((step + 1) as f64 / steps as f64);

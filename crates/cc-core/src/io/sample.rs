@@ -5,6 +5,7 @@ use nalgebra::Vector6;
 
 use crate::chain::{ClosedChainData, ClosedChainModel};
 use crate::control::trajectory::ObjectReference;
+use crate::io::log_error::LogError;
 
 /// Scalar health signals of one instant (DESIGN §5–6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -60,7 +61,7 @@ pub struct Sample<'a> {
 /// error, interrupt); after it the record must be complete and readable.
 pub trait SampleSink {
     /// Records one instant. `model` is the truth model.
-    fn record(&mut self, model: &ClosedChainModel, sample: &Sample<'_>) -> Result<(), String>;
+    fn record(&mut self, model: &ClosedChainModel, sample: &Sample<'_>) -> Result<(), LogError>;
     /// Completes the record.
-    fn finish(&mut self) -> Result<(), String>;
+    fn finish(&mut self) -> Result<(), LogError>;
 }

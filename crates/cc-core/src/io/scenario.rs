@@ -32,7 +32,7 @@
 //! waypoints = [ { xyz = [0.05, 0, 0.55], rpy = [0, 0, 0.3], duration = 2.0 } ]
 //! [simulation]
 //! duration = 6.0
-//! dt = 0.002
+//! dt = 0.002                     # control period, s (default 0.001, as SimOptions)
 //! substeps = 1
 //! integrator = "rk4"             # or "semi_implicit_euler"
 //! baumgarte = { omega = 20.0, zeta = 1.0 }
@@ -633,7 +633,7 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         }
     };
     let sim = SimOptions {
-        dt: s.and_then(|s| s.dt).unwrap_or(0.002),
+        dt: s.and_then(|s| s.dt).unwrap_or(defaults.dt),
         substeps: s.and_then(|s| s.substeps).unwrap_or(1),
         integrator,
         baumgarte: match s.and_then(|s| s.baumgarte.as_ref()) {

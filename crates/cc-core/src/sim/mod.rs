@@ -42,7 +42,9 @@ pub enum Integrator {
 /// Simulation settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimOptions {
-    /// Control period, s: one [`Simulator::step`] advances this much.
+    /// Control period, s: one [`Simulator::step`] advances this much. Default 1 ms — the one
+    /// default of the library: a scenario without `simulation.dt`, Python's `Simulator(dt=…)`
+    /// and `Controller.step(dt=…)` use the same.
     pub dt: f64,
     /// Integration substeps per control period.
     pub substeps: usize,
@@ -122,6 +124,33 @@ pub enum SimError {
     /// A bad argument.
     #[error(transparent)]
     Input(#[from] InputError),
+}
+
+impl SimError {
+    /// The control step at which the simulation stopped (None for a bad argument).
+    pub fn step(&self) -> Option<usize> {
+        match self {
+            Self::Diverged { step, .. } | Self::Dynamics { step, .. } => Some(*step),
+            Self::Input(_) => None,
+        }
+    }
+
+    /// The simulated time at which it stopped, s (None for a bad argument).
+    pub fn time(&self) -> Option<f64> {
+        match self {
+            Self::Diverged { time, .. } | Self::Dynamics { time, .. } => Some(*time),
+            Self::Input(_) => None,
+        }
+    }
+
+    /// Why, without the step and time.
+    pub fn reason(&self) -> String {
+        match self {
+            Self::Diverged { reason, .. } => reason.clone(),
+            Self::Dynamics { source, .. } => source.to_string(),
+            Self::Input(e) => e.to_string(),
+        }
+    }
 }
 
 /// Grasp error of the current state: the largest translation (m) and rotation (rad) between the

@@ -106,31 +106,18 @@ pub fn same_file(a: &Path, b: &Path) -> bool {
 
 /// Refuses a log `path` that is one of the run's `inputs` (the scenario file, its URDFs):
 /// writing the log there would destroy it.
-pub fn refuse_overwriting_inputs(path: &Path, inputs: &[PathBuf]) -> Result<(), String> {
+pub fn refuse_overwriting_inputs(path: &Path, inputs: &[PathBuf]) -> Result<(), super::LogError> {
     match inputs.iter().find(|input| same_file(path, input)) {
-        Some(input) => Err(format!(
-            "MCAP log {}: refused: it is the input file {} (the log would replace it); choose another output",
-            path.display(),
-            input.display()
+        Some(input) => Err(super::LogError::unwritable(
+            path,
+            None,
+            format!(
+                "refused: it is the input file {} (the log would replace it); choose another output",
+                input.display()
+            ),
         )),
         None => Ok(()),
     }
-}
-
-/// `e` and every error below it (`source()`), joined by `: ` — the OS error (`No space left on
-/// device (os error 28)`) that a wrapper's message (mcap's "I/O error from writing…") hides.
-pub(crate) fn describe(e: &dyn std::error::Error) -> String {
-    let mut text = e.to_string();
-    let mut source = e.source();
-    while let Some(s) = source {
-        let s_text = s.to_string();
-        if !text.contains(&s_text) {
-            text.push_str(": ");
-            text.push_str(&s_text);
-        }
-        source = s.source();
-    }
-    text
 }
 
 #[cfg(test)]

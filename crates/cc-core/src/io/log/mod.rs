@@ -115,9 +115,10 @@ use std::thread::JoinHandle;
 use mcap::records::{MessageHeader, Metadata};
 
 use crate::chain::ClosedChainModel;
+pub use crate::io::log_error::LogError;
 use crate::io::sample::{Sample, SampleSink};
 use encode::Messages;
-use file::{Destination, describe};
+use file::Destination;
 pub use file::{refuse_overwriting_inputs, same_file};
 use layout::{Layout, prefix};
 use snapshot::Snapshot;
@@ -212,19 +213,19 @@ fn time_ns(t: f64) -> Result<u64, String> {
 #[derive(Debug, Default)]
 struct Failure {
     /// The first unreported failure: an instant that could not be encoded or written.
-    message: Mutex<Option<String>>,
+    message: Mutex<Option<LogError>>,
     /// Writing failed: nothing more can be written.
     broken: AtomicBool,
 }
 
 impl Failure {
-    fn set(&self, message: String) {
+    fn set(&self, message: LogError) {
         let mut m = self.message.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         m.get_or_insert(message);
     }
 
     /// The unreported failure, now reported.
-    fn take(&self) -> Option<String> {
+    fn take(&self) -> Option<LogError> {
         self.message.lock().unwrap_or_else(std::sync::PoisonError::into_inner).take()
     }
 }
@@ -247,7 +248,7 @@ pub struct McapLog {
     recycled: Receiver<Box<Batch>>,
     /// The batch being filled.
     filling: Option<Box<Batch>>,
-    worker: Option<JoinHandle<Result<(), String>>>,
+    worker: Option<JoinHandle<Result<(), LogError>>>,
     failure: Arc<Failure>,
     /// Messages encoded on this side to name the bad field of a non-finite instant.
     check: Messages,
@@ -271,16 +272,17 @@ impl McapLog {
     /// `model` (the truth model the samples will come from), and each arm's URDF found among
     /// the attachments on `/robot_description/arm{i}`; starts the writer thread.
     ///
-    /// Errors name the path and the reason.
+    /// Errors name the path and the reason ([`LogError::Io`] with the OS error when the file
+    /// cannot be created or written).
     pub fn create(
         path: impl AsRef<Path>,
         model: &ClosedChainModel,
         scenario_text: &str,
         attachments: &[(String, Vec<u8>)],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LogError> {
         let path = path.as_ref().to_path_buf();
-        let (destination, file) = Destination::open(&path)
-            .map_err(|e| format!("MCAP log {}: cannot create the file: {}", path.display(), describe(&e)))?;
+        let (destination, file) =
+            Destination::open(&path).map_err(|e| LogError::io(&path, None, "cannot create the file", &e))?;
         Self::start(destination, Box::new(file), model, scenario_text, attachments)
     }
 
@@ -292,7 +294,7 @@ impl McapLog {
         model: &ClosedChainModel,
         scenario_text: &str,
         attachments: &[(String, Vec<u8>)],
-    ) -> Result<Self, String> {
+    ) -> Result<Self, LogError> {
         match Self::start_writing(&destination, output, model, scenario_text, attachments) {
             Ok(parts) => Ok(Self::from_parts(destination, parts)),
             Err(e) => {
@@ -308,12 +310,12 @@ impl McapLog {
         model: &ClosedChainModel,
         scenario_text: &str,
         attachments: &[(String, Vec<u8>)],
-    ) -> Result<Parts, String> {
+    ) -> Result<Parts, LogError> {
         let path = destination.target.clone();
-        let fail =
-            |what: &str, e: &dyn std::error::Error| format!("MCAP log {}: {what}: {}", path.display(), describe(e));
-        let layout = Layout::new(model)
-            .map_err(|e| format!("MCAP log {}: cannot encode the model's names: {e}", path.display()))?;
+        let fail = |what: &str, e: &(dyn std::error::Error + 'static)| LogError::io(&path, None, what, e);
+        let unencodable =
+            |what: &str, e: &dyn std::fmt::Display| LogError::unwritable(&path, None, format!("{what}: {e}"));
+        let layout = Layout::new(model).map_err(|e| unencodable("cannot encode the model's names", &e))?;
         let file = output;
         // zstd level 1 on the writer thread alone: smaller and faster than the default level
         // with zstd's own worker threads, which would compete with the simulation for cores.
@@ -363,8 +365,8 @@ impl McapLog {
                 DIAGNOSTICS => schemas::diagnostics(),
                 _ => schemas::foxglove_joint_states(),
             };
-            let bytes =
-                serde_json::to_vec(&schema).map_err(|e| fail(&format!("cannot encode the schema of {topic}"), &e))?;
+            let bytes = serde_json::to_vec(&schema)
+                .map_err(|e| unencodable(&format!("cannot encode the schema of {topic}"), &e))?;
             let schema_id = writer
                 .add_schema(schema_name, SCHEMA_ENCODING, &bytes)
                 .map_err(|e| fail(&format!("cannot write the schema of {topic}"), &e))?;
@@ -377,7 +379,7 @@ impl McapLog {
         let descriptions = robot_description::arm_descriptions(model.arms(), attachments);
         if descriptions.iter().any(Option::is_some) {
             let bytes = serde_json::to_vec(&schemas::robot_description())
-                .map_err(|e| fail("cannot encode the robot description schema", &e))?;
+                .map_err(|e| unencodable("cannot encode the robot description schema", &e))?;
             let schema_id = writer
                 .add_schema(ROBOT_DESCRIPTION_SCHEMA, SCHEMA_ENCODING, &bytes)
                 .map_err(|e| fail("cannot write the robot description schema", &e))?;
@@ -462,7 +464,7 @@ struct Parts {
     queue: SyncSender<Box<Batch>>,
     recycled: Receiver<Box<Batch>>,
     first: Box<Batch>,
-    worker: JoinHandle<Result<(), String>>,
+    worker: JoinHandle<Result<(), LogError>>,
     failure: Arc<Failure>,
 }
 
@@ -470,14 +472,15 @@ impl SampleSink for McapLog {
     /// Checks the sample and hands a copy of it to the writer thread. On a non-finite value
     /// nothing of the instant is written and the error names the topic and field; an instant
     /// the writer thread could not write is reported by the next call.
-    fn record(&mut self, model: &ClosedChainModel, sample: &Sample<'_>) -> Result<(), String> {
-        let here = |e: String| format!("MCAP log {}: t = {} s: {e}", self.path.display(), sample.time);
-        let Some(queue) = &self.queue else { return Err(here("the log is already finished".into())) };
+    fn record(&mut self, model: &ClosedChainModel, sample: &Sample<'_>) -> Result<(), LogError> {
+        let here = |e: String| LogError::instant(&self.path, sample.time, e);
+        let closed = |why: &str| LogError::unwritable(&self.path, Some(sample.time), why);
+        let Some(queue) = &self.queue else { return Err(closed("the log is already finished")) };
         if let Some(e) = self.failure.take() {
             return Err(e);
         }
         if self.failure.broken.load(Ordering::Acquire) {
-            return Err(here("the log can no longer be written (see the earlier error)".into()));
+            return Err(closed("the log can no longer be written (see the earlier error)"));
         }
         self.layout.check(model, sample).map_err(here)?;
         let ns = time_ns(sample.time).map_err(here)?;
@@ -502,14 +505,14 @@ impl SampleSink for McapLog {
             self.filling = Some(batch);
             return Ok(());
         }
-        queue.send(batch).map_err(|_| here("the writer thread has stopped".into()))
+        queue.send(batch).map_err(|_| closed("the writer thread has stopped"))
     }
 
     /// Waits for the writer thread to write every recorded instant, the last chunk, the
     /// summary section and the footer, and to flush the file; then renames it over the target
     /// (also when writing failed: the file then holds what could be written, and the error
     /// says why). Idempotent: later calls do nothing.
-    fn finish(&mut self) -> Result<(), String> {
+    fn finish(&mut self) -> Result<(), LogError> {
         let Some(queue) = self.queue.take() else { return Ok(()) };
         if let Some(batch) = self.filling.take().filter(|b| b.len > 0) {
             // Fails only when the thread has stopped, which joining reports.
@@ -521,7 +524,7 @@ impl SampleSink for McapLog {
         }
         let finished = match self.worker.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
-            Some(Err(_)) => Err(format!("MCAP log {}: the writer thread panicked", self.path.display())),
+            Some(Err(_)) => Err(LogError::unwritable(&self.path, None, "the writer thread panicked")),
             None => Ok(()),
         };
         let finished = match self.failure.take() {
@@ -529,11 +532,11 @@ impl SampleSink for McapLog {
             None => finished,
         };
         let placed = self.destination.commit().map_err(|e| {
-            format!(
-                "MCAP log {}: cannot rename {} into place: {}",
-                self.path.display(),
-                self.destination.writing().display(),
-                describe(&e)
+            LogError::io(
+                &self.path,
+                None,
+                format!("cannot rename {} into place", self.destination.writing().display()),
+                &e,
             )
         });
         self.complete = finished.is_ok() && placed.is_ok();
@@ -565,7 +568,7 @@ impl Writer {
         batches: &Receiver<Box<Batch>>,
         recycle: &SyncSender<Box<Batch>>,
         failure: &Failure,
-    ) -> Result<(), String> {
+    ) -> Result<(), LogError> {
         let mut idle = 0;
         loop {
             let mut batch = match batches.try_recv() {
@@ -593,13 +596,13 @@ impl Writer {
             // A full recycling queue only means this batch is freed.
             let _ = recycle.try_send(batch);
         }
-        let fail = |what: &str, e: &dyn std::error::Error| {
-            format!("MCAP log {}: {what}: {}", self.path.display(), describe(e))
-        };
+        let path = self.path.clone();
+        let fail = |what: &str, e: &(dyn std::error::Error + 'static)| LogError::io(&path, None, what, e);
         if failure.broken.load(Ordering::Acquire) {
-            return Err(format!(
-                "MCAP log {}: the summary and footer were not written (an earlier write failed)",
-                self.path.display()
+            return Err(LogError::unwritable(
+                &path,
+                None,
+                "the summary and footer were not written (an earlier write failed)",
             ));
         }
         self.writer.finish().map_err(|e| fail("cannot finish the file (its summary and footer)", &e))?;
@@ -610,9 +613,8 @@ impl Writer {
     /// Encodes all topics of one instant, then writes them (nothing of it when one cannot be
     /// encoded).
     fn write(&mut self, layout: &Layout, s: &Snapshot, failure: &Failure) {
-        let here = |e: &dyn std::fmt::Display| format!("MCAP log {}: t = {} s: {e}", self.path.display(), s.time);
         if let Err(e) = self.messages.encode(layout, s) {
-            failure.set(here(&e));
+            failure.set(LogError::instant(&self.path, s.time, e));
             return;
         }
         for (topic, (name, _)) in TOPICS.iter().enumerate() {
@@ -623,7 +625,7 @@ impl Writer {
                 publish_time: s.ns,
             };
             if let Err(e) = self.writer.write_to_known_channel(&header, &self.messages.buffers[topic]) {
-                failure.set(here(&format!("cannot write {name}: {}", describe(&e))));
+                failure.set(LogError::io(&self.path, Some(s.time), format!("cannot write {name}"), &e));
                 failure.broken.store(true, Ordering::Release);
                 return;
             }
@@ -679,7 +681,15 @@ mod tests {
         budget.store(written.load(Ordering::SeqCst), Ordering::SeqCst);
         let stop = AtomicBool::new(false);
         let summary = crate::io::run::run(&sc, Some(6.0), Some(&mut log), &stop, &mut |_| {});
-        let reason = summary.stopped.expect("the run reports the full disk");
+        let stop = summary.stopped.expect("the run reports the full disk");
+        let os = match &stop {
+            crate::io::run::RunStop::Log { source, .. } | crate::io::run::RunStop::LogUnfinished(source) => {
+                source.os_code()
+            }
+            other => panic!("not a log error: {other}"),
+        };
+        assert_eq!(os, Some(28), "{stop}");
+        let reason = stop.to_string();
         assert!(reason.contains("No space left on device"), "the OS error is lost: {reason}");
         assert!(reason.contains(&target.display().to_string()), "{reason}");
         assert!(log.is_finished() && !log.is_complete(), "a log without its footer is not complete");
