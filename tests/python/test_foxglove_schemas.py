@@ -112,7 +112,7 @@ def test_every_message_matches_foxgloves_definition(log_messages, topic):
     name = WELL_KNOWN[topic]
     d = descriptor(name)
     msgs = log_messages[topic]
-    assert len(msgs) == 50
+    assert len(msgs) == 51  # 0.5 s at 100 Hz: t = 0, 0.01, …, 0.49, and the final instant 0.5
     for i, (schema, m) in enumerate(msgs):
         assert schema == d.full_name == f"foxglove.{name}"
         check_message(d, m, f"{topic}[{i}]")

@@ -1,7 +1,7 @@
 //! Inverse kinematics of one arm by damped least squares, for assembling a closed chain from a
 //! desired object pose (DESIGN §5).
 
-use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
+use nalgebra::{DMatrix, Matrix6, Vector6};
 
 use crate::arm::data::ArmData;
 use crate::arm::model::ArmModel;
@@ -42,20 +42,26 @@ pub fn solve(
     let mut lambda = opts.damping;
     let mut err = pose_error(model, data, target, q);
     let mut trial = vec![0.0; n];
-    for _ in 0..opts.max_iterations {
+    let mut iterations = 0;
+    while iterations < opts.max_iterations {
+        iterations += 1;
         if err.amax() < opts.tolerance {
             return Ok(err.norm());
         }
         jacobian_after_fk(model, data);
-        let j: &DMatrix<f64> = &DMatrix::from_column_slice(6, n, data.jacobian.as_slice());
-        let jjt: Matrix6<f64> = Matrix6::from_iterator((j * j.transpose()).iter().copied());
-        let dx = match (jjt + Matrix6::identity() * lambda * lambda).cholesky() {
+        let j = &data.jacobian;
+        // dq = Jᵀ (JJᵀ + λ²I)⁻¹ e, with JJᵀ (6×6) summed column by column: no allocation.
+        let mut damped = Matrix6::identity() * (lambda * lambda);
+        for c in 0..n {
+            let col = j.fixed_view::<6, 1>(0, c);
+            damped += col * col.transpose();
+        }
+        let dx = match damped.cholesky() {
             Some(c) => c.solve(&err),
             None => return Err(ModelError::new("inverse kinematics", "singular damped system")),
         };
-        let dq: DVector<f64> = j.transpose() * dx;
         for i in 0..n {
-            trial[i] = q[i] + dq[i];
+            trial[i] = q[i] + j.fixed_view::<6, 1>(0, i).dot(&dx);
             if opts.respect_limits {
                 let l = &model.joints()[i].limits;
                 trial[i] = trial[i].clamp(l.lower, l.upper);
@@ -65,9 +71,14 @@ pub fn solve(
         if new_err.norm() < err.norm() {
             q.copy_from_slice(&trial);
             err = new_err;
-            lambda = (lambda * 0.5).max(1e-9);
+            lambda = (lambda * 0.5).max(MIN_DAMPING);
+        } else if lambda >= MAX_DAMPING {
+            // Rejected at the largest damping: the next iteration would repeat this one exactly
+            // (same q, same λ, same step), so every remaining one would too. Stop here.
+            pose_error(model, data, target, q);
+            break;
         } else {
-            lambda = (lambda * 4.0).min(10.0);
+            lambda = (lambda * 4.0).min(MAX_DAMPING);
             err = pose_error(model, data, target, q);
         }
     }
@@ -77,13 +88,14 @@ pub fn solve(
     } else {
         Err(ModelError::new(
             format!("inverse kinematics of arm '{}'", model.name()),
-            format!(
-                "did not reach the target pose: residual {e:.3e} (m, rad) after {} iterations",
-                opts.max_iterations
-            ),
+            format!("did not reach the target pose: residual {e:.3e} (m, rad) after {iterations} iterations"),
         ))
     }
 }
+
+/// Smallest and largest damping λ of the Levenberg–Marquardt steps of [`solve`].
+const MIN_DAMPING: f64 = 1e-9;
+const MAX_DAMPING: f64 = 10.0;
 
 /// `[p_target − p; log(R_target Rᵀ)]` at `q` (runs forward kinematics).
 fn pose_error(model: &ArmModel, data: &mut ArmData, target: &Se3, q: &[f64]) -> Vector6<f64> {
@@ -185,4 +197,65 @@ fn quality(arm: &ArmModel, data: &mut ArmData, q: &[f64]) -> f64 {
     jacobian_after_fk(arm, data);
     let j = DMatrix::from_column_slice(6, arm.dof(), data.jacobian.as_slice());
     margin * j.svd(false, false).singular_values.min()
+}
+
+#[cfg(all(test, feature = "urdf"))]
+mod tests {
+    use nalgebra::Vector3;
+
+    use super::*;
+    use crate::arm::UrdfOptions;
+
+    /// A planar two-link arm (links of 0.5 m) about z, reach 1 m.
+    fn planar() -> ArmModel {
+        let link = |name: &str| {
+            format!(
+                r#"<link name="{name}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>"#
+            )
+        };
+        let joint = |name: &str, parent: &str, child: &str, x: f64| {
+            format!(
+                r#"<joint name="{name}" type="revolute"><parent link="{parent}"/><child link="{child}"/><origin xyz="{x} 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="1"/></joint>"#
+            )
+        };
+        let xml = format!(
+            r#"<robot name="planar"><link name="base"/>{}{}<link name="tip"/>{}{}<joint name="tool" type="fixed"><parent link="l2"/><child link="tip"/><origin xyz="0.5 0 0"/></joint></robot>"#,
+            link("l1"),
+            link("l2"),
+            joint("j1", "base", "l1", 0.0),
+            joint("j2", "l1", "l2", 0.5),
+        );
+        ArmModel::from_urdf_str(&xml, "tip", &UrdfOptions::default()).expect("planar arm")
+    }
+
+    #[test]
+    fn a_reachable_pose_is_found_and_an_unreachable_one_stops_once_it_stalls() {
+        let arm = planar();
+        let mut data = ArmData::new(&arm);
+        // Reachable: the pose of q = (0.4, 0.9), from another guess.
+        let mut q = [0.4, 0.9];
+        forward_kinematics_unchecked(&arm, &mut data, &q);
+        let target = data.o_m_tool;
+        q = [0.1, 0.3];
+        let opts = IkOptions::default();
+        let residual = solve(&arm, &mut data, &target, &mut q, &opts).expect("reachable");
+        assert!(residual < 1e-11, "{residual}");
+        forward_kinematics_unchecked(&arm, &mut data, &q);
+        assert!(data.o_m_tool.error_to(&target).amax() < 1e-12);
+        // Unreachable: 2 m away. The steps are refused at the largest damping well before the
+        // iteration limit, and the error says after how many iterations.
+        let mut far = target;
+        far.translation = Vector3::new(2.0, 0.0, 0.0);
+        let mut q = [0.1, 0.3];
+        let e = solve(&arm, &mut data, &far, &mut q, &opts).expect_err("out of reach");
+        let iterations: usize = e
+            .reason
+            .split("after ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .expect("the iteration count in the reason");
+        assert!(iterations < opts.max_iterations, "{e}");
+        assert!(e.reason.contains("did not reach the target pose"), "{e}");
+    }
 }
