@@ -160,8 +160,8 @@ pub struct Document {
     pub joints: Vec<Joint>,
 }
 
-/// Reads a URDF file as text: a regular file of at most [`MAX_FILE_BYTES`], UTF-8 (see
-/// [`crate::text_file::read_bounded`]). Errors name `path`.
+/// Reads a URDF file as text: a regular file of at most [`MAX_FILE_BYTES`], UTF-8, read by the
+/// crate's one bounded reader (the same for scenario files). Errors name `path`.
 pub fn read_text(path: &Path) -> Result<String, ModelError> {
     crate::text_file::read_bounded(path, "a URDF", MAX_FILE_BYTES)
 }
