@@ -21,6 +21,7 @@ __all__ = [
     "Controller",
     "Distribution",
     "DynamicsError",
+    "DynamicsBatch",
     "DynamicsResult",
     "Gains",
     "MinimumJerk",
@@ -200,6 +201,18 @@ class Arm:
         """Gravity torques G(q) = RNEA(q, 0, 0) = ∂V/∂q, (N,)."""
     def gravity_torques(self, q: _ArrayLike) -> _Vector:
         """The same as :meth:`gravity` (cc-core's name, ``rnea::gravity_torques``)."""
+    def rnea_batch(
+        self, q: _ArrayLike, qd: _ArrayLike, qdd: _ArrayLike, *, workers: Optional[int] = None
+    ) -> npt.NDArray[np.float64]:
+        """:meth:`rnea` of B states (rows of q, qd, qdd, each (B, N); no tool wrench): τ (B, N),
+        bit for bit a loop of single calls. GIL released; rows over ``workers`` threads (None:
+        one per core)."""
+    def crba_batch(self, q: _ArrayLike, *, workers: Optional[int] = None) -> npt.NDArray[np.float64]:
+        """:meth:`crba` of B configurations: q (B, N) → D (B, N, N), bit for bit a loop of single
+        calls. GIL released; rows over ``workers`` threads (None: one per core)."""
+    def jacobian_batch(self, q: _ArrayLike, *, workers: Optional[int] = None) -> npt.NDArray[np.float64]:
+        """:meth:`jacobian` of B configurations: q (B, N) → J (B, 6, N), bit for bit a loop of
+        single calls. GIL released; rows over ``workers`` threads (None: one per core)."""
     def crba(self, q: _ArrayLike) -> _Matrix:
         """Joint-space inertia matrix D(q) of eq. (2), (N, N), symmetric positive definite."""
     def jacobian(self, q: _ArrayLike) -> _Matrix:
@@ -379,6 +392,39 @@ class DynamicsResult:
     def __repr__(self) -> str: ...
 
 @final
+class DynamicsBatch:
+    """Forward dynamics of B states (``ClosedChain.forward_dynamics_batch``): each field of
+    :class:`DynamicsResult` with a leading axis of B, row b the result at state b. Frozen; the
+    arrays are read-only."""
+
+    @property
+    def qdd(self) -> npt.NDArray[np.float64]:
+        """q̈, (B, N)."""
+    @property
+    def eps(self) -> npt.NDArray[np.float64]:
+        """ε, (B, 6(k−1))."""
+    @property
+    def wrenches(self) -> npt.NDArray[np.float64]:
+        """f, (B, k, 6): the wrenches each arm applies on the object at its tool point."""
+    @property
+    def motion_wrenches(self) -> npt.NDArray[np.float64]:
+        """ΦY, (B, k, 6)."""
+    @property
+    def internal_wrenches(self) -> npt.NDArray[np.float64]:
+        """Ψε, (B, k, 6)."""
+    @property
+    def object_acceleration(self) -> npt.NDArray[np.float64]:
+        """[a_c; α], (B, 6)."""
+    @property
+    def Y(self) -> npt.NDArray[np.float64]:
+        """Y = L f, (B, 6)."""
+    @property
+    def schur_condition(self) -> npt.NDArray[np.float64]:
+        """Lower bounds of cond(A D⁻¹ Aᵀ), (B,)."""
+    def __len__(self) -> int: ...
+    def __repr__(self) -> str: ...
+
+@final
 class ChainMatrices:
     """The matrices of a closed chain at one state (q, q̇), by the report's names; world axes;
     frozen, read-only arrays. The reduced-order entries (B … reduced_mass) are None when
@@ -538,6 +584,13 @@ class ClosedChain:
         squeezes and depends on the length unit); non-squeezing shares that cannot put the
         virtual centroid on the CoM."""
 
+    def forward_dynamics_batch(
+        self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike, *, workers: Optional[int] = None
+    ) -> DynamicsBatch:
+        """Forward dynamics of B states at once: row b of q, qd, tau, each (B, N), is one state;
+        the result is bit for bit a loop of :meth:`forward_dynamics` calls. The GIL is released
+        and the rows are spread over ``workers`` threads (None: one per core). A state with no
+        answer raises its :class:`DynamicsError` prefixed with its row (``row 17: …``)."""
     def forward_dynamics(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> DynamicsResult:
         """Forward dynamics, eq. (48), solved as eq. (49–50) through the Cholesky factor of D
         and the 6(k−1)-square Schur complement A D⁻¹ Aᵀ. ``qd`` should satisfy A q̇ = 0

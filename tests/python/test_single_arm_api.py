@@ -50,6 +50,7 @@ def test_package_exports_its_public_names():
         "ClosedChainError",
         "Controller",
         "Distribution",
+        "DynamicsBatch",
         "DynamicsError",
         "DynamicsResult",
         "Gains",

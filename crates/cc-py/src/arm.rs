@@ -9,13 +9,14 @@ use std::path::PathBuf;
 use std::sync::{Mutex, MutexGuard};
 
 use nalgebra::{DMatrix, Matrix6xX, Vector6};
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
 use cc_core::{ArmData, ArmModel, InertiaPolicy, Se3, UrdfOptions};
 
+use crate::batch;
 use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, vector, vector6};
 use crate::errors::{Error, guard, run};
 
@@ -318,6 +319,93 @@ impl Arm {
         let q = self.q(q)?;
         let d: DMatrix<f64> = guard(|| Ok(crba::crba(&self.model, &mut self.data(), &q)?.clone()))?;
         Ok(to_py_matrix(py, &d))
+    }
+
+    /// `rnea` of B states at once: row b of q, qd, qdd, each (B, N), is one state (no tool
+    /// wrench); τ (B, N), bit for bit a loop of `rnea` calls. The GIL is released and the rows
+    /// are spread over `workers` threads (None: one per core).
+    #[pyo3(signature = (q, qd, qdd, *, workers=None))]
+    fn rnea_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        workers: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let ((bq, q), (bqd, qd), (ba, qdd)) =
+            (batch::rows("q", q, n)?, batch::rows("qd", qd, n)?, batch::rows("qdd", qdd, n)?);
+        let rows = batch::same_rows(&[("q", bq), ("qd", bqd), ("qdd", ba)])?;
+        batch::check_workers(workers)?;
+        let model = &self.model;
+        let tau = run(py, || {
+            batch::par_rows(
+                rows,
+                workers,
+                || ArmData::new(model),
+                |d, b| {
+                    let s = b * n..(b + 1) * n;
+                    Ok::<_, Error>(rnea::rnea(model, d, &q[s.clone()], &qd[s.clone()], &qdd[s])?.as_slice().to_vec())
+                },
+            )
+        })?;
+        batch::stack(py, &[rows, n], &tau, Vec::as_slice)
+    }
+
+    /// `crba` of B configurations at once: q (B, N) → D (B, N, N), bit for bit a loop of `crba`
+    /// calls; GIL released, rows over `workers` threads (None: one per core).
+    #[pyo3(signature = (q, *, workers=None))]
+    fn crba_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        workers: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let (rows, q) = batch::rows("q", q, n)?;
+        batch::check_workers(workers)?;
+        let model = &self.model;
+        let d = run(py, || {
+            batch::par_rows(
+                rows,
+                workers,
+                || ArmData::new(model),
+                |data, b| {
+                    // Row-major (numpy) order of the column-major matrix.
+                    Ok::<_, Error>(crba::crba(model, data, &q[b * n..(b + 1) * n])?.transpose().as_slice().to_vec())
+                },
+            )
+        })?;
+        batch::stack(py, &[rows, n, n], &d, Vec::as_slice)
+    }
+
+    /// `jacobian` of B configurations at once: q (B, N) → J (B, 6, N), bit for bit a loop of
+    /// `jacobian` calls; GIL released, rows over `workers` threads (None: one per core).
+    #[pyo3(signature = (q, *, workers=None))]
+    fn jacobian_batch<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        workers: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let n = self.model.dof();
+        let (rows, q) = batch::rows("q", q, n)?;
+        batch::check_workers(workers)?;
+        let model = &self.model;
+        let j = run(py, || {
+            batch::par_rows(
+                rows,
+                workers,
+                || ArmData::new(model),
+                |data, b| {
+                    Ok::<_, Error>(
+                        jacobian::jacobian(model, data, &q[b * n..(b + 1) * n])?.transpose().as_slice().to_vec(),
+                    )
+                },
+            )
+        })?;
+        batch::stack(py, &[rows, 6, n], &j, Vec::as_slice)
     }
 
     /// Tool Jacobian J_iw(q) (eq. 2, 35), (6, N): linear rows first, world axes, at the tool

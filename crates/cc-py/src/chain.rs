@@ -21,11 +21,12 @@ use cc_core::chain::{self, ClosedChainData, ClosedChainModel};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model, reduced_mass};
 
 use crate::arm::{Arm, ArmSource};
+use crate::batch;
 use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, to_py_wrenches, vector, vector3, wrench_set};
 use crate::distribution::Distribution;
 use crate::errors::{Error, guard, run};
 use crate::object::{RigidObject, repr as object_repr};
-use crate::results::{ChainMatrices, DynamicsResult, FdValues, MatrixValues, ReducedValues};
+use crate::results::{ChainMatrices, DynamicsBatch, DynamicsResult, FdValues, MatrixValues, ReducedValues};
 
 /// (motion, internal) wrench sets, (k, 6) each.
 type WrenchPair<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
@@ -282,6 +283,41 @@ impl ClosedChain {
             Ok(FdValues::of(d))
         })?;
         Ok(DynamicsResult::new(py, v))
+    }
+
+    /// Forward dynamics of B states at once: row b of q, qd, tau, each (B, N), is one state;
+    /// the result holds each field of `forward_dynamics` with a leading axis of B, bit for bit
+    /// a loop of `forward_dynamics` calls. The GIL is released and the rows are spread over
+    /// `workers` threads (None: one per core). A state with no answer raises its
+    /// `DynamicsError` prefixed with its row (`row 17: …`).
+    #[pyo3(signature = (q, qd, tau, *, workers=None))]
+    fn forward_dynamics_batch(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        tau: &Bound<'_, PyAny>,
+        workers: Option<usize>,
+    ) -> PyResult<DynamicsBatch> {
+        let n = self.model.dof();
+        let ((bq, q), (bqd, qd), (bt, tau)) =
+            (batch::rows("q", q, n)?, batch::rows("qd", qd, n)?, batch::rows("tau", tau, n)?);
+        let rows = batch::same_rows(&[("q", bq), ("qd", bqd), ("tau", bt)])?;
+        batch::check_workers(workers)?;
+        let model = &self.model;
+        let v = run(py, || {
+            batch::par_rows(
+                rows,
+                workers,
+                || ClosedChainData::new(model),
+                |d, b| {
+                    let s = b * n..(b + 1) * n;
+                    chain::forward_dynamics(model, d, &q[s.clone()], &qd[s.clone()], &tau[s])?;
+                    Ok::<_, Error>(FdValues::of(d))
+                },
+            )
+        })?;
+        DynamicsBatch::new(py, n, model.k(), &v)
     }
 
     /// Every matrix of the joint-space model (eq. 7–47) at (q, q̇) and, with `reduced`, of the

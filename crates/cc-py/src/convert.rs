@@ -21,7 +21,10 @@ const RIGID_TOL: f64 = 1e-9;
 
 /// `x` as a float64 array of any shape, or the conversion error naming `what`. A complex array
 /// is a `TypeError`: numpy's cast to float64 would drop the imaginary part with only a warning.
-fn as_f64_array<'py>(what: &str, x: &Bound<'py, PyAny>) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
+pub(crate) fn as_f64_array<'py>(
+    what: &str,
+    x: &Bound<'py, PyAny>,
+) -> PyResult<PyArrayLikeDyn<'py, f64, AllowTypeChange>> {
     if let Ok(a) = x.cast::<PyUntypedArray>()
         && a.dtype().kind() == b'c'
     {
@@ -44,7 +47,7 @@ fn type_name(x: &Bound<'_, PyAny>) -> String {
     x.get_type().name().map_or_else(|_| "an object".to_string(), |n| format!("'{n}'"))
 }
 
-fn shape_str(shape: &[usize]) -> String {
+pub(crate) fn shape_str(shape: &[usize]) -> String {
     match shape {
         [n] => format!("({n},)"),
         _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),

@@ -76,12 +76,24 @@ pub enum Error {
     },
     /// A panic caught at the boundary (a bug): raised as `closedchain.ClosedChainError`.
     Internal(String),
+    /// The error of row `row` of a batch: raised as that error, its message prefixed `row N: `.
+    Row {
+        /// 0-based row of the batch.
+        row: usize,
+        /// The single call's error.
+        source: Box<Error>,
+    },
 }
 
 impl Error {
     /// A `ValueError` with this message.
     pub fn value(message: impl Into<String>) -> Self {
         Self::Value(message.into())
+    }
+
+    /// `e`, as the error of row `row` of a batch.
+    pub fn at_row(row: usize, e: Error) -> Self {
+        Self::Row { row, source: Box::new(e) }
     }
 }
 
@@ -146,6 +158,13 @@ impl From<Error> for PyErr {
             Error::Dynamics(d) => DynamicsError::new_err(d.to_string()),
             Error::Simulation { message, step, time, reason } => {
                 simulation_error(message, Some(step), Some(time), reason)
+            }
+            Error::Row { row, source } => {
+                let inner = PyErr::from(*source);
+                pyo3::Python::attach(|py| {
+                    let message = inner.value(py).to_string();
+                    PyErr::from_type(inner.get_type(py), format!("row {row}: {message}"))
+                })
             }
             Error::Internal(m) => ClosedChainError::new_err(format!(
                 "internal error in closedchain's core (a bug; please report it with the inputs): {m}"

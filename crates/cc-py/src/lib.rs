@@ -6,11 +6,13 @@
 //! [`sim`] `Simulator`, [`trajectory`] `MinimumJerk`, [`scenario`] `Scenario` and the loaders,
 //! [`run`] the scenario runner behind `simulate` and `simulate_many` (a recording sink, the MCAP
 //! tee, Ctrl-C, the rayon pool),
+//! [`batch`] the batch calls' rows, chunks and threads,
 //! [`convert`] numpy ⇄ Rust conversions and argument checks, [`errors`] core errors → Python
 //! exceptions and the GIL-free, panic-free call boundary. All the mathematics is in `cc-core`;
 //! nothing here computes.
 
 mod arm;
+mod batch;
 mod chain;
 mod control;
 mod convert;
@@ -34,6 +36,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<distribution::Distribution>()?;
     m.add_class::<chain::ClosedChain>()?;
     m.add_class::<results::DynamicsResult>()?;
+    m.add_class::<results::DynamicsBatch>()?;
     m.add_class::<results::ChainMatrices>()?;
     m.add_class::<control::Gains>()?;
     m.add_class::<control::Controller>()?;

@@ -106,6 +106,72 @@ impl DynamicsResult {
     }
 }
 
+/// Forward dynamics of B states ([`crate::chain::ClosedChain`]'s `forward_dynamics_batch`):
+/// each field of [`DynamicsResult`] with a leading batch axis, row b the result at state b.
+#[pyclass(frozen, module = "closedchain._native", name = "DynamicsBatch")]
+pub struct DynamicsBatch {
+    /// q̈, (B, N).
+    #[pyo3(get)]
+    qdd: Py<PyAny>,
+    /// ε, (B, 6(k−1)).
+    #[pyo3(get)]
+    eps: Py<PyAny>,
+    /// f, (B, k, 6): the wrenches on the object at the tool points, world axes.
+    #[pyo3(get)]
+    wrenches: Py<PyAny>,
+    /// ΦY, (B, k, 6).
+    #[pyo3(get)]
+    motion_wrenches: Py<PyAny>,
+    /// Ψε, (B, k, 6).
+    #[pyo3(get)]
+    internal_wrenches: Py<PyAny>,
+    /// [a_c; α], (B, 6).
+    #[pyo3(get)]
+    object_acceleration: Py<PyAny>,
+    /// Y, (B, 6).
+    #[pyo3(get, name = "Y")]
+    y: Py<PyAny>,
+    /// Lower bound of cond(A D⁻¹ Aᵀ), (B,).
+    #[pyo3(get)]
+    schur_condition: Py<PyAny>,
+    rows: usize,
+}
+
+impl DynamicsBatch {
+    /// The arrays of `rows` results (one [`FdValues`] a row) of a chain of `n` joints, `k` arms.
+    pub fn new(py: Python<'_>, n: usize, k: usize, v: &[FdValues]) -> PyResult<Self> {
+        use crate::batch::stack;
+        let b = v.len();
+        let c = 6 * (k - 1);
+        let any = |a: Bound<'_, numpy::PyArrayDyn<f64>>| a.into_any().unbind();
+        let schur: Vec<[f64; 1]> = v.iter().map(|r| [r.schur_condition]).collect();
+        Ok(Self {
+            qdd: any(stack(py, &[b, n], v, |r| r.qdd.as_slice())?),
+            eps: any(stack(py, &[b, c], v, |r| r.eps.as_slice())?),
+            wrenches: any(stack(py, &[b, k, 6], v, |r| r.wrenches.as_slice())?),
+            motion_wrenches: any(stack(py, &[b, k, 6], v, |r| r.motion_wrenches.as_slice())?),
+            internal_wrenches: any(stack(py, &[b, k, 6], v, |r| r.internal_wrenches.as_slice())?),
+            object_acceleration: any(stack(py, &[b, 6], v, |r| r.object_acceleration.as_slice())?),
+            y: any(stack(py, &[b, 6], v, |r| r.y.as_slice())?),
+            schur_condition: any(stack(py, &[b], &schur, |r| r.as_slice())?),
+            rows: b,
+        })
+    }
+}
+
+#[pymethods]
+impl DynamicsBatch {
+    /// B, the number of states.
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let shape = |a: &Py<PyAny>| -> PyResult<String> { Ok(a.bind(py).getattr("shape")?.repr()?.to_string()) };
+        Ok(format!("DynamicsBatch(B={}, qdd={}, wrenches={})", self.rows, shape(&self.qdd)?, shape(&self.wrenches)?))
+    }
+}
+
 /// Every matrix of one state, copied out of the workspaces.
 pub struct MatrixValues {
     pub l: DMatrix<f64>,
