@@ -30,7 +30,7 @@ pub fn rows(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<(usize, Vec<
         .into());
     }
     // Row-major iteration of a (B, n) array is the flat order, whatever its memory layout.
-    let out: Vec<f64> = a.as_array().iter().copied().collect();
+    let out = crate::convert::row_major(&a);
     if let Some(i) = out.iter().position(|v| !v.is_finite()) {
         return Err(
             Error::value(format!("{what}[{}, {}] is {}; every entry must be finite", i / n, i % n, out[i])).into()

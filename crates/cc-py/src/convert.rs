@@ -54,6 +54,16 @@ pub(crate) fn shape_str(shape: &[usize]) -> String {
     }
 }
 
+/// The entries of `a` in row-major (numpy's C) order: one copy of the buffer when it is
+/// C-contiguous (the common case), else element by element.
+pub(crate) fn row_major(a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> Vec<f64> {
+    let view = a.as_array();
+    match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    }
+}
+
 /// A vector of length `n` with finite entries, copied out of `x`.
 ///
 /// Errors (`ValueError`): `"q: expected length 7, got 6"`, `"q: expected shape (7,), got (2, 7)"`,
@@ -67,7 +77,7 @@ pub fn vector(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> 
     if shape[0] != n {
         return Err(Error::value(format!("{what}: expected length {n}, got {}", shape[0])).into());
     }
-    let out: Vec<f64> = a.as_array().iter().copied().collect();
+    let out = row_major(&a);
     finite(what, &out)?;
     Ok(out)
 }
@@ -83,7 +93,7 @@ pub fn vector_any(what: &str, x: &Bound<'_, PyAny>, min_len: usize) -> PyResult<
         ))
         .into());
     }
-    let out: Vec<f64> = a.as_array().iter().copied().collect();
+    let out = row_major(&a);
     finite(what, &out)?;
     Ok(out)
 }
@@ -162,7 +172,7 @@ pub fn wrench_set(what: &str, x: &Bound<'_, PyAny>, k: usize) -> PyResult<DVecto
         .into());
     }
     // Row-major iteration of a (k, 6) array is the flat order.
-    let out: Vec<f64> = a.as_array().iter().copied().collect();
+    let out = row_major(&a);
     if let Some(i) = out.iter().position(|v| !v.is_finite()) {
         let at = if shape.len() == 2 { format!("[{}, {}]", i / 6, i % 6) } else { format!("[{i}]") };
         return Err(Error::value(format!("{what}{at} is {}; every entry must be finite", out[i])).into());

@@ -46,63 +46,114 @@ impl FdValues {
 /// Forward dynamics of the closed chain at one state (eq. 48–50): joint accelerations, the
 /// internal-force vector ε of the chosen distribution, and the true contact wrenches
 /// f = ΦY + Ψε (eq. 14) split into their motion-inducing and internal parts.
+///
+/// The values are kept as computed; each array is made on its first access and the same
+/// (read-only) array is returned after that, so a call whose caller reads only `qdd` pays for
+/// one array, not seven.
 #[pyclass(frozen, module = "closedchain._native", name = "DynamicsResult")]
 pub struct DynamicsResult {
-    /// q̈, (N,).
-    #[pyo3(get)]
-    qdd: Py<PyAny>,
-    /// ε, (6(k−1),): eq. (50); depends on the distribution (ε = M f).
-    #[pyo3(get)]
-    eps: Py<PyAny>,
-    /// f, (k, 6): row i is f_ci = [f; n], the wrench arm i applies ON the object at tool point
-    /// i, world axes, moment about the tool point. Independent of the distribution.
-    #[pyo3(get)]
-    wrenches: Py<PyAny>,
-    /// ΦY, (k, 6): the motion-inducing part of the wrenches (eq. 14).
-    #[pyo3(get)]
-    motion_wrenches: Py<PyAny>,
-    /// Ψε, (k, 6): the internal part (eq. 14); sums to no net wrench on the object.
-    #[pyo3(get)]
-    internal_wrenches: Py<PyAny>,
-    /// [a_c; α], (6,): the object's CoM acceleration and angular acceleration, world axes.
-    #[pyo3(get)]
-    object_acceleration: Py<PyAny>,
-    /// Y, (6,): the net wrench on the object at its CoM, world axes (eq. 5) — L f.
-    #[pyo3(get, name = "Y")]
-    y: Py<PyAny>,
-    /// A lower bound of cond(A D⁻¹ Aᵀ) (eq. 50) from its Cholesky factor.
-    #[pyo3(get)]
-    schur_condition: f64,
+    v: FdValues,
+    arrays: [std::sync::OnceLock<Py<PyAny>>; 7],
+}
+
+/// The fields of [`DynamicsResult`] that are arrays, in the order of its cache.
+#[derive(Clone, Copy)]
+enum Field {
+    Qdd,
+    Eps,
+    Wrenches,
+    MotionWrenches,
+    InternalWrenches,
+    ObjectAcceleration,
+    Y,
 }
 
 impl DynamicsResult {
-    pub fn new(py: Python<'_>, v: FdValues) -> Self {
-        let vec = |x: &[f64]| read_only(to_py_vector(py, x)).into_any().unbind();
-        let rows = |x: &[f64]| read_only(to_py_wrenches(py, x)).into_any().unbind();
-        Self {
-            qdd: vec(v.qdd.as_slice()),
-            eps: vec(v.eps.as_slice()),
-            wrenches: rows(v.wrenches.as_slice()),
-            motion_wrenches: rows(v.motion_wrenches.as_slice()),
-            internal_wrenches: rows(v.internal_wrenches.as_slice()),
-            object_acceleration: vec(v.object_acceleration.as_slice()),
-            y: vec(v.y.as_slice()),
-            schur_condition: v.schur_condition,
-        }
+    /// The result of one evaluation.
+    pub fn new(_py: Python<'_>, v: FdValues) -> Self {
+        Self { v, arrays: Default::default() }
+    }
+
+    /// The array of `field`, made once.
+    fn array(&self, py: Python<'_>, field: Field) -> Py<PyAny> {
+        let v = &self.v;
+        self.arrays[field as usize]
+            .get_or_init(|| {
+                let vec = |x: &[f64]| read_only(to_py_vector(py, x)).into_any().unbind();
+                let rows = |x: &[f64]| read_only(to_py_wrenches(py, x)).into_any().unbind();
+                match field {
+                    Field::Qdd => vec(v.qdd.as_slice()),
+                    Field::Eps => vec(v.eps.as_slice()),
+                    Field::Wrenches => rows(v.wrenches.as_slice()),
+                    Field::MotionWrenches => rows(v.motion_wrenches.as_slice()),
+                    Field::InternalWrenches => rows(v.internal_wrenches.as_slice()),
+                    Field::ObjectAcceleration => vec(v.object_acceleration.as_slice()),
+                    Field::Y => vec(v.y.as_slice()),
+                }
+            })
+            .clone_ref(py)
     }
 }
 
 #[pymethods]
 impl DynamicsResult {
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let len = |a: &Py<PyAny>| -> PyResult<usize> { a.bind(py).len() };
-        Ok(format!(
+    /// q̈, (N,).
+    #[getter]
+    fn qdd(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::Qdd)
+    }
+
+    /// ε, (6(k−1),): eq. (50); depends on the distribution (ε = M f).
+    #[getter]
+    fn eps(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::Eps)
+    }
+
+    /// f, (k, 6): row i is f_ci = [f; n], the wrench arm i applies ON the object at tool point
+    /// i, world axes, moment about the tool point. Independent of the distribution.
+    #[getter]
+    fn wrenches(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::Wrenches)
+    }
+
+    /// ΦY, (k, 6): the motion-inducing part of the wrenches (eq. 14).
+    #[getter]
+    fn motion_wrenches(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::MotionWrenches)
+    }
+
+    /// Ψε, (k, 6): the internal part (eq. 14); sums to no net wrench on the object.
+    #[getter]
+    fn internal_wrenches(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::InternalWrenches)
+    }
+
+    /// [a_c; α], (6,): the object's CoM acceleration and angular acceleration, world axes.
+    #[getter]
+    fn object_acceleration(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::ObjectAcceleration)
+    }
+
+    /// Y, (6,): the net wrench on the object at its CoM, world axes (eq. 5) — L f.
+    #[getter(Y)]
+    fn y(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, Field::Y)
+    }
+
+    /// A lower bound of cond(A D⁻¹ Aᵀ) (eq. 50) from its Cholesky factor.
+    #[getter]
+    fn schur_condition(&self) -> f64 {
+        self.v.schur_condition
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
             "DynamicsResult(N={}, k={}, eps=({},), schur_condition={})",
-            len(&self.qdd)?,
-            len(&self.wrenches)?,
-            len(&self.eps)?,
-            crate::object::g(self.schur_condition)
-        ))
+            self.v.qdd.len(),
+            self.v.wrenches.len() / 6,
+            self.v.eps.len(),
+            crate::object::g(self.v.schur_condition)
+        )
     }
 }
 
