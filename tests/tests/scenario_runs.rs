@@ -66,6 +66,8 @@ fn bad_scenarios_name_the_key_and_the_reason() {
         (DEFAULT_SCENARIO.replace("kind = \"example2\"", "kind = \"magic\""), "distribution.kind"),
         (DEFAULT_SCENARIO.replace("kp_position = 100.0", "kp_position = -1.0"), "controller.kp_position"),
         (DEFAULT_SCENARIO.replace("squeeze = 20.0", "squeeze = 20.0\nbetween = [1, 1]"), "internal_force.between"),
+        // A squeeze between two grasps at one tool point has no line to act along.
+        (DEFAULT_SCENARIO.replace("xyz = [0.15, 0.0, 0.0]", "xyz = [-0.15, 0.0, 0.0]"), "have the same tool point"),
         (DEFAULT_SCENARIO.replace("integrator = \"rk4\"", "integrator = \"leapfrog\""), "simulation.integrator"),
         (DEFAULT_SCENARIO.replace("rate = 100.0", "rate = 0.0"), "log.rate"),
         (DEFAULT_SCENARIO.replace("[log]", "[log]\ncolour = 1"), "unknown field `colour`"),

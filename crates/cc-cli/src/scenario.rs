@@ -8,7 +8,7 @@ use std::path::Path;
 use cc_core::chain::forward_dynamics;
 use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{Controller, InternalForceReference};
-use cc_core::io::scenario::{InternalForce, Scenario};
+use cc_core::io::scenario::Scenario;
 use cc_core::{ClosedChainData, Se3};
 use nalgebra::{DVector, Rotation3};
 
@@ -43,14 +43,11 @@ impl Internal {
     /// The scenario's internal-force reference when the desired object orientation is
     /// `reference.rotation` — the same construction as [`cc_core::io::run::run`].
     pub fn at(scenario: &Scenario, reference: &Se3) -> Result<Self, Failure> {
-        Ok(match &scenario.internal_force {
-            InternalForce::Eps(e) => Internal::Eps(e.clone()),
-            InternalForce::Squeeze { newtons, i, j } => {
-                let points: Vec<_> =
-                    scenario.truth.grasp_points_in_object().iter().map(|p| reference.rotation * p).collect();
-                let f = cc_core::chain::internal::squeeze_wrenches(&points, *i, *j, *newtons)?;
-                Internal::Wrenches(f.as_slice().to_vec())
-            }
+        let points = scenario.truth.grasp_points_in_object();
+        let mut f = vec![0.0; 6 * scenario.truth.k()];
+        Ok(match scenario.internal_force.reference_at(&reference.rotation, &points, &mut f) {
+            InternalForceReference::Eps(e) => Internal::Eps(e.to_vec()),
+            InternalForceReference::Wrenches(w) => Internal::Wrenches(w.to_vec()),
         })
     }
 

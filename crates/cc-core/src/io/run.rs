@@ -6,11 +6,11 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use crate::control::{Controller, InternalForceReference};
+use crate::control::Controller;
 use crate::error::{DynamicsError, ModelError};
 use crate::io::log_error::LogError;
 use crate::io::sample::{Diagnostics, Sample, SampleSink};
-use crate::io::scenario::{InternalForce, Scenario};
+use crate::io::scenario::Scenario;
 use crate::sim::{SimError, Simulator};
 
 /// Longest wall time between two calls of the progress callback of [`run`] (when a control
@@ -306,7 +306,7 @@ fn run_inner(
     let mut last_progress = Instant::now();
 
     // Squeeze geometry: tool points in the object frame (constant).
-    let points_obj: Vec<_> = truth.grasps().iter().map(|g| g.x_tool_object.inverse().translation).collect();
+    let points_obj = truth.grasp_points_in_object();
     let mut f_internal = DVector::zeros(6 * k);
     let mut measured = DVector::zeros(6 * k);
     let mut have_measurement = false;
@@ -324,17 +324,7 @@ fn run_inner(
         }
         let t = sim.time();
         let reference = sc.trajectory.sample(t);
-        let internal = match &sc.internal_force {
-            InternalForce::Eps(e) => InternalForceReference::Eps(e),
-            InternalForce::Squeeze { newtons, i, j } => {
-                let d = reference.pose.rotation * (points_obj[*j] - points_obj[*i]);
-                let u = d / d.norm();
-                f_internal.fill(0.0);
-                f_internal.fixed_rows_mut::<3>(6 * i).copy_from(&(u * *newtons));
-                f_internal.fixed_rows_mut::<3>(6 * j).copy_from(&(u * -*newtons));
-                InternalForceReference::Wrenches(f_internal.as_slice())
-            }
-        };
+        let internal = sc.internal_force.reference_at(&reference.pose.rotation, &points_obj, f_internal.as_mut_slice());
         let t0 = Instant::now();
         q.copy_from(sim.q());
         qd.copy_from(sim.qd());

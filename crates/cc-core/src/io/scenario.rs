@@ -242,6 +242,36 @@ pub enum InternalForce {
     },
 }
 
+impl InternalForce {
+    /// The reference at an instant whose desired object orientation is `rotation` (world):
+    /// `ε_d` itself, or the squeeze's wrench set written into `wrenches` (6k) — `±newtons`
+    /// along the unit grasp line `R (p_j − p_i)` at grasps i and j, `points_obj` the tool points
+    /// in the object frame ([`ClosedChainModel::grasp_points_in_object`]). The one
+    /// construction the run, `closedchain check` and the bindings use; it allocates nothing.
+    /// (The scenario's loader has refused a squeeze between grasps with one tool point.)
+    pub fn reference_at<'a>(
+        &'a self,
+        rotation: &Matrix3<f64>,
+        points_obj: &[Vector3<f64>],
+        wrenches: &'a mut [f64],
+    ) -> crate::control::InternalForceReference<'a> {
+        use crate::control::InternalForceReference;
+        match self {
+            Self::Eps(e) => InternalForceReference::Eps(e),
+            Self::Squeeze { newtons, i, j } => {
+                let d = rotation * (points_obj[*j] - points_obj[*i]);
+                let u = d / d.norm();
+                wrenches.fill(0.0);
+                for r in 0..3 {
+                    wrenches[6 * i + r] = u[r] * newtons;
+                    wrenches[6 * j + r] = -u[r] * newtons;
+                }
+                InternalForceReference::Wrenches(wrenches)
+            }
+        }
+    }
+}
+
 /// A loaded, validated scenario: everything a run needs.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -591,6 +621,13 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
                 }
                 if !s.is_finite() {
                     return Err(key_err("internal_force.squeeze", "must be finite"));
+                }
+                let points = truth.grasp_points_in_object();
+                if !((points[j - 1] - points[i - 1]).norm() > 1e-9) {
+                    return Err(key_err(
+                        "internal_force.between",
+                        format!("grasps {i} and {j} have the same tool point: a squeeze needs a line between them"),
+                    ));
                 }
                 InternalForce::Squeeze { newtons: s, i: i - 1, j: j - 1 }
             }
