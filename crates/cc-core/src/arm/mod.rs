@@ -6,6 +6,7 @@
 //! |---|---|
 //! | [`kinematics`] | forward kinematics, world inertias, frame poses |
 //! | [`rnea`] | inverse dynamics `τ = D q̈ + C` (RNEA), `C_i` of eq. (2), gravity torques |
+//! | [`rnea_derivatives`] | `∂τ/∂q`, `∂τ/∂q̇` of RNEA; derivatives of the tool twist and acceleration |
 //! | [`crba`] | `D_i(q)` of eq. (2) (CRBA) |
 //! | [`jacobian`] | `J_iw` (world axes, tool point), `J̇_i q̇_i`, `J̇_i` |
 //! | [`energy`] | kinetic and potential energy |
@@ -24,6 +25,7 @@ pub mod kinematics;
 pub mod model;
 pub mod physical;
 pub mod rnea;
+pub mod rnea_derivatives;
 #[cfg(feature = "urdf")]
 pub mod urdf;
 #[cfg(feature = "urdf")]
