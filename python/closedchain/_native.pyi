@@ -193,6 +193,23 @@ class Arm:
                 point, world axes, moment about the tool point (the report's f_ci); the arm
                 feels −f_tool. ``None`` for no contact.
         """
+    def rnea_derivatives(
+        self,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        f_tool: Optional[_ArrayLike] = None,
+    ) -> Tuple[_Matrix, _Matrix]:
+        """Analytic derivatives of :meth:`rnea`: ``(dtau_dq, dtau_dqd)``, each (N, N), row i
+        = τ_i, column k = q_k (q̇_k); ``∂τ/∂q̈`` is :meth:`crba`. ``f_tool`` as in :meth:`rnea`,
+        held constant in world axes. Continuous joints are differentiated in their angle
+        (Pinocchio's ``computeRNEADerivatives``)."""
+    def tool_motion_derivatives(
+        self, q: _ArrayLike, qd: _ArrayLike, qdd: _ArrayLike
+    ) -> Tuple[_Matrix, _Matrix, _Matrix]:
+        """``(dtwist_dq, dacc_dq, dacc_dqd)``, each (6, N): derivatives of the tool twist
+        ``J q̇`` and of the classical tool acceleration ``J q̈ + J̇ q̇`` (world axes, tool point,
+        linear rows first). ``∂(J q̇)/∂q̇`` and ``∂(J q̈ + J̇ q̇)/∂q̈`` are :meth:`jacobian`."""
     def nle(self, q: _ArrayLike, qd: _ArrayLike) -> _Vector:
         """Nonlinear effects C(q, q̇) = RNEA(q, q̇, 0): Coriolis, centripetal and gravity
         (eq. 2's C_i), (N,)."""

@@ -13,6 +13,9 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyString, PyTuple};
 
+use cc_core::arm::rnea_derivatives::{
+    RneaDerivatives, ToolMotionDerivatives, rnea_derivatives, tool_motion_derivatives_after_velocities,
+};
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
 use cc_core::{ArmData, ArmModel, InertiaPolicy, Se3, UrdfOptions};
 
@@ -28,6 +31,8 @@ use crate::errors::{Error, guard, run};
 pub struct Arm {
     model: ArmModel,
     data: Mutex<ArmData>,
+    /// The workspace of `rnea_derivatives` (issue 15), sized once.
+    deriv: Mutex<RneaDerivatives>,
     /// The URDF document and options it was read with, for pickling; None for an arm the core
     /// built (e.g. one of a scenario's chain).
     source: Option<ArmSource>,
@@ -48,7 +53,8 @@ impl Arm {
     /// An Arm over `model`, with a fresh workspace.
     pub(crate) fn new(model: ArmModel, source: Option<ArmSource>) -> Self {
         let data = Mutex::new(ArmData::new(&model));
-        Self { model, data, source }
+        let deriv = Mutex::new(RneaDerivatives::new(&model));
+        Self { model, data, deriv, source }
     }
 
     /// The source of an arm read from `xml` to `tip_link` with these options.
@@ -287,6 +293,51 @@ impl Arm {
             .to_vec())
         })?;
         Ok(to_py_vector(py, &tau))
+    }
+
+    /// Analytic derivatives of `rnea(q, qd, qdd, f_tool)` (eq. 2): `(dtau_dq, dtau_dqd)`, each
+    /// (N, N), row i = τ_i, column k = q_k (q̇_k). `∂τ/∂q̈` is `crba(q)`. `f_tool` as in
+    /// `rnea`, held constant in world axes. Continuous joints are differentiated in their angle.
+    #[pyo3(signature = (q, qd, qdd, f_tool=None))]
+    fn rnea_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+        f_tool: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (q, qd, qdd) = (self.q(q)?, self.qd(qd)?, self.qdd(qdd)?);
+        let f = f_tool.map(|f| vector6("f_tool", f)).transpose()?;
+        let (dq, dqd) = guard(|| {
+            let mut data = self.data();
+            let mut deriv = self.deriv.lock().unwrap_or_else(|e| e.into_inner());
+            let out = rnea_derivatives(&self.model, &mut data, &mut deriv, &q, &qd, &qdd, f.as_ref())?;
+            Ok((out.dtau_dq.clone(), out.dtau_dqd.clone()))
+        })?;
+        Ok((to_py_matrix(py, &dq), to_py_matrix(py, &dqd)))
+    }
+
+    /// Derivatives of the tool motion at (q, q̇, q̈): `(dtwist_dq, dacc_dq, dacc_dqd)`, each
+    /// (6, N), of the tool twist `J q̇` and the classical tool acceleration `J q̈ + J̇ q̇` (world
+    /// axes, tool point, linear rows first). `∂(J q̇)/∂q̇ = ∂(J q̈ + J̇q̇)/∂q̈ = jacobian(q)`.
+    fn tool_motion_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        qdd: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (q, qd, qdd) = (self.q(q)?, self.qd(qd)?, self.qdd(qdd)?);
+        let t = guard(|| {
+            let mut data = self.data();
+            let mut deriv = self.deriv.lock().unwrap_or_else(|e| e.into_inner());
+            rnea_derivatives(&self.model, &mut data, &mut deriv, &q, &qd, &qdd, None)?;
+            let mut t = ToolMotionDerivatives::new(&self.model);
+            tool_motion_derivatives_after_velocities(&self.model, &data, true, &mut t);
+            Ok(t)
+        })?;
+        Ok((to_py_matrix(py, &t.dtwist_dq), to_py_matrix(py, &t.dacc_dq), to_py_matrix(py, &t.dacc_dqd)))
     }
 
     /// Nonlinear effects C(q, q̇) = RNEA(q, q̇, 0), gravity included (eq. 2's C_i), (N,).
