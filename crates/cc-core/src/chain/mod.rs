@@ -10,7 +10,9 @@
 //! | `model.rs` | §2 | [`ClosedChainModel`], immutable |
 //! | `joint_space.rs` | eq. 36–47 | [`ClosedChainData`] and [`joint_space_model`] |
 //! | `forward_dynamics.rs` | eq. 47–51, 14 | [`forward_dynamics`], the wrenches and their split |
+//! | `derivatives.rs` | eq. 48, 14 | [`forward_dynamics_derivatives`]: `∂(q̈, ε, f)/∂(q, q̇, τ)` |
 
+mod derivatives;
 mod forward_dynamics;
 mod joint_space;
 mod model;
@@ -21,6 +23,7 @@ pub mod internal;
 pub mod object;
 pub mod structure;
 
+pub use derivatives::{ForwardDynamicsDerivatives, forward_dynamics_derivatives};
 pub use forward_dynamics::{delta, eps_eq50, forward_dynamics, qdd_eq49, solve_after_model};
 pub(crate) use forward_dynamics::{eq13_internal_wrenches, shares_motion_wrenches};
 pub use grasp::{Grasp, GraspLever};

@@ -1,0 +1,502 @@
+//! Analytic derivatives of the closed chain's forward dynamics (eq. 48): `∂q̈/∂(q, q̇, τ)`,
+//! `∂ε/∂(q, q̇, τ)` and `∂f/∂(q, q̇, τ)` for the true contact wrenches `f = ΦY + Ψε` (eq. 14),
+//! by differentiating the structured solve — the Cholesky factor of `D` and the Schur
+//! complement `A D⁻¹ Aᵀ` of [`forward_dynamics`] are reused; no finite differences and no
+//! dense KKT inverse.
+//!
+//! Eq. (48) is the root of two residuals in `(q̈, ε)`:
+//!
+//! ```text
+//! R₁ = Σ_i [RNEA_i(q_i, q̇_i, q̈_i) + J_iwᵀ f_i] − τ,   f = Φ Y + Ψ ε,   Y = Λ ν̇_c + [−m_c g; ω_c × K_c ω_c]
+//! R₂ = A q̈ + Ȧ q̇ = Ψᵀ α + Ψ̇ᵀ t
+//! ```
+//!
+//! (`R₁` is eq. 40 written out: `D q̈ + C + H_m q̇ + H_v + Aᵀε`; `t`, `α` stack the tool twists
+//! `J_iw q̇_i` and classical tool accelerations `J_iw q̈_i + J̇_iw q̇_i`; `ν̇_c = Σ c_i b_i` with
+//! `b_i = L_i⁻ᵀα_i + (d/dt L_i⁻¹)ᵀ t_i` the acceleration of the CoM point carried by tool i).
+//! Along a direction `x` of `(q, q̇, τ)`, by the implicit-function theorem,
+//!
+//! ```text
+//! [D Aᵀ; A 0] [δq̈; δε] = −[∂R₁/∂x; ∂R₂/∂x]   (at fixed q̈, ε)
+//! δε = (A D⁻¹ Aᵀ)⁻¹ (A D⁻¹ b₁ − b₂),   δq̈ = D⁻¹ b₁ − D⁻¹Aᵀ δε,   (b₁, b₂) = −(∂R₁, ∂R₂)
+//! δf = ∂f/∂x + Φ Λ ΦᵀJ δq̈ + Ψ δε
+//! ```
+//!
+//! `∂R₁/∂x` is the arms' RNEA derivatives with `f_i` held ([`crate::arm::rnea_derivatives`])
+//! plus `Jᵀ ∂f/∂x`; `∂f/∂x` and `∂R₂/∂x` follow from each arm's tool-motion derivatives
+//! ([`ToolMotionDerivatives`]) and the levers, `δʷr_i = δθ_i × ʷr_i` with `δθ_i` the tool's
+//! rotation (`J_iω δq_i`). A direction in arm i's coordinates moves only arm i's tool (and the
+//! object's orientation, taken from arm 1, when i = 1).
+//!
+//! Supported distributions: load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28: Examples 1 and 2) with
+//! Ψ of eq. (13) or (21) and any constant post-multiplier. For the others (Moore–Penrose, β,
+//! weighted) `Φ(q)` is not differentiated here and [`ForwardDynamicsDerivatives::new`]
+//! refuses the model.
+
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+
+use crate::arm::data::ArmData;
+use crate::arm::rnea_derivatives::{
+    RneaDerivatives, ToolMotionDerivatives, rnea_derivatives_after_fk, tool_motion_derivatives_after_velocities,
+};
+use crate::chain::distribution::{LoadDistribution, NullBasis};
+use crate::chain::forward_dynamics::forward_dynamics;
+use crate::chain::joint_space::ClosedChainData;
+use crate::chain::model::ClosedChainModel;
+use crate::error::{DynamicsError, ModelError};
+use crate::math::linalg::cholesky_solve_slice;
+use crate::spatial::skew;
+
+/// Workspace and results of [`forward_dynamics_derivatives`], sized once for a model.
+/// Columns are the coordinates `q_k`, `q̇_k` or `τ_k` (k = 0…N−1, arm order).
+#[derive(Debug, Clone)]
+pub struct ForwardDynamicsDerivatives {
+    /// `q̈` (N).
+    pub qdd: DVector<f64>,
+    /// `ε` (6(k−1)).
+    pub eps: DVector<f64>,
+    /// `f = ΦY + Ψε` (6k).
+    pub wrenches: DVector<f64>,
+    /// `∂q̈/∂q` (N×N).
+    pub dqdd_dq: DMatrix<f64>,
+    /// `∂q̈/∂q̇` (N×N).
+    pub dqdd_dqd: DMatrix<f64>,
+    /// `∂q̈/∂τ` (N×N) `= D⁻¹ − D⁻¹Aᵀ(AD⁻¹Aᵀ)⁻¹AD⁻¹ = D⁻¹Δ` (eq. 49, 51).
+    pub dqdd_dtau: DMatrix<f64>,
+    /// `∂ε/∂q` (6(k−1)×N).
+    pub deps_dq: DMatrix<f64>,
+    /// `∂ε/∂q̇` (6(k−1)×N).
+    pub deps_dqd: DMatrix<f64>,
+    /// `∂ε/∂τ` (6(k−1)×N).
+    pub deps_dtau: DMatrix<f64>,
+    /// `∂f/∂q` (6k×N).
+    pub dwrenches_dq: DMatrix<f64>,
+    /// `∂f/∂q̇` (6k×N).
+    pub dwrenches_dqd: DMatrix<f64>,
+    /// `∂f/∂τ` (6k×N).
+    pub dwrenches_dtau: DMatrix<f64>,
+    /// Per arm: a copy of the chain's arm workspace for the derivative passes.
+    arm_data: Vec<ArmData>,
+    arm_deriv: Vec<RneaDerivatives>,
+    tool: Vec<ToolMotionDerivatives>,
+    /// `[b₁]` for the 3N directions (q, q̇, τ), column-major N×3N; then `D⁻¹b₁`.
+    b1: DMatrix<f64>,
+    /// `[b₂]`, 6(k−1)×3N; then `δε`.
+    b2: DMatrix<f64>,
+    /// `∂f/∂x` at fixed `q̈, ε`, 6k×2N.
+    df: DMatrix<f64>,
+    /// Scratch 6×3N: `Λ ΦᵀJ δq̈`.
+    obj: DMatrix<f64>,
+    /// Load shares `c`.
+    shares: Vec<f64>,
+    /// Ψ's basis and post-multiplier.
+    basis: NullBasis,
+    post: Option<DMatrix<f64>>,
+    /// Scratch: `Q ε` and a 6(k−1) column.
+    eps_raw: DVector<f64>,
+    col: DVector<f64>,
+}
+
+impl ForwardDynamicsDerivatives {
+    /// A workspace for `model`; fails for a distribution whose `Φ(q)` is not differentiated
+    /// (anything but load shares).
+    pub fn new(model: &ClosedChainModel) -> Result<Self, ModelError> {
+        let shares = match &model.distribution.phi {
+            LoadDistribution::Shares(c) => c.clone(),
+            other => {
+                return Err(ModelError::new(
+                    "forward_dynamics_derivatives",
+                    format!("the load distribution {other:?} is not supported (load shares, Examples 1 and 2, are)"),
+                ));
+            }
+        };
+        let (k, n, m) = (model.k(), model.dof(), model.constraint_dim());
+        Ok(Self {
+            qdd: DVector::zeros(n),
+            eps: DVector::zeros(m),
+            wrenches: DVector::zeros(6 * k),
+            dqdd_dq: DMatrix::zeros(n, n),
+            dqdd_dqd: DMatrix::zeros(n, n),
+            dqdd_dtau: DMatrix::zeros(n, n),
+            deps_dq: DMatrix::zeros(m, n),
+            deps_dqd: DMatrix::zeros(m, n),
+            deps_dtau: DMatrix::zeros(m, n),
+            dwrenches_dq: DMatrix::zeros(6 * k, n),
+            dwrenches_dqd: DMatrix::zeros(6 * k, n),
+            dwrenches_dtau: DMatrix::zeros(6 * k, n),
+            arm_data: model.arms.iter().map(ArmData::new).collect(),
+            arm_deriv: model.arms.iter().map(RneaDerivatives::new).collect(),
+            tool: model.arms.iter().map(ToolMotionDerivatives::new).collect(),
+            b1: DMatrix::zeros(n, 3 * n),
+            b2: DMatrix::zeros(m, 3 * n),
+            df: DMatrix::zeros(6 * k, 2 * n),
+            obj: DMatrix::zeros(6, 3 * n),
+            shares,
+            basis: model.distribution.psi,
+            post: model.distribution.psi_post.clone(),
+            eps_raw: DVector::zeros(m),
+            col: DVector::zeros(m),
+        })
+    }
+}
+
+fn v3(x: &[f64]) -> Vector3<f64> {
+    Vector3::new(x[0], x[1], x[2])
+}
+
+fn lin(x: &Vector6<f64>) -> Vector3<f64> {
+    Vector3::new(x[0], x[1], x[2])
+}
+
+fn ang(x: &Vector6<f64>) -> Vector3<f64> {
+    Vector3::new(x[3], x[4], x[5])
+}
+
+fn six(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
+    Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+/// One direction's change of arm i's tool: rotation `δθ`, lever `δʷr = δθ × ʷr`, twist `δt`,
+/// classical acceleration `δα`.
+struct ToolChange {
+    dr: Vector3<f64>,
+    dtheta: Vector3<f64>,
+    dt: Vector6<f64>,
+    da: Vector6<f64>,
+}
+
+/// The per-arm state the derivative formulas read: `ʷr_i`, `t_i`, `α_i`.
+struct ToolState {
+    r: Vector3<f64>,
+    t: Vector6<f64>,
+    a: Vector6<f64>,
+}
+
+/// `b = [a − r × α − (ω × r) × ω; α]` and its change along `ch`.
+fn com_bias_change(s: &ToolState, ch: &ToolChange) -> Vector6<f64> {
+    let (w, dw) = (ang(&s.t), ang(&ch.dt));
+    let (al, dal) = (ang(&s.a), ang(&ch.da));
+    let r_dot = w.cross(&s.r);
+    let dr_dot = dw.cross(&s.r) + w.cross(&ch.dr);
+    let top = lin(&ch.da) - ch.dr.cross(&al) - s.r.cross(&dal) - dr_dot.cross(&w) - r_dot.cross(&dw);
+    six(top, dal)
+}
+
+/// `u = L⁻ᵀ t = [v − r × ω; ω]` and its change.
+fn com_twist(s: &ToolState) -> Vector6<f64> {
+    let w = ang(&s.t);
+    six(lin(&s.t) - s.r.cross(&w), w)
+}
+
+fn com_twist_change(s: &ToolState, ch: &ToolChange) -> Vector6<f64> {
+    let (w, dw) = (ang(&s.t), ang(&ch.dt));
+    six(lin(&ch.dt) - ch.dr.cross(&w) - s.r.cross(&dw), dw)
+}
+
+fn com_bias(s: &ToolState) -> Vector6<f64> {
+    let w = ang(&s.t);
+    let al = ang(&s.a);
+    six(lin(&s.a) - s.r.cross(&al) - w.cross(&s.r).cross(&w), al)
+}
+
+/// Forward dynamics (eq. 48, by [`forward_dynamics`], which fills `data`) and its derivatives
+/// with respect to `q`, `q̇` and `τ`, into `out` (see the module doc). After the call the
+/// per-arm workspaces of `data` hold what forward dynamics left; `out` holds copies with the
+/// derivative passes.
+pub fn forward_dynamics_derivatives(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    out: &mut ForwardDynamicsDerivatives,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+) -> Result<(), DynamicsError> {
+    forward_dynamics(model, data, q, qd, tau)?;
+    if out.arm_data.len() != model.k() || out.qdd.len() != model.dof() {
+        return Err(DynamicsError::Input(crate::error::InputError::Length {
+            what: "ForwardDynamicsDerivatives workspace",
+            expected: model.dof(),
+            got: out.qdd.len(),
+        }));
+    }
+    derivatives_after_solve(model, data, out, qd);
+    for (what, x) in [
+        ("forward_dynamics_derivatives: dqdd_dq", out.dqdd_dq.as_slice()),
+        ("forward_dynamics_derivatives: dqdd_dqd", out.dqdd_dqd.as_slice()),
+        ("forward_dynamics_derivatives: dwrenches_dq", out.dwrenches_dq.as_slice()),
+    ] {
+        crate::error::check_result(what, x)?;
+    }
+    Ok(())
+}
+
+fn derivatives_after_solve(
+    model: &ClosedChainModel,
+    data: &ClosedChainData,
+    out: &mut ForwardDynamicsDerivatives,
+    qd: &[f64],
+) {
+    let (k, n, m) = (model.k(), model.dof(), model.constraint_dim());
+    out.qdd.copy_from(&data.qdd);
+    out.eps.copy_from(&data.eps);
+    out.wrenches.copy_from(&data.wrenches);
+    // Q ε for the raw Ψ (eq. 13 or 21 before the post-multiplier).
+    match &out.post {
+        Some(qm) => out.eps_raw.gemv(1.0, qm, &data.eps, 0.0),
+        None => out.eps_raw.copy_from(&data.eps),
+    }
+    // Per arm: RNEA derivatives at (q_i, q̇_i, q̈_i) with f_i held, and the tool motion.
+    for (i, arm) in model.arms.iter().enumerate() {
+        let (off, ni) = (model.offsets[i], arm.dof());
+        let ad = &mut out.arm_data[i];
+        ad.copy_from(&data.arms[i]);
+        let f_i = Vector6::from_column_slice(&data.wrenches.as_slice()[6 * i..6 * i + 6]);
+        rnea_derivatives_after_fk(
+            arm,
+            ad,
+            &mut out.arm_deriv[i],
+            &qd[off..off + ni],
+            &data.qdd.as_slice()[off..off + ni],
+            true,
+            Some(&f_i),
+        );
+        tool_motion_derivatives_after_velocities(arm, ad, true, &mut out.tool[i]);
+    }
+    let m_c = model.object.mass();
+    let k_c = data.k_c;
+    let y = data.y;
+    let acc = data.object_acceleration;
+    let omega_c = ang(&data.dist.object_twist);
+    let k_omega = k_c * omega_c;
+    out.b1.fill(0.0);
+    out.b2.fill(0.0);
+    out.df.fill(0.0);
+    for i in 0..k {
+        let (off, ni) = (model.offsets[i], model.arms[i].dof());
+        let s_i = ToolState { r: data.grasp[i].r_world, t: out.tool[i].twist, a: out.tool[i].acc };
+        for kl in 0..ni {
+            for pass in 0..2 {
+                // pass 0: q_k, pass 1: q̇_k.
+                let col = off + kl;
+                let jac = data.arms[i].jacobian.column(kl);
+                let ch = if pass == 0 {
+                    let dtheta = v3(&jac.as_slice()[3..6]);
+                    ToolChange {
+                        dr: dtheta.cross(&s_i.r),
+                        dtheta,
+                        dt: out.tool[i].dtwist_dq.column(kl).into_owned(),
+                        da: out.tool[i].dacc_dq.column(kl).into_owned(),
+                    }
+                } else {
+                    ToolChange {
+                        dr: Vector3::zeros(),
+                        dtheta: Vector3::zeros(),
+                        dt: Vector6::from_column_slice(jac.as_slice()),
+                        da: out.tool[i].dacc_dqd.column(kl).into_owned(),
+                    }
+                };
+                // δY at fixed q̈ (eq. 5).
+                let c_i = out.shares[i];
+                let db = com_bias_change(&s_i, &ch);
+                let dacc = db * c_i;
+                let dw_c = ang(&ch.dt) * c_i;
+                let dk = if i == 0 && pass == 0 {
+                    let t = skew(&ch.dtheta) * k_c;
+                    t - k_c * skew(&ch.dtheta)
+                } else {
+                    Matrix3::zeros()
+                };
+                let dy_lin = lin(&dacc) * m_c;
+                let dy_ang = dk * ang(&acc)
+                    + k_c * ang(&dacc)
+                    + dw_c.cross(&k_omega)
+                    + omega_c.cross(&(dk * omega_c + k_c * dw_c));
+                // δf = δΦ Y + Φ δY + δΨ ε.
+                let dcol = col + pass * n;
+                {
+                    let mut df = out.df.column_mut(dcol);
+                    for l in 0..k {
+                        let lever = &data.grasp[l];
+                        let c_l = out.shares[l];
+                        if c_l != 0.0 {
+                            let w = lever.l_inv_times(six(dy_lin, dy_ang).as_slice(), c_l);
+                            for (x, v) in df.as_mut_slice()[6 * l..6 * l + 6].iter_mut().zip(&w) {
+                                *x += v;
+                            }
+                        }
+                    }
+                    if c_i != 0.0 {
+                        let t = ch.dr.cross(&lin(&y)) * c_i;
+                        for (x, v) in df.as_mut_slice()[6 * i + 3..6 * i + 6].iter_mut().zip(t.iter()) {
+                            *x += v;
+                        }
+                    }
+                    let e = out.eps_raw.as_slice();
+                    let mut add_moment = |arm: usize, mom: Vector3<f64>| {
+                        for (x, v) in df.as_mut_slice()[6 * arm + 3..6 * arm + 6].iter_mut().zip(mom.iter()) {
+                            *x += v;
+                        }
+                    };
+                    match out.basis {
+                        // Ψ of eq. (13): f_1 −= L_1⁻¹ Σ ε_j, f_{j+1} += L_{j+1}⁻¹ ε_j.
+                        NullBasis::Eq13 => {
+                            if i == 0 {
+                                let mut sum = Vector3::zeros();
+                                for j in 0..k - 1 {
+                                    sum += v3(&e[6 * j..6 * j + 3]);
+                                }
+                                add_moment(0, -ch.dr.cross(&sum));
+                            } else {
+                                add_moment(i, ch.dr.cross(&v3(&e[6 * (i - 1)..6 * (i - 1) + 3])));
+                            }
+                        }
+                        // Ψ of eq. (21): f_1 += Σ_j [[−I, 0], [−[r_1 − r_j]×, −I]] ε_j, f_j += ε_j.
+                        NullBasis::Eq21 => {
+                            if i == 0 {
+                                let mut sum = Vector3::zeros();
+                                for j in 0..k - 1 {
+                                    sum += v3(&e[6 * j..6 * j + 3]);
+                                }
+                                add_moment(0, -ch.dr.cross(&sum));
+                            } else {
+                                add_moment(0, ch.dr.cross(&v3(&e[6 * (i - 1)..6 * (i - 1) + 3])));
+                            }
+                        }
+                    }
+                }
+                // b₁ = −(∂RNEA_i/∂x + Jᵀ δf).
+                let deriv = if pass == 0 { &out.arm_deriv[i].dtau_dq } else { &out.arm_deriv[i].dtau_dqd };
+                {
+                    let b1 = out.b1.as_mut_slice();
+                    let bcol = &mut b1[dcol * n..dcol * n + n];
+                    for (r, x) in bcol[off..off + ni].iter_mut().enumerate() {
+                        *x = -deriv[(r, kl)];
+                    }
+                    let df = &out.df.as_slice()[dcol * 6 * k..dcol * 6 * k + 6 * k];
+                    for l in 0..k {
+                        let (offl, nl) = (model.offsets[l], model.arms[l].dof());
+                        let jl = data.arms[l].jacobian.as_slice();
+                        let fl = &df[6 * l..6 * l + 6];
+                        for c in 0..nl {
+                            let jc = &jl[6 * c..6 * c + 6];
+                            bcol[offl + c] -= jc.iter().zip(fl).map(|(a, b)| a * b).sum::<f64>();
+                        }
+                    }
+                }
+                // b₂ = −∂R₂/∂x (raw Ψ), then Qᵀ.
+                {
+                    let b2 = out.b2.as_mut_slice();
+                    let bcol = &mut b2[dcol * m..dcol * m + m];
+                    match out.basis {
+                        NullBasis::Eq13 => {
+                            // R₂_j = b_{j+1} − b_1.
+                            if i == 0 {
+                                for blk in bcol.chunks_exact_mut(6) {
+                                    for (x, v) in blk.iter_mut().zip(db.iter()) {
+                                        *x += v;
+                                    }
+                                }
+                            } else {
+                                for (x, v) in bcol[6 * (i - 1)..6 * i].iter_mut().zip(db.iter()) {
+                                    *x -= v;
+                                }
+                            }
+                        }
+                        NullBasis::Eq21 => {
+                            // R₂_j = L_aᵀ(b_a − b_1) + L̇_aᵀ(u_a − u_1), a = j+1.
+                            let s_1 = ToolState { r: data.grasp[0].r_world, t: out.tool[0].twist, a: out.tool[0].acc };
+                            let (b_1, u_1) = (com_bias(&s_1), com_twist(&s_1));
+                            let du = com_twist_change(&s_i, &ch);
+                            for j in 0..k - 1 {
+                                let a = j + 1;
+                                if i != 0 && i != a {
+                                    continue;
+                                }
+                                let s_a =
+                                    ToolState { r: data.grasp[a].r_world, t: out.tool[a].twist, a: out.tool[a].acc };
+                                let (b_a, u_a) = (com_bias(&s_a), com_twist(&s_a));
+                                let (sign, dr_a, dw_a) = if i == a {
+                                    (1.0, ch.dr, ang(&ch.dt))
+                                } else {
+                                    (-1.0, Vector3::zeros(), Vector3::zeros())
+                                };
+                                let w_a = ang(&s_a.t);
+                                let rdot_a = w_a.cross(&s_a.r);
+                                let drdot_a = dw_a.cross(&s_a.r) + w_a.cross(&dr_a);
+                                let (db_diff, du_diff) = (db * sign, du * sign);
+                                let (bd, ud) = (b_a - b_1, u_a - u_1);
+                                // δ(L_aᵀ x) = [δr_a × x_ang; 0] + L_aᵀ δx; δ(L̇_aᵀ x) likewise.
+                                let top = dr_a.cross(&ang(&bd))
+                                    + lin(&db_diff)
+                                    + s_a.r.cross(&ang(&db_diff))
+                                    + drdot_a.cross(&ang(&ud))
+                                    + rdot_a.cross(&ang(&du_diff));
+                                let d = six(top, ang(&db_diff));
+                                for (x, v) in bcol[6 * j..6 * j + 6].iter_mut().zip(d.iter()) {
+                                    *x -= v;
+                                }
+                            }
+                        }
+                    }
+                    if let Some(qm) = &out.post {
+                        out.col.copy_from_slice(bcol);
+                        for (r, x) in bcol.iter_mut().enumerate() {
+                            *x = qm.column(r).dot(&out.col);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // τ directions: b₁ = e_k, b₂ = 0.
+    for c in 0..n {
+        out.b1[(c, 2 * n + c)] = 1.0;
+    }
+    // Solve: δε = S⁻¹(A D⁻¹ b₁ − b₂) (A D⁻¹ b₁ = (D⁻¹Aᵀ)ᵀ b₁), D⁻¹b₁ by the block structure,
+    // δq̈ = D⁻¹b₁ − D⁻¹Aᵀ δε.
+    let dinv_at = data.d_inv_at.as_slice();
+    let schur = data.chol_schur.as_slice();
+    for c in 0..3 * n {
+        let z = &out.b1.as_slice()[c * n..c * n + n];
+        let e = &mut out.b2.as_mut_slice()[c * m..c * m + m];
+        for (r, x) in e.iter_mut().enumerate() {
+            let dot: f64 = dinv_at[r * n..r * n + n].iter().zip(z).map(|(a, b)| a * b).sum();
+            *x = dot - *x;
+        }
+        cholesky_solve_slice(schur, m, e);
+    }
+    let l = data.chol_d.as_slice();
+    model.structure.forward_many(l, out.b1.as_mut_slice(), 3 * n);
+    model.structure.back_many(l, out.b1.as_mut_slice(), 3 * n);
+    for c in 0..3 * n {
+        let (b1, b2) = (out.b1.as_mut_slice(), out.b2.as_slice());
+        let z = &mut b1[c * n..c * n + n];
+        for (r, e) in b2[c * m..c * m + m].iter().enumerate() {
+            for (x, a) in z.iter_mut().zip(&dinv_at[r * n..r * n + n]) {
+                *x -= a * e;
+            }
+        }
+    }
+    // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
+    out.obj.gemm(1.0, &data.phi_t_j, &out.b1, 0.0);
+    for mut c in out.obj.column_iter_mut() {
+        let x = Vector6::from_column_slice(c.as_slice());
+        let lx = data.lambda * x;
+        c.copy_from(&lx);
+    }
+    out.dqdd_dq.copy_from(&out.b1.columns(0, n));
+    out.dqdd_dqd.copy_from(&out.b1.columns(n, n));
+    out.dqdd_dtau.copy_from(&out.b1.columns(2 * n, n));
+    out.deps_dq.copy_from(&out.b2.columns(0, n));
+    out.deps_dqd.copy_from(&out.b2.columns(n, n));
+    out.deps_dtau.copy_from(&out.b2.columns(2 * n, n));
+    for (target, start) in [(&mut out.dwrenches_dq, 0), (&mut out.dwrenches_dqd, n), (&mut out.dwrenches_dtau, 2 * n)] {
+        if start < 2 * n {
+            target.copy_from(&out.df.columns(start, n));
+        } else {
+            target.fill(0.0);
+        }
+        target.gemm(1.0, &data.dist.phi, &out.obj.columns(start, n), 1.0);
+        target.gemm(1.0, &data.dist.psi, &out.b2.columns(start, n), 1.0);
+    }
+}
