@@ -21,6 +21,7 @@ __all__ = [
     "Controller",
     "Distribution",
     "DynamicsError",
+    "DynamicsDerivatives",
     "DynamicsResult",
     "Gains",
     "MinimumJerk",
@@ -396,6 +397,50 @@ class DynamicsResult:
     def __repr__(self) -> str: ...
 
 @final
+class DynamicsDerivatives:
+    """Forward dynamics of a closed chain at one state (eq. 48) and its analytic derivatives.
+    Columns are the coordinates q_k, q̇_k or τ_k (arm order); the ``dwrenches_*`` rows stack
+    the k wrenches f_ci = [f; n] (6k). Frozen; the arrays are read-only."""
+
+    @property
+    def qdd(self) -> _Vector:
+        """q̈, (N,)."""
+    @property
+    def eps(self) -> _Vector:
+        """ε, (6(k−1),)."""
+    @property
+    def wrenches(self) -> _Matrix:
+        """f, (k, 6): f_ci on the object at tool point i, world axes."""
+    @property
+    def dqdd_dq(self) -> _Matrix:
+        """∂q̈/∂q, (N, N)."""
+    @property
+    def dqdd_dqd(self) -> _Matrix:
+        """∂q̈/∂q̇, (N, N)."""
+    @property
+    def dqdd_dtau(self) -> _Matrix:
+        """∂q̈/∂τ = D⁻¹Δ, (N, N) (eq. 49, 51)."""
+    @property
+    def deps_dq(self) -> _Matrix:
+        """∂ε/∂q, (6(k−1), N)."""
+    @property
+    def deps_dqd(self) -> _Matrix:
+        """∂ε/∂q̇, (6(k−1), N)."""
+    @property
+    def deps_dtau(self) -> _Matrix:
+        """∂ε/∂τ, (6(k−1), N)."""
+    @property
+    def dwrenches_dq(self) -> _Matrix:
+        """∂f/∂q, (6k, N)."""
+    @property
+    def dwrenches_dqd(self) -> _Matrix:
+        """∂f/∂q̇, (6k, N)."""
+    @property
+    def dwrenches_dtau(self) -> _Matrix:
+        """∂f/∂τ, (6k, N)."""
+    def __repr__(self) -> str: ...
+
+@final
 class ChainMatrices:
     """The matrices of a closed chain at one state (q, q̇), by the report's names; world axes;
     frozen, read-only arrays. The reduced-order entries (B … reduced_mass) are None when
@@ -555,6 +600,13 @@ class ClosedChain:
         squeezes and depends on the length unit); non-squeezing shares that cannot put the
         virtual centroid on the CoM."""
 
+    def forward_dynamics_derivatives(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> "DynamicsDerivatives":
+        """Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ,
+        by differentiating the structured solve (Cholesky of D, Schur complement). Load-share
+        distributions (Examples 1 and 2, any Ψ post-multiplier); ValueError for the others."""
+    def linearize(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> Tuple[_Matrix, _Matrix]:
+        """``(A, B)`` of δẋ = A δx + B δτ for the state x = [q; q̇] at (q, q̇, τ):
+        A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] (2N, 2N), B = [[0], [∂q̈/∂τ]] (2N, N)."""
     def forward_dynamics(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> DynamicsResult:
         """Forward dynamics, eq. (48), solved as eq. (49–50) through the Cholesky factor of D
         and the 6(k−1)-square Schur complement A D⁻¹ Aᵀ. ``qd`` should satisfy A q̇ = 0

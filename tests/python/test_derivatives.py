@@ -132,3 +132,128 @@ def test_rnea_derivatives_refuse_bad_input():
         arm.rnea_derivatives(z, z, np.full(arm.dof, np.nan))
     with pytest.raises(ValueError):
         arm.rnea_derivatives(z, z, z, np.zeros(5))
+
+
+# --------------------------------------------------------------------------------------------
+# Closed chain: ClosedChain.forward_dynamics_derivatives and linearize.
+
+from test_closed_chain_vs_pinocchio import COM_OFFSET, PAIRS, PinChain, the_object  # noqa: E402
+
+from conftest import make_chain, random_states  # noqa: E402
+
+CHAIN_RTOL = 1e-9
+CHAIN_STATES = 6
+
+
+@pytest.fixture(scope="module", params=PAIRS, ids=["+".join(p) for p in PAIRS])
+def chain_case(request):
+    names = request.param
+    chain = make_chain(
+        names, distribution=cc.Distribution.example2([0.4, 0.6]), obj=the_object(), com_offset=COM_OFFSET
+    )
+    seed = zlib.crc32(("d" + "+".join(names)).encode())
+    rng = np.random.default_rng(seed)
+    states = [(q, qd, rng.uniform(-15.0, 15.0, chain.dof)) for q, qd in random_states(chain, CHAIN_STATES, seed)]
+    return names, chain, PinChain(names, chain), states
+
+
+def null_basis(a: np.ndarray) -> np.ndarray:
+    _, s, vt = np.linalg.svd(a)
+    rank = int(np.sum(s > 1e-10 * s[0]))
+    return vt[rank:].T
+
+
+def pin_constraint_derivatives(o: PinChain, q, qd, tau):
+    m, d = o.model, o.data
+    qp, vp, tp = o.vec(q, m.nq, o.iq), o.vec(qd, m.nv, o.iv), o.vec(tau, m.nv, o.iv)
+    a = pin.constraintDynamics(m, d, qp, vp, tp, o.cmodels, o.cdatas, o.prox)
+    pin.computeConstraintDynamicsDerivatives(m, d, o.cmodels, o.cdatas, o.prox)
+    ix = np.ix_(o.iv, o.iv)
+    return a[o.iv], np.array(d.ddq_dq)[ix], np.array(d.ddq_dv)[ix], np.array(d.ddq_dtau)[ix]
+
+
+def test_forward_dynamics_derivatives_match_pinocchio_constraint_dynamics_derivatives(chain_case, worst_errors):
+    """Only what does not depend on how the constraint is written: ∂q̈/∂τ whole, ∂q̈/∂q̇ on
+    null(A), and ∂q̈/∂q δq + ∂q̈/∂q̇ δq̇ along consistent directions (δq ∈ null(A),
+    δq̇ = −A⁺ ∂(Aq̇)/∂q δq, keeping A q̇ = 0 to first order)."""
+    names, chain, o, states = chain_case
+    err = {"chain_dqdd_dtau": [], "chain_dqdd_dqd_null": [], "chain_dqdd_consistent": []}
+    for q, qd, tau in states:
+        ours = chain.forward_dynamics_derivatives(q, qd, tau)
+        qdd, ddq_dq, ddq_dv, ddq_dtau = pin_constraint_derivatives(o, q, qd, tau)
+        assert rel_err(ours.qdd, qdd) < 1e-8
+        a = chain.matrices(q, qd, reduced=False).A
+        nb = null_basis(a)
+        assert nb.shape == (chain.dof, chain.dof - a.shape[0])
+        err["chain_dqdd_dtau"].append(rel_err(ours.dqdd_dtau, ddq_dtau))
+        err["chain_dqdd_dqd_null"].append(rel_err(ours.dqdd_dqd @ nb, ddq_dv @ nb))
+        h = 1e-6
+        a_pinv = np.linalg.pinv(a)
+        ours_dir, ref_dir = [], []
+        for dq in nb.T:
+            d_aqd = (chain.matrices(q + h * dq, qd, reduced=False).A @ qd - chain.matrices(q - h * dq, qd, reduced=False).A @ qd) / (2 * h)
+            dqd = -a_pinv @ d_aqd
+            ours_dir.append(ours.dqdd_dq @ dq + ours.dqdd_dqd @ dqd)
+            ref_dir.append(ddq_dq @ dq + ddq_dv @ dqd)
+        err["chain_dqdd_consistent"].append(rel_err(np.array(ours_dir), np.array(ref_dir)))
+    case_id = "+".join(names)
+    for quantity, errors in err.items():
+        worst = max(errors)
+        worst_errors.record(quantity, case_id, worst)
+        assert worst <= CHAIN_RTOL, f"{quantity} on {case_id}: relative error {worst:.3e}"
+
+
+def test_forward_dynamics_derivatives_equal_finite_differences_in_python(chain_case):
+    """Orientation and shapes of every matrix: central differences of ``forward_dynamics``
+    at an off-manifold state (q perturbed, q̇ not in null(A))."""
+    _, chain, _, states = chain_case
+    rng = np.random.default_rng(3)
+    q, qd, tau = states[0]
+    q = q + rng.uniform(-0.02, 0.02, chain.dof)
+    qd = qd + rng.uniform(-0.2, 0.2, chain.dof)
+    d = chain.forward_dynamics_derivatives(q, qd, tau)
+    n, k = chain.dof, len(chain.arms)
+    assert d.qdd.shape == (n,) and d.eps.shape == (6 * (k - 1),) and d.wrenches.shape == (k, 6)
+    for name in ("dqdd", "deps", "dwrenches"):
+        for x in ("dq", "dqd", "dtau"):
+            rows = {"dqdd": n, "deps": 6 * (k - 1), "dwrenches": 6 * k}[name]
+            assert getattr(d, f"{name}_{x}").shape == (rows, n)
+
+    def out(q, qd, tau):
+        r = chain.forward_dynamics(q, qd, tau)
+        return np.concatenate([r.qdd, r.eps, r.wrenches.ravel()])
+
+    base = out(q, qd, tau)
+    np.testing.assert_allclose(np.concatenate([d.qdd, d.eps, d.wrenches.ravel()]), base, rtol=1e-13, atol=1e-12)
+    for x, h, shift in (("dq", 1e-5, 0), ("dqd", 1e-3, 1), ("dtau", 1.0, 2)):
+        fd = []
+        for e in np.eye(n):
+            args_p, args_m = [q, qd, tau], [q, qd, tau]
+            args_p[shift] = args_p[shift] + h * e
+            args_m[shift] = args_m[shift] - h * e
+            fd.append((out(*args_p) - out(*args_m)) / (2 * h))
+        fd = np.array(fd).T
+        ours = np.vstack([getattr(d, f"dqdd_{x}"), getattr(d, f"deps_{x}"), getattr(d, f"dwrenches_{x}")])
+        assert rel_err(ours, fd) < 1e-7, x
+
+
+def test_linearize_stacks_the_derivatives(chain_case):
+    _, chain, _, states = chain_case
+    q, qd, tau = states[1]
+    n = chain.dof
+    a, b = chain.linearize(q, qd, tau)
+    d = chain.forward_dynamics_derivatives(q, qd, tau)
+    assert a.shape == (2 * n, 2 * n) and b.shape == (2 * n, n)
+    np.testing.assert_array_equal(a[:n, :n], np.zeros((n, n)))
+    np.testing.assert_array_equal(a[:n, n:], np.eye(n))
+    np.testing.assert_array_equal(a[n:, :n], d.dqdd_dq)
+    np.testing.assert_array_equal(a[n:, n:], d.dqdd_dqd)
+    np.testing.assert_array_equal(b[:n], np.zeros((n, n)))
+    np.testing.assert_array_equal(b[n:], d.dqdd_dtau)
+
+
+def test_unsupported_distribution_raises_value_error(chain_case):
+    _, chain, _, states = chain_case
+    q, qd, tau = states[0]
+    with pytest.raises(ValueError, match="not supported"):
+        chain.with_distribution(cc.Distribution.non_squeezing()).forward_dynamics_derivatives(q, qd, tau)

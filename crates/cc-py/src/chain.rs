@@ -22,6 +22,7 @@ use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model, reduced_ma
 
 use crate::arm::{Arm, ArmSource};
 use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, to_py_wrenches, vector, vector3, wrench_set};
+use crate::derivatives::{DerivativeValues, DynamicsDerivatives, linearization};
 use crate::distribution::Distribution;
 use crate::errors::{Error, guard, run};
 use crate::object::{RigidObject, repr as object_repr};
@@ -35,6 +36,8 @@ struct Workspace {
     data: ClosedChainData,
     red: ReducedData,
     pv: ObjectTwist,
+    /// The workspace of `forward_dynamics_derivatives`, or why the distribution has none.
+    fdd: Result<chain::ForwardDynamicsDerivatives, String>,
 }
 
 /// A closed chain: k ≥ 2 arms, one rigid object, one rigid grasp per arm.
@@ -64,6 +67,7 @@ impl ClosedChain {
             data: ClosedChainData::new(&model),
             red: ReducedData::new(&model),
             pv: ObjectTwist::new(&model),
+            fdd: chain::ForwardDynamicsDerivatives::new(&model).map_err(|e| e.to_string()),
         };
         Self { model, distribution, warnings, ws: Mutex::new(ws), sources }
     }
@@ -284,6 +288,50 @@ impl ClosedChain {
         Ok(DynamicsResult::new(py, v))
     }
 
+    /// Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ:
+    /// a `DynamicsDerivatives` with `qdd`, `dqdd_dq`, `dqdd_dqd`, `dqdd_dtau` (N, N), `eps`,
+    /// `deps_*` (6(k−1), N), `wrenches` (k, 6), `dwrenches_*` (6k, N). Load-share
+    /// distributions (Examples 1 and 2, any Ψ post-multiplier); ValueError for the others.
+    fn forward_dynamics_derivatives(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        tau: &Bound<'_, PyAny>,
+    ) -> PyResult<DynamicsDerivatives> {
+        let (q, qd, tau) = (self.joints("q", q)?, self.joints("qd", qd)?, self.joints("tau", tau)?);
+        let v = run(py, || {
+            let mut guard = self.ws();
+            let Workspace { data, fdd, .. } = &mut *guard;
+            let fdd = fdd.as_mut().map_err(|e| Error::value(e.clone()))?;
+            chain::forward_dynamics_derivatives(&self.model, data, fdd, &q, &qd, &tau)?;
+            Ok(DerivativeValues::of(fdd))
+        })?;
+        Ok(DynamicsDerivatives::new(py, v))
+    }
+
+    /// The linearisation of eq. (48) at (q, q̇, τ) for the state x = [q; q̇]:
+    /// `(A, B)` with δẋ = A δx + B δτ, A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] (2N, 2N),
+    /// B = [[0], [∂q̈/∂τ]] (2N, N).
+    #[allow(clippy::type_complexity)]
+    fn linearize<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        qd: &Bound<'py, PyAny>,
+        tau: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+        let (q, qd, tau) = (self.joints("q", q)?, self.joints("qd", qd)?, self.joints("tau", tau)?);
+        let (a, b) = run(py, || {
+            let mut guard = self.ws();
+            let Workspace { data, fdd, .. } = &mut *guard;
+            let fdd = fdd.as_mut().map_err(|e| Error::value(e.clone()))?;
+            chain::forward_dynamics_derivatives(&self.model, data, fdd, &q, &qd, &tau)?;
+            Ok(linearization(fdd))
+        })?;
+        Ok((to_py_matrix(py, &a), to_py_matrix(py, &b)))
+    }
+
     /// Every matrix of the joint-space model (eq. 7–47) at (q, q̇) and, with `reduced`, of the
     /// reduced-order model (eq. 52–64) with the built-in pseudovelocities (ν = [object twist;
     /// self-motion N_iᵀq̇_i], N_i picked afresh at this state). Raises DynamicsError when the
@@ -299,7 +347,7 @@ impl ClosedChain {
         let (q, qd) = (self.joints("q", q)?, self.joints("qd", qd)?);
         let v = run(py, || {
             let mut guard = self.ws();
-            let Workspace { data: d, red, pv } = &mut *guard;
+            let Workspace { data: d, red, pv, .. } = &mut *guard;
             chain::joint_space_model(&self.model, d, &q, &qd)?;
             let r = if reduced {
                 pv.reset();

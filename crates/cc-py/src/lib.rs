@@ -14,6 +14,7 @@ mod arm;
 mod chain;
 mod control;
 mod convert;
+mod derivatives;
 mod distribution;
 mod errors;
 mod object;
@@ -34,6 +35,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<distribution::Distribution>()?;
     m.add_class::<chain::ClosedChain>()?;
     m.add_class::<results::DynamicsResult>()?;
+    m.add_class::<derivatives::DynamicsDerivatives>()?;
     m.add_class::<results::ChainMatrices>()?;
     m.add_class::<control::Gains>()?;
     m.add_class::<control::Controller>()?;
