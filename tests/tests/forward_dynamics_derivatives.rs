@@ -1,7 +1,8 @@
 //! `chain::forward_dynamics_derivatives` against central finite differences (one Richardson
 //! step, error O(h⁴)) of the library's own forward dynamics (eq. 48): `∂q̈`, `∂ε`, `∂f` with
 //! respect to `q`, `q̇` and `τ`, on 2- and 3-arm chains, for load shares with Ψ of eq. (13)
-//! (Example 2), eq. (21) (Example 1), a post-multiplied Ψ and a block-diagonal `D`, at random
+//! (Example 2), eq. (21) (Example 1), a post-multiplied Ψ and a block-diagonal `D`, Moore–Penrose
+//! (Example 3) and the β family, at random
 //! assembled states and off the grasp manifold (q perturbed, q̇ not in null(A)).
 
 use cc_core::chain::{
@@ -121,6 +122,20 @@ fn three_arms_equal_finite_differences() {
 }
 
 #[test]
+fn moore_penrose_and_beta_equal_finite_differences() {
+    check(&chain_of(&["ur5", "panda"], DistributionSpec::example3()), "ur5+panda ex3", 6, 2);
+    let mut rng = Rng::new(11);
+    let beta = DMatrix::from_fn(6, 6, |_, _| rng.uniform(-0.3, 0.3));
+    let mut spec = DistributionSpec::example3();
+    spec.phi = cc_core::LoadDistribution::Beta(beta);
+    spec.psi = NullBasis::Eq21;
+    check(&chain_of(&["panda", "ur5"], spec), "panda+ur5 beta eq21", 7, 2);
+    check(&chain_of(&["ur5", "panda", "panda"], DistributionSpec::example3()), "3 arms ex3", 8, 1);
+}
+
+#[test]
 fn unsupported_distributions_are_refused() {
-    assert!(ForwardDynamicsDerivatives::new(&chain_of(&["ur5", "ur5"], DistributionSpec::example3())).is_err());
+    let model = chain_of(&["ur5", "ur5"], DistributionSpec::example3());
+    let spec = DistributionSpec::non_squeezing(&[0.5, 0.5], model.object().inertia(), model.object().mass());
+    assert!(ForwardDynamicsDerivatives::new(&chain_of(&["ur5", "ur5"], spec)).is_err());
 }

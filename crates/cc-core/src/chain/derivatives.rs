@@ -28,11 +28,12 @@
 //! rotation (`J_iω δq_i`). A direction in arm i's coordinates moves only arm i's tool (and the
 //! object's orientation, taken from arm 1, when i = 1).
 //!
-//! Supported distributions: load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28: Examples 1 and 2) with
-//! Ψ of eq. (13) or (21) and any constant post-multiplier. For the others (Moore–Penrose, β,
-//! weighted) `Φ(q)` is not differentiated here and [`ForwardDynamicsDerivatives::new`]
-//! refuses the model.
-
+//! Supported distributions: load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28: Examples 1 and 2) in
+//! closed form, Moore–Penrose (Example 3, eq. 29–31) and the β family (eq. 20) through the
+//! derivatives of `L⁺` (see `General`), each with Ψ of eq. (13) or (21) and any constant
+//! post-multiplier. The weighted (non-squeezing) distribution, whose weights turn with the
+//! object, is refused by [`ForwardDynamicsDerivatives::new`].
+//!
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
 
 use crate::arm::data::ArmData;
@@ -87,8 +88,10 @@ pub struct ForwardDynamicsDerivatives {
     df: DMatrix<f64>,
     /// Scratch 6×3N: `Λ ΦᵀJ δq̈`.
     obj: DMatrix<f64>,
-    /// Load shares `c`.
+    /// Load shares `c` (zeros for the other distributions).
     shares: Vec<f64>,
+    /// Moore–Penrose and β: the scratch of `δΦ`, `δΦ̇` (`None` for load shares).
+    general: Option<General>,
     /// Ψ's basis and post-multiplier.
     basis: NullBasis,
     post: Option<DMatrix<f64>>,
@@ -99,14 +102,17 @@ pub struct ForwardDynamicsDerivatives {
 
 impl ForwardDynamicsDerivatives {
     /// A workspace for `model`; fails for a distribution whose `Φ(q)` is not differentiated
-    /// (anything but load shares).
+    /// (the weighted, non-squeezing one).
     pub fn new(model: &ClosedChainModel) -> Result<Self, ModelError> {
-        let shares = match &model.distribution.phi {
-            LoadDistribution::Shares(c) => c.clone(),
+        let (k, m) = (model.k(), model.constraint_dim());
+        let (shares, general) = match &model.distribution.phi {
+            LoadDistribution::Shares(c) => (c.clone(), None),
+            LoadDistribution::MoorePenrose => (vec![0.0; k], Some(General::new(k, m, None))),
+            LoadDistribution::Beta(beta) => (vec![0.0; k], Some(General::new(k, m, Some(beta.clone())))),
             other => {
                 return Err(ModelError::new(
                     "forward_dynamics_derivatives",
-                    format!("the load distribution {other:?} is not supported (load shares, Examples 1 and 2, are)"),
+                    format!("the load distribution {other:?} is not supported (load shares, Moore–Penrose and β are)"),
                 ));
             }
         };
@@ -132,6 +138,7 @@ impl ForwardDynamicsDerivatives {
             df: DMatrix::zeros(6 * k, 2 * n),
             obj: DMatrix::zeros(6, 3 * n),
             shares,
+            general,
             basis: model.distribution.psi,
             post: model.distribution.psi_post.clone(),
             eps_raw: DVector::zeros(m),
@@ -271,6 +278,9 @@ fn derivatives_after_solve(
     out.b1.fill(0.0);
     out.b2.fill(0.0);
     out.df.fill(0.0);
+    if let Some(g) = &mut out.general {
+        g.prepare(data, &out.tool);
+    }
     for i in 0..k {
         let (off, ni) = (model.offsets[i], model.arms[i].dof());
         let s_i = ToolState { r: data.grasp[i].r_world, t: out.tool[i].twist, a: out.tool[i].acc };
@@ -298,8 +308,14 @@ fn derivatives_after_solve(
                 // δY at fixed q̈ (eq. 5).
                 let c_i = out.shares[i];
                 let db = com_bias_change(&s_i, &ch);
-                let dacc = db * c_i;
-                let dw_c = ang(&ch.dt) * c_i;
+                let (dacc, dw_c) = match &mut out.general {
+                    None => (db * c_i, ang(&ch.dt) * c_i),
+                    Some(g) => {
+                        let z = ang(&ch.dt).cross(&s_i.r) + ang(&s_i.t).cross(&ch.dr);
+                        g.phi_changes(data, out.basis, out.post.as_ref(), i, pass == 0, &ch.dr, &z);
+                        g.object_changes(data, i, off, ni, &ch)
+                    }
+                };
                 let dk = if i == 0 && pass == 0 {
                     let t = skew(&ch.dtheta) * k_c;
                     t - k_c * skew(&ch.dtheta)
@@ -315,6 +331,11 @@ fn derivatives_after_solve(
                 let dcol = col + pass * n;
                 {
                     let mut df = out.df.column_mut(dcol);
+                    if let Some(g) = &out.general {
+                        // Φ δY + δΦ Y as matrix products.
+                        df.gemv(1.0, &data.dist.phi, &six(dy_lin, dy_ang), 1.0);
+                        df.gemv(1.0, &g.dphi, &y, 1.0);
+                    }
                     for l in 0..k {
                         let lever = &data.grasp[l];
                         let c_l = out.shares[l];
@@ -498,5 +519,245 @@ fn derivatives_after_solve(
         }
         target.gemm(1.0, &data.dist.phi, &out.obj.columns(start, n), 1.0);
         target.gemm(1.0, &data.dist.psi, &out.b2.columns(start, n), 1.0);
+    }
+}
+
+/// The derivatives of Moore–Penrose's `Φ = L⁺ = Lᵀ P⁻¹`, `P = L Lᵀ` (eq. 29–31), and of the β
+/// family's `Φ = L⁺ − Ψβ` (eq. 20), along one direction. `L` is affine in the levers
+/// (`∂L_i/∂ʷr_i [x] = [[0, 0], [−[x]×, 0]] =: L_x`), so with `P_x = L_x Lᵀ + L L_xᵀ`
+///
+/// ```text
+/// DL⁺[x] = L_xᵀ P⁻¹ − L⁺ P_x P⁻¹,   Φ̇ = DL⁺[ṙ]
+/// D_y(DL⁺[x]) = −DL⁺[x] P_y P⁻¹ − DL⁺[y] P_x P⁻¹ − L⁺ (L_x L_yᵀ + L_y L_xᵀ) P⁻¹
+/// δΦ = DL⁺[δr],   δΦ̇ = D_{δr}(DL⁺[ṙ]) + DL⁺[δṙ]   (− Ψ_lin(δr)β, − Ψ_lin(δṙ)β for β)
+/// ```
+///
+/// with `ṙ_i = ω_i × ʷr_i`, `δṙ_i = δω_i × ʷr_i + ω_i × δʷr_i`, and `Ψ_lin` the part of Ψ
+/// (eq. 13 or 21, post-multiplied) linear in the levers.
+#[derive(Debug, Clone)]
+struct General {
+    beta: Option<DMatrix<f64>>,
+    l: DMatrix<f64>,
+    lx: DMatrix<f64>,
+    ly: DMatrix<f64>,
+    lz: DMatrix<f64>,
+    lplus: DMatrix<f64>,
+    dl_x: DMatrix<f64>,
+    dl_y: DMatrix<f64>,
+    dl_z: DMatrix<f64>,
+    p_inv: DMatrix<f64>,
+    p_x: DMatrix<f64>,
+    p_y: DMatrix<f64>,
+    p_xy: DMatrix<f64>,
+    m6: DMatrix<f64>,
+    t1: DMatrix<f64>,
+    psi_raw: DMatrix<f64>,
+    psi_lin: DMatrix<f64>,
+    /// `δΦ`, `δΦ̇` (6k×6) of the current direction.
+    dphi: DMatrix<f64>,
+    dphidot: DMatrix<f64>,
+    /// Stacked tool twists and classical accelerations (6k).
+    twist: DVector<f64>,
+    acc: DVector<f64>,
+}
+
+/// `out = a bᵀ + beta · out` for `a`, `b` of equal shape (nalgebra's `gemm_tr` is `aᵀ b`).
+fn a_bt(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
+    let (rows, inner) = (a.nrows(), a.ncols());
+    for c in 0..b.nrows() {
+        for r in 0..rows {
+            let mut x = 0.0;
+            for j in 0..inner {
+                x += a[(r, j)] * b[(c, j)];
+            }
+            out[(r, c)] = beta * out[(r, c)] + x;
+        }
+    }
+}
+
+/// `out[:, 6i..6i+6] = [[0, 0], [−[x]×, 0]]` (the rate pattern of `L_i`, eq. 8).
+fn put_lever_rate(out: &mut DMatrix<f64>, i: usize, x: &Vector3<f64>) {
+    let sx = skew(x);
+    for a in 0..3 {
+        for b in 0..3 {
+            out[(3 + a, 6 * i + b)] = -sx[(a, b)];
+        }
+    }
+}
+
+impl General {
+    fn new(k: usize, m: usize, beta: Option<DMatrix<f64>>) -> Self {
+        let z6k = || DMatrix::zeros(6, 6 * k);
+        let zk6 = || DMatrix::zeros(6 * k, 6);
+        let z6 = || DMatrix::zeros(6, 6);
+        Self {
+            beta,
+            l: z6k(),
+            lx: z6k(),
+            ly: z6k(),
+            lz: z6k(),
+            lplus: zk6(),
+            dl_x: zk6(),
+            dl_y: zk6(),
+            dl_z: zk6(),
+            p_inv: z6(),
+            p_x: z6(),
+            p_y: z6(),
+            p_xy: z6(),
+            m6: z6(),
+            t1: zk6(),
+            psi_raw: DMatrix::zeros(6 * k, m),
+            psi_lin: DMatrix::zeros(6 * k, m),
+            dphi: zk6(),
+            dphidot: zk6(),
+            twist: DVector::zeros(6 * k),
+            acc: DVector::zeros(6 * k),
+        }
+    }
+
+    /// Once per call: `L`, `P⁻¹`, `L⁺`, `L_ṙ`, `P_ṙ`, `DL⁺[ṙ]` and the stacked tool motion.
+    fn prepare(&mut self, data: &ClosedChainData, tool: &[ToolMotionDerivatives]) {
+        self.l.copy_from(&data.dist.l);
+        self.lx.fill(0.0);
+        for (i, g) in data.grasp.iter().enumerate() {
+            put_lever_rate(&mut self.lx, i, &g.r_dot());
+            self.twist.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(tool[i].twist.as_slice());
+            self.acc.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(tool[i].acc.as_slice());
+        }
+        a_bt(&mut self.m6, &self.l, &self.l, 0.0);
+        let p = nalgebra::Matrix6::from_column_slice(self.m6.as_slice());
+        // P = Σ L_i L_iᵀ is positive definite (each L_i has det 1).
+        let p_inv = p.try_inverse().unwrap_or_else(nalgebra::Matrix6::zeros);
+        self.p_inv.copy_from_slice(p_inv.as_slice());
+        self.lplus.gemm_tr(1.0, &self.l, &self.p_inv, 0.0);
+        Self::sym_product(&mut self.p_x, &self.lx, &self.l);
+        Self::dlplus(&mut self.dl_x, &self.lx, &self.p_x, &self.lplus, &self.p_inv, &mut self.t1);
+    }
+
+    /// `out = a bᵀ + b aᵀ` (6×6).
+    fn sym_product(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+        a_bt(out, a, b, 0.0);
+        for r in 0..6 {
+            for c in 0..r {
+                let s = out[(r, c)] + out[(c, r)];
+                out[(r, c)] = s;
+                out[(c, r)] = s;
+            }
+            out[(r, r)] *= 2.0;
+        }
+    }
+
+    /// `out = L_xᵀ P⁻¹ − L⁺ P_x P⁻¹`.
+    fn dlplus(
+        out: &mut DMatrix<f64>,
+        lx: &DMatrix<f64>,
+        p_x: &DMatrix<f64>,
+        lplus: &DMatrix<f64>,
+        p_inv: &DMatrix<f64>,
+        t1: &mut DMatrix<f64>,
+    ) {
+        out.gemm_tr(1.0, lx, p_inv, 0.0);
+        t1.gemm(1.0, lplus, p_x, 0.0);
+        out.gemm(-1.0, t1, p_inv, 1.0);
+    }
+
+    /// `Ψ_lin(x)` (post-multiplied) for a lever change `x` of arm `i` only, into `psi_lin`.
+    fn psi_linear(&mut self, basis: NullBasis, post: Option<&DMatrix<f64>>, i: usize, x: &Vector3<f64>) {
+        let raw = &mut self.psi_raw;
+        raw.fill(0.0);
+        let k = raw.nrows() / 6;
+        let sx = skew(x);
+        for j in 0..k - 1 {
+            let a = j + 1;
+            // Eq. (13): −[[0,0],[[x_1]×,0]] on arm 1, [[0,0],[[x_a]×,0]] on arm a.
+            // Eq. (21): [[0,0],[−[x_1 − x_a]×,0]] on arm 1.
+            let (row, sign) = match (basis, i) {
+                (NullBasis::Eq13, 0) => (0, -1.0),
+                (NullBasis::Eq13, _) if i == a => (6 * a, 1.0),
+                (NullBasis::Eq21, 0) => (0, -1.0),
+                (NullBasis::Eq21, _) if i == a => (0, 1.0),
+                _ => continue,
+            };
+            for r in 0..3 {
+                for c in 0..3 {
+                    raw[(row + 3 + r, 6 * j + c)] = sign * sx[(r, c)];
+                }
+            }
+        }
+        match post {
+            Some(q) => self.psi_lin.gemm(1.0, &self.psi_raw, q, 0.0),
+            None => self.psi_lin.copy_from(&self.psi_raw),
+        }
+    }
+
+    /// `δΦ` and `δΦ̇` into `dphi`, `dphidot` for a direction of arm `i` with lever change `y`
+    /// (zero unless `position`) and lever-rate change `z`.
+    #[allow(clippy::too_many_arguments)]
+    fn phi_changes(
+        &mut self,
+        _data: &ClosedChainData,
+        basis: NullBasis,
+        post: Option<&DMatrix<f64>>,
+        i: usize,
+        position: bool,
+        y: &Vector3<f64>,
+        z: &Vector3<f64>,
+    ) {
+        self.lz.fill(0.0);
+        put_lever_rate(&mut self.lz, i, z);
+        Self::sym_product(&mut self.m6, &self.lz, &self.l);
+        Self::dlplus(&mut self.dl_z, &self.lz, &self.m6, &self.lplus, &self.p_inv, &mut self.t1);
+        self.dphidot.copy_from(&self.dl_z);
+        if position {
+            self.ly.fill(0.0);
+            put_lever_rate(&mut self.ly, i, y);
+            Self::sym_product(&mut self.p_y, &self.ly, &self.l);
+            Self::dlplus(&mut self.dl_y, &self.ly, &self.p_y, &self.lplus, &self.p_inv, &mut self.t1);
+            self.dphi.copy_from(&self.dl_y);
+            // − DL⁺[ṙ] P_y P⁻¹ − DL⁺[y] P_ṙ P⁻¹ − L⁺ P_ṙy P⁻¹.
+            self.m6.gemm(1.0, &self.p_y, &self.p_inv, 0.0);
+            self.dphidot.gemm(-1.0, &self.dl_x, &self.m6, 1.0);
+            self.m6.gemm(1.0, &self.p_x, &self.p_inv, 0.0);
+            self.dphidot.gemm(-1.0, &self.dl_y, &self.m6, 1.0);
+            a_bt(&mut self.p_xy, &self.lx, &self.ly, 0.0);
+            a_bt(&mut self.p_xy, &self.ly, &self.lx, 1.0);
+            self.m6.gemm(1.0, &self.p_xy, &self.p_inv, 0.0);
+            self.dphidot.gemm(-1.0, &self.lplus, &self.m6, 1.0);
+        } else {
+            self.dphi.fill(0.0);
+        }
+        if self.beta.is_some() {
+            if position {
+                self.psi_linear(basis, post, i, y);
+                if let Some(beta) = &self.beta {
+                    self.dphi.gemm(-1.0, &self.psi_lin, beta, 1.0);
+                }
+            }
+            self.psi_linear(basis, post, i, z);
+            if let Some(beta) = &self.beta {
+                self.dphidot.gemm(-1.0, &self.psi_lin, beta, 1.0);
+            }
+        }
+    }
+
+    /// `δν̇_c = δΦᵀα + Φ_iᵀδα_i + δΦ̇ᵀt + Φ̇_iᵀδt_i` and `δω_c` (angular part of
+    /// `δΦᵀt + Φ_iᵀδt_i`) for a direction of arm `i` (joints `off..off+ni`).
+    fn object_changes(
+        &self,
+        data: &ClosedChainData,
+        i: usize,
+        _off: usize,
+        _ni: usize,
+        ch: &ToolChange,
+    ) -> (Vector6<f64>, Vector3<f64>) {
+        let phi_i = crate::math::linalg::get_block6(&data.dist.phi, 6 * i, 0);
+        let phidot_i = crate::math::linalg::get_block6(&data.dist.phi_dot, 6 * i, 0);
+        let mut dacc = phi_i.tr_mul(&ch.da) + phidot_i.tr_mul(&ch.dt);
+        let mut dnu = phi_i.tr_mul(&ch.dt);
+        for c in 0..6 {
+            dacc[c] += self.dphi.column(c).dot(&self.acc) + self.dphidot.column(c).dot(&self.twist);
+            dnu[c] += self.dphi.column(c).dot(&self.twist);
+        }
+        (dacc, ang(&dnu))
     }
 }
