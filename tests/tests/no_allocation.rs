@@ -204,3 +204,49 @@ fn recording_into_the_mcap_log_allocates_nothing() {
     log.finish().unwrap();
     assert_eq!(count, 0, "recording 100 instants allocated {count} times");
 }
+
+/// The analytic derivatives (issue 15): per arm with and without a tool wrench, and of the
+/// closed chain's forward dynamics for every distribution they support.
+#[test]
+fn derivatives_allocate_nothing_after_warm_up() {
+    use cc_core::arm::rnea_derivatives::{
+        RneaDerivatives, ToolMotionDerivatives, rnea_derivatives, tool_motion_derivatives_after_velocities,
+    };
+    use cc_core::chain::{ForwardDynamicsDerivatives, forward_dynamics_derivatives};
+    let mut rng = Rng::new(97);
+    for name in ["ur5", "panda"] {
+        let model = shipped(name);
+        let mut data = ArmData::new(&model);
+        let mut deriv = RneaDerivatives::new(&model);
+        let mut tool = ToolMotionDerivatives::new(&model);
+        let n = model.dof();
+        let (q, qd, qdd) = (rng.vector(n, -2.0, 2.0), rng.vector(n, -1.0, 1.0), rng.vector(n, -1.0, 1.0));
+        let f = Vector6::new(1.0, 2.0, 3.0, 0.1, 0.2, 0.3);
+        let count = allocations_during(|| {
+            rnea_derivatives(&model, &mut data, &mut deriv, &q, &qd, &qdd, None).unwrap();
+            rnea_derivatives(&model, &mut data, &mut deriv, &q, &qd, &qdd, Some(&f)).unwrap();
+            tool_motion_derivatives_after_velocities(&model, &data, true, &mut tool);
+        });
+        assert_eq!(count, 0, "{name}: {count} heap allocations in 100 RNEA-derivative calls");
+    }
+    for names in [vec!["ur5", "panda"], vec!["panda", "ur5", "ur5"]] {
+        let k = names.len();
+        let shares = vec![1.0 / k as f64; k];
+        for spec in [
+            DistributionSpec::example1(k),
+            DistributionSpec::example2(shares.clone()),
+            DistributionSpec::example3(),
+            DistributionSpec::beta(nalgebra::DMatrix::from_element(6 * (k - 1), 6, 0.1)),
+        ] {
+            let model = chain_of(&names, spec);
+            let (q, qd) = random_states(&model, 1, 5).remove(0);
+            let tau = rng.vector(model.dof(), -5.0, 5.0);
+            let mut data = ClosedChainData::new(&model);
+            let mut out = ForwardDynamicsDerivatives::new(&model).unwrap();
+            let count = allocations_during(|| {
+                forward_dynamics_derivatives(&model, &mut data, &mut out, &q, &qd, &tau).unwrap();
+            });
+            assert_eq!(count, 0, "{names:?} {:?}: {count} allocations in 100 calls", model.distribution().phi);
+        }
+    }
+}

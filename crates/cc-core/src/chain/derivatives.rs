@@ -499,7 +499,7 @@ fn derivatives_after_solve(
         }
     }
     // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
-    out.obj.gemm(1.0, &data.phi_t_j, &out.b1, 0.0);
+    gemm(&mut out.obj, 1.0, &data.phi_t_j, &out.b1, 0, 0.0);
     for mut c in out.obj.column_iter_mut() {
         let x = Vector6::from_column_slice(c.as_slice());
         let lx = data.lambda * x;
@@ -517,8 +517,8 @@ fn derivatives_after_solve(
         } else {
             target.fill(0.0);
         }
-        target.gemm(1.0, &data.dist.phi, &out.obj.columns(start, n), 1.0);
-        target.gemm(1.0, &data.dist.psi, &out.b2.columns(start, n), 1.0);
+        gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
+        gemm(target, 1.0, &data.dist.psi, &out.b2, start, 1.0);
     }
 }
 
@@ -559,6 +559,21 @@ struct General {
     /// Stacked tool twists and classical accelerations (6k).
     twist: DVector<f64>,
     acc: DVector<f64>,
+}
+
+/// `out = alpha · a · b[:, c0..c0 + out.ncols()] + beta · out`, column by column (gemv): nalgebra's
+/// `gemm` on dynamic matrices packs through a heap buffer, and these run in the hot path.
+fn gemm(out: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, c0: usize, beta: f64) {
+    for c in 0..out.ncols() {
+        out.column_mut(c).gemv(alpha, a, &b.column(c0 + c), beta);
+    }
+}
+
+/// `out = alpha · aᵀ b + beta · out`, column by column.
+fn gemm_tr(out: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
+    for c in 0..out.ncols() {
+        out.column_mut(c).gemv_tr(alpha, a, &b.column(c), beta);
+    }
 }
 
 /// `out = a bᵀ + beta · out` for `a`, `b` of equal shape (nalgebra's `gemm_tr` is `aᵀ b`).
@@ -629,7 +644,7 @@ impl General {
         // P = Σ L_i L_iᵀ is positive definite (each L_i has det 1).
         let p_inv = p.try_inverse().unwrap_or_else(nalgebra::Matrix6::zeros);
         self.p_inv.copy_from_slice(p_inv.as_slice());
-        self.lplus.gemm_tr(1.0, &self.l, &self.p_inv, 0.0);
+        gemm_tr(&mut self.lplus, 1.0, &self.l, &self.p_inv, 0.0);
         Self::sym_product(&mut self.p_x, &self.lx, &self.l);
         Self::dlplus(&mut self.dl_x, &self.lx, &self.p_x, &self.lplus, &self.p_inv, &mut self.t1);
     }
@@ -656,9 +671,9 @@ impl General {
         p_inv: &DMatrix<f64>,
         t1: &mut DMatrix<f64>,
     ) {
-        out.gemm_tr(1.0, lx, p_inv, 0.0);
-        t1.gemm(1.0, lplus, p_x, 0.0);
-        out.gemm(-1.0, t1, p_inv, 1.0);
+        gemm_tr(out, 1.0, lx, p_inv, 0.0);
+        gemm(t1, 1.0, lplus, p_x, 0, 0.0);
+        gemm(out, -1.0, t1, p_inv, 0, 1.0);
     }
 
     /// `Ψ_lin(x)` (post-multiplied) for a lever change `x` of arm `i` only, into `psi_lin`.
@@ -685,7 +700,7 @@ impl General {
             }
         }
         match post {
-            Some(q) => self.psi_lin.gemm(1.0, &self.psi_raw, q, 0.0),
+            Some(q) => gemm(&mut self.psi_lin, 1.0, &self.psi_raw, q, 0, 0.0),
             None => self.psi_lin.copy_from(&self.psi_raw),
         }
     }
@@ -715,14 +730,14 @@ impl General {
             Self::dlplus(&mut self.dl_y, &self.ly, &self.p_y, &self.lplus, &self.p_inv, &mut self.t1);
             self.dphi.copy_from(&self.dl_y);
             // − DL⁺[ṙ] P_y P⁻¹ − DL⁺[y] P_ṙ P⁻¹ − L⁺ P_ṙy P⁻¹.
-            self.m6.gemm(1.0, &self.p_y, &self.p_inv, 0.0);
-            self.dphidot.gemm(-1.0, &self.dl_x, &self.m6, 1.0);
-            self.m6.gemm(1.0, &self.p_x, &self.p_inv, 0.0);
-            self.dphidot.gemm(-1.0, &self.dl_y, &self.m6, 1.0);
+            gemm(&mut self.m6, 1.0, &self.p_y, &self.p_inv, 0, 0.0);
+            gemm(&mut self.dphidot, -1.0, &self.dl_x, &self.m6, 0, 1.0);
+            gemm(&mut self.m6, 1.0, &self.p_x, &self.p_inv, 0, 0.0);
+            gemm(&mut self.dphidot, -1.0, &self.dl_y, &self.m6, 0, 1.0);
             a_bt(&mut self.p_xy, &self.lx, &self.ly, 0.0);
             a_bt(&mut self.p_xy, &self.ly, &self.lx, 1.0);
-            self.m6.gemm(1.0, &self.p_xy, &self.p_inv, 0.0);
-            self.dphidot.gemm(-1.0, &self.lplus, &self.m6, 1.0);
+            gemm(&mut self.m6, 1.0, &self.p_xy, &self.p_inv, 0, 0.0);
+            gemm(&mut self.dphidot, -1.0, &self.lplus, &self.m6, 0, 1.0);
         } else {
             self.dphi.fill(0.0);
         }
@@ -730,12 +745,12 @@ impl General {
             if position {
                 self.psi_linear(basis, post, i, y);
                 if let Some(beta) = &self.beta {
-                    self.dphi.gemm(-1.0, &self.psi_lin, beta, 1.0);
+                    gemm(&mut self.dphi, -1.0, &self.psi_lin, beta, 0, 1.0);
                 }
             }
             self.psi_linear(basis, post, i, z);
             if let Some(beta) = &self.beta {
-                self.dphidot.gemm(-1.0, &self.psi_lin, beta, 1.0);
+                gemm(&mut self.dphidot, -1.0, &self.psi_lin, beta, 0, 1.0);
             }
         }
     }
