@@ -21,6 +21,7 @@ EXPECT = {
     "load_distribution_bar.py": (["73.575", "24.525", "Example 1", "non-squeezing", "49.050"], []),
     "default_carry.py": (["tracking error, position", "wrote"], ["carry.png", "carry_frame.png", "carry.mcap"]),
     "model_mismatch.py": (["with the ε PI", "without (feedforward only)"], ["model_mismatch.png"]),
+    "lqr_carry.py": (["analytic linearize", "speed-up", "closed loop"], []),
 }
 NEEDS = {"single_arm_vs_pinocchio.py": ["pinocchio"], "default_carry.py": ["matplotlib"], "model_mismatch.py": ["matplotlib"]}
 
