@@ -312,8 +312,8 @@ fn derivatives_after_solve(
                     None => (db * c_i, ang(&ch.dt) * c_i),
                     Some(g) => {
                         let z = ang(&ch.dt).cross(&s_i.r) + ang(&s_i.t).cross(&ch.dr);
-                        g.phi_changes(data, out.basis, out.post.as_ref(), i, pass == 0, &ch.dr, &z);
-                        g.object_changes(data, i, off, ni, &ch)
+                        g.phi_changes(out.basis, out.post.as_ref(), i, pass == 0, &ch.dr, &z);
+                        g.object_changes(data, i, &ch)
                     }
                 };
                 let dk = if i == 0 && pass == 0 {
@@ -707,10 +707,8 @@ impl General {
 
     /// `δΦ` and `δΦ̇` into `dphi`, `dphidot` for a direction of arm `i` with lever change `y`
     /// (zero unless `position`) and lever-rate change `z`.
-    #[allow(clippy::too_many_arguments)]
     fn phi_changes(
         &mut self,
-        _data: &ClosedChainData,
         basis: NullBasis,
         post: Option<&DMatrix<f64>>,
         i: usize,
@@ -756,15 +754,8 @@ impl General {
     }
 
     /// `δν̇_c = δΦᵀα + Φ_iᵀδα_i + δΦ̇ᵀt + Φ̇_iᵀδt_i` and `δω_c` (angular part of
-    /// `δΦᵀt + Φ_iᵀδt_i`) for a direction of arm `i` (joints `off..off+ni`).
-    fn object_changes(
-        &self,
-        data: &ClosedChainData,
-        i: usize,
-        _off: usize,
-        _ni: usize,
-        ch: &ToolChange,
-    ) -> (Vector6<f64>, Vector3<f64>) {
+    /// `δΦᵀt + Φ_iᵀδt_i`) for a direction of arm `i`.
+    fn object_changes(&self, data: &ClosedChainData, i: usize, ch: &ToolChange) -> (Vector6<f64>, Vector3<f64>) {
         let phi_i = crate::math::linalg::get_block6(&data.dist.phi, 6 * i, 0);
         let phidot_i = crate::math::linalg::get_block6(&data.dist.phi_dot, 6 * i, 0);
         let mut dacc = phi_i.tr_mul(&ch.da) + phidot_i.tr_mul(&ch.dt);
