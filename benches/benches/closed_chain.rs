@@ -7,14 +7,17 @@
 //! non-squeezing load distribution (equal shares), the most expensive built-in one. Each
 //! iteration takes the next of a pool of consistent states (assembled by IK at random object
 //! poses near the nominal one, `q̇` in null(A)) with random torques from a fixed seed.
-//! `…/forward_dynamics_example2` is the same call with the default scenario's distribution.
+//! `…/forward_dynamics_example2` is the same call with the default scenario's distribution, and
+//! `…/forward_dynamics_derivatives` its analytic derivatives (issue 15).
 //! Pinocchio's `constraintDynamics` on the same pair is timed by `benches/pinocchio/`.
 
 use std::hint::black_box;
 
 use cc_benches::pair::{POOL, chain, pool};
 use cc_core::DistributionSpec;
-use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model};
+use cc_core::chain::{
+    ClosedChainData, ForwardDynamicsDerivatives, forward_dynamics, forward_dynamics_derivatives, joint_space_model,
+};
 use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{Controller, ControllerOptions};
 use cc_core::sim::{SimOptions, Simulator};
@@ -56,6 +59,24 @@ fn bench_pair(c: &mut Criterion, names: [&str; 2]) {
             let r =
                 forward_dynamics(&example2, &mut data2, black_box(&p.q[i]), black_box(&p.qd[i]), black_box(&p.tau[i]));
             black_box((r.is_ok(), &data2.qdd));
+        })
+    });
+    // The derivatives (issue 15) with Example 2's distribution (q̈ and its derivatives on the
+    // manifold do not depend on it); Pinocchio's peer is constraintDynamics +
+    // computeConstraintDynamicsDerivatives.
+    let mut fdd = ForwardDynamicsDerivatives::new(&example2).expect("load shares are supported");
+    group.bench_function("forward_dynamics_derivatives", |b| {
+        b.iter(|| {
+            let i = next();
+            let r = forward_dynamics_derivatives(
+                &example2,
+                &mut data2,
+                &mut fdd,
+                black_box(&p.q[i]),
+                black_box(&p.qd[i]),
+                black_box(&p.tau[i]),
+            );
+            black_box((r.is_ok(), &fdd.dqdd_dq));
         })
     });
     group.bench_function("control_step", |b| {

@@ -1,4 +1,5 @@
-//! Single-arm algorithms on the shipped arms (DESIGN §8): FK, RNEA, CRBA, Jacobian, J̇q̇.
+//! Single-arm algorithms on the shipped arms (DESIGN §8): FK, RNEA, CRBA, Jacobian, J̇q̇, and
+//! the RNEA derivatives (issue 15; Pinocchio's `computeRNEADerivatives` is the peer).
 //!
 //! Ids are `ARM/CALL` (`ur5/rnea`, `panda/crba`). Each iteration takes the next of
 //! [`cc_benches::POOL`] random states from a fixed seed, so runs compare. Every call is the
@@ -50,6 +51,22 @@ fn bench_arm(c: &mut Criterion, name: &str, model: &ArmModel) {
         b.iter(|| {
             let s = &states[next()];
             black_box(arm::jacobian::jdot_qdot(model, &mut data, black_box(&s.q), black_box(&s.qd)).is_ok());
+        })
+    });
+    let mut deriv = arm::rnea_derivatives::RneaDerivatives::new(model);
+    group.bench_function("rnea_derivatives", |b| {
+        b.iter(|| {
+            let s = &states[next()];
+            let r = arm::rnea_derivatives::rnea_derivatives(
+                model,
+                &mut data,
+                &mut deriv,
+                black_box(&s.q),
+                black_box(&s.qd),
+                black_box(&s.qdd),
+                None,
+            );
+            black_box((r.is_ok(), &deriv.dtau_dq));
         })
     });
     group.finish();

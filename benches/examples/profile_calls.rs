@@ -16,7 +16,11 @@ use std::hint::black_box;
 use cc_benches::pair::{self, chain};
 use cc_benches::timed;
 use cc_benches::{POOL, SEED, random_states};
-use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::DistributionSpec;
+use cc_core::chain::{
+    ClosedChainData, ForwardDynamicsDerivatives, forward_dynamics, forward_dynamics_derivatives, joint_space_model,
+    solve_after_model,
+};
 use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{Controller, ControllerOptions};
 use cc_core::{ArmData, arm};
@@ -50,6 +54,11 @@ fn main() {
         let mut controller = Controller::new(model.clone(), ControllerOptions::default()).expect("controller");
         let reference = ObjectReference::hold(nominal_object_pose());
         let eps_d = vec![0.0; model.constraint_dim()];
+        // The derivatives (issue 15) on the same pair with Example 2's load shares: q̈ and its
+        // derivatives on the grasp manifold do not depend on the distribution.
+        let ex2 = model.with_distribution(DistributionSpec::example2(vec![0.5, 0.5])).expect("valid spec");
+        let mut ex2_data = ClosedChainData::new(&ex2);
+        let mut fdd = ForwardDynamicsDerivatives::new(&ex2).expect("load shares are supported");
         let mut run = |k: usize| {
             let i = k % pair::POOL;
             let ok = match what {
@@ -57,6 +66,9 @@ fn main() {
                 "forward_dynamics" => forward_dynamics(&model, &mut data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok(),
                 "solve" => solve_after_model(&model, &mut models[i], &p.tau[i]).is_ok(),
                 "control_step" => controller.step(&p.q[i], &p.qd[i], &reference, &eps_d, None, 1e-3).is_ok(),
+                "forward_dynamics_derivatives" => {
+                    forward_dynamics_derivatives(&ex2, &mut ex2_data, &mut fdd, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
+                }
                 other => {
                     eprintln!("unknown closed-chain call '{other}'");
                     std::process::exit(2);
@@ -75,6 +87,7 @@ fn main() {
     let model = arm.load().expect("shipped arm loads");
     let states = random_states(model.dof(), POOL, SEED);
     let mut data = ArmData::new(&model);
+    let mut deriv = arm::rnea_derivatives::RneaDerivatives::new(&model);
     let mut run = |k: usize| {
         let s = &states[k % POOL];
         let ok = match what {
@@ -83,6 +96,16 @@ fn main() {
             "crba" => arm::crba::crba(&model, &mut data, black_box(&s.q)).is_ok(),
             "jacobian" => arm::jacobian::jacobian(&model, &mut data, black_box(&s.q)).is_ok(),
             "jdot_qdot" => arm::jacobian::jdot_qdot(&model, &mut data, black_box(&s.q), &s.qd).is_ok(),
+            "rnea_derivatives" => arm::rnea_derivatives::rnea_derivatives(
+                &model,
+                &mut data,
+                &mut deriv,
+                black_box(&s.q),
+                &s.qd,
+                &s.qdd,
+                None,
+            )
+            .is_ok(),
             other => {
                 eprintln!("unknown single-arm call '{other}'");
                 std::process::exit(2);

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "pinocchio/algorithm/constrained-dynamics-derivatives.hpp"
 #include "pinocchio/algorithm/constrained-dynamics.hpp"
 #include "pinocchio/algorithm/crba.hpp"
 #include "pinocchio/algorithm/frames.hpp"
@@ -46,6 +47,7 @@
 #include "pinocchio/algorithm/joint-configuration.hpp"
 #include "pinocchio/algorithm/kinematics.hpp"
 #include "pinocchio/algorithm/model.hpp"
+#include "pinocchio/algorithm/rnea-derivatives.hpp"
 #include "pinocchio/algorithm/rnea.hpp"
 #include "pinocchio/multibody.hpp"
 #include "pinocchio/parsers/urdf.hpp"
@@ -250,8 +252,18 @@ int closed_chain(const std::string & path, std::size_t iterations) {
     const std::size_t s = k % count;
     escape(pin::constraintDynamics(model, data, qp[s], vp[s], tp[s], cmodels, cdatas, prox));
   });
-  std::printf("{\"constraint_dynamics\": {\"min_ns\": %.1f, \"median_ns\": %.1f}, \"max_qdd_error\": %.3g}\n",
-              cd.min_ns, cd.median_ns, max_err);
+  // The derivatives (issue 15): constraintDynamics, then computeConstraintDynamicsDerivatives
+  // at the same state, as its documentation requires.
+  const Stats cdd = time_calls(iterations, [&](std::size_t k) {
+    const std::size_t s = k % count;
+    pin::constraintDynamics(model, data, qp[s], vp[s], tp[s], cmodels, cdatas, prox);
+    pin::computeConstraintDynamicsDerivatives(model, data, cmodels, cdatas, prox);
+    escape(data.ddq_dq);
+  });
+  std::printf("{\"constraint_dynamics\": {\"min_ns\": %.1f, \"median_ns\": %.1f}, "
+              "\"constraint_dynamics_derivatives\": {\"min_ns\": %.1f, \"median_ns\": %.1f}, "
+              "\"max_qdd_error\": %.3g}\n",
+              cd.min_ns, cd.median_ns, cdd.min_ns, cdd.median_ns, max_err);
   return 0;
 }
 
@@ -369,6 +381,12 @@ int main(int argc, char ** argv) {
     escape(acc);
   });
 
+  const Stats rnea_derivatives = time_calls(iterations, [&](std::size_t k) {
+    const State & s = states[k % pool];
+    pin::computeRNEADerivatives(model, data, s.q, s.v, s.a);
+    escape(data.dtau_dq);
+  });
+
   auto entry = [](const char * name, const Stats & s, bool last) {
     std::printf("\"%s\": {\"min_ns\": %.1f, \"median_ns\": %.1f}%s", name, s.min_ns, s.median_ns, last ? "" : ", ");
   };
@@ -378,7 +396,8 @@ int main(int argc, char ** argv) {
   entry("crba_world", crba_world, false);
   entry("jacobian", jac, false);
   entry("jdot_qdot", jdqd, false);
-  entry("fk", fk, true);
+  entry("fk", fk, false);
+  entry("rnea_derivatives", rnea_derivatives, true);
   std::printf("}\n");
   return 0;
 }

@@ -17,6 +17,9 @@
 # (the cc-benches example closed_chain_pair), times our forward dynamics and control step (the
 # example profile_calls) and Pinocchio's constraintDynamics on the same chain and states
 # (bench_pinocchio --closed-chain, which also checks its q̈ against ours), one JSON line each.
+# The derivatives (issue 15): our rnea_derivatives (closedchain bench) against
+# computeRNEADerivatives, and our forward_dynamics_derivatives (profile_calls) against
+# constraintDynamics + computeConstraintDynamicsDerivatives.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -98,7 +101,7 @@ for pair in "panda panda" "ur5 ur5"; do
   set -- $pair
   file="$out/pair_$1_$2.txt"
   "$examples/closed_chain_pair" "$1" "$2" > "$file"
-  for call in forward_dynamics control_step; do
+  for call in forward_dynamics control_step forward_dynamics_derivatives; do
     ours="$("$examples/profile_calls" "$1+$2/$call" "$((iterations / 2))" --json)"
     echo "{\"pair\": \"$1+$2\", \"impl\": \"closedchain\", \"timings\": $ours}"
   done

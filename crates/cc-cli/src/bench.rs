@@ -8,7 +8,9 @@
 //!   distribution: joint-space model, both Cholesky factorisations, ε and the contact wrenches),
 //!   `control_step` (one full decoupled control step, eq. 66–69, with the measured wrenches fed
 //!   back as in a run) and `sim_step` (one `Simulator::step` with the holding torque: one control
-//!   period of the scenario's integrator and substeps, stabilisation and divergence check). The
+//!   period of the scenario's integrator and substeps, stabilisation and divergence check), and
+//!   `forward_dynamics_derivatives` (∂(q̈, ε, f)/∂(q, q̇, τ), issue 15) when the distribution has
+//!   them. The
 //!   simulator is put back at the initial state every [`SIM_RESET`] steps (and after a failed
 //!   step) so that a long bench cannot drift away from it; the clone this costs is counted, once
 //!   per `SIM_RESET` calls.
@@ -16,7 +18,7 @@
 //!   single-arm entry points of cc-core (each checks its inputs and runs forward kinematics
 //!   itself): `fk` (forward kinematics: body poses, motion subspaces, world inertias, tool pose),
 //!   `rnea` (τ for q, q̇, q̈), `crba` (D(q), both triangles), `jacobian` (J_iw, world axes at the
-//!   tool point) and `jdot_qdot` (J̇q̇). The states, the timing split and the JSON shape are those
+//!   tool point), `jdot_qdot` (J̇q̇) and `rnea_derivatives` (∂τ/∂q, ∂τ/∂q̇ and D). The states, the timing split and the JSON shape are those
 //!   of `benches/pinocchio/bench_pinocchio.cpp`, the Pinocchio reference.
 //!
 //! Results are a list of `(name, Stats)` rendered as a table or as JSON ([`json`], [`table`]).
@@ -24,7 +26,8 @@
 use std::hint::black_box;
 use std::path::PathBuf;
 
-use cc_core::chain::forward_dynamics;
+use cc_core::arm::rnea_derivatives::{RneaDerivatives, rnea_derivatives};
+use cc_core::chain::{ForwardDynamicsDerivatives, forward_dynamics, forward_dynamics_derivatives};
 use cc_core::io::scenario::Scenario;
 use cc_core::sim::{Integrator, Simulator};
 use cc_core::{ArmData, ArmModel, ClosedChainData};
@@ -159,7 +162,20 @@ fn time_closed_chain(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Vec<(
         ok = sim.step(black_box(tau)).is_ok();
         black_box((ok, sim.q()));
     });
-    Ok(vec![("forward_dynamics", fd), ("control_step", cs), ("sim_step", ss)])
+    let mut out = vec![("forward_dynamics", fd), ("control_step", cs), ("sim_step", ss)];
+    // The analytic derivatives of eq. (48) (issue 15), when the distribution has them (not the
+    // weighted one).
+    if let Ok(mut fdd) = ForwardDynamicsDerivatives::new(model) {
+        forward_dynamics_derivatives(model, &mut data, &mut fdd, q0, qd0, tau)
+            .map_err(|e| Failure(format!("forward dynamics derivatives: {e}")))?;
+        let d = timing::measure(plan, |_| {
+            let r =
+                forward_dynamics_derivatives(model, &mut data, &mut fdd, black_box(q0), black_box(qd0), black_box(tau));
+            black_box((r.is_ok(), &fdd.dqdd_dq));
+        });
+        out.push(("forward_dynamics_derivatives", d));
+    }
+    Ok(out)
 }
 
 fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)]) -> String {
@@ -193,12 +209,14 @@ fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)])
 /// Each algorithm on every state once, so that the timed loops cannot fail (there their
 /// results are only black-boxed).
 fn check_calls(model: &ArmModel, data: &mut ArmData, states: &[State]) -> Result<(), Failure> {
+    let mut deriv = RneaDerivatives::new(model);
     for s in states {
         cc_core::forward_kinematics(model, data, &s.q)?;
         cc_core::rnea(model, data, &s.q, &s.qd, &s.qdd)?;
         cc_core::crba(model, data, &s.q)?;
         cc_core::jacobian(model, data, &s.q)?;
         cc_core::jdot_qdot(model, data, &s.q, &s.qd)?;
+        rnea_derivatives(model, data, &mut deriv, &s.q, &s.qd, &s.qdd, None)?;
     }
     Ok(())
 }
@@ -229,8 +247,21 @@ fn time_single_arm(plan: &Plan, model: &ArmModel, data: &mut ArmData, states: &[
         let s = &states[k % n];
         black_box(cc_core::jdot_qdot(model, data, black_box(&s.q), black_box(&s.qd)).is_ok());
     });
+    let mut deriv = RneaDerivatives::new(model);
+    let rnea_deriv = timing::measure(plan, |k| {
+        let s = &states[k % n];
+        let r = rnea_derivatives(model, data, &mut deriv, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd), None);
+        black_box(r.is_ok());
+    });
     black_box(&*data);
-    vec![("fk", fk), ("rnea", rnea), ("crba", crba), ("jacobian", jacobian), ("jdot_qdot", jdot_qdot)]
+    vec![
+        ("fk", fk),
+        ("rnea", rnea),
+        ("crba", crba),
+        ("jacobian", jacobian),
+        ("jdot_qdot", jdot_qdot),
+        ("rnea_derivatives", rnea_deriv),
+    ]
 }
 
 /// The JSON document: `{"rnea": {"min_ns": …, "median_ns": …}, …}` in [`JSON_ORDER`], then

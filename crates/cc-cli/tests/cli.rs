@@ -101,7 +101,7 @@ fn info_without_tip_on_a_branching_urdf_lists_the_leaves() {
 }
 
 #[test]
-fn bench_json_has_the_five_calls() {
+fn bench_json_has_the_six_calls() {
     for (file, tip, _) in ARMS {
         let path = models().join(file);
         let out = closedchain(&["bench", "--urdf", &path_str(&path), "--tip", tip, "--iterations", "200", "--json"]);
@@ -112,7 +112,7 @@ fn bench_json_has_the_five_calls() {
         let obj = doc.as_object().unwrap_or_else(|| panic!("not an object: {text}"));
         let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
         keys.sort_unstable();
-        assert_eq!(keys, ["crba", "fk", "jacobian", "jdot_qdot", "rnea"]);
+        assert_eq!(keys, ["crba", "fk", "jacobian", "jdot_qdot", "rnea", "rnea_derivatives"]);
         for (name, v) in obj {
             let min = v["min_ns"].as_f64().unwrap_or(f64::NAN);
             let median = v["median_ns"].as_f64().unwrap_or(f64::NAN);
@@ -127,7 +127,7 @@ fn bench_table_names_every_call() {
     let out = closedchain(&["bench", "--urdf", &path_str(&path), "--tip", "tool0", "--iterations", "100"]);
     assert!(out.status.success(), "{}", stderr(&out));
     let text = stdout(&out);
-    for call in ["fk", "rnea", "crba", "jacobian", "jdot_qdot"] {
+    for call in ["fk", "rnea", "crba", "jacobian", "jdot_qdot", "rnea_derivatives"] {
         assert!(text.lines().any(|l| l.starts_with(call)), "no {call} row in:\n{text}");
     }
 }
@@ -429,7 +429,7 @@ fn check_reports_the_moore_penrose_warning() {
 }
 
 #[test]
-fn bench_json_for_a_scenario_has_the_three_calls() {
+fn bench_json_for_a_scenario_has_the_four_calls() {
     let out = closedchain(&["bench", "--json", "--iterations", "50"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = stdout(&out);
@@ -438,7 +438,7 @@ fn bench_json_for_a_scenario_has_the_three_calls() {
     let obj = doc.as_object().unwrap_or_else(|| panic!("not an object: {text}"));
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["control_step", "forward_dynamics", "sim_step"]);
+    assert_eq!(keys, ["control_step", "forward_dynamics", "forward_dynamics_derivatives", "sim_step"]);
     for (name, v) in obj {
         let min = v["min_ns"].as_f64().unwrap_or(f64::NAN);
         let median = v["median_ns"].as_f64().unwrap_or(f64::NAN);
