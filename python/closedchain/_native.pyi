@@ -602,8 +602,9 @@ class ClosedChain:
 
     def forward_dynamics_derivatives(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> "DynamicsDerivatives":
         """Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ,
-        by differentiating the structured solve (Cholesky of D, Schur complement). Load-share
-        distributions (Examples 1 and 2, any Ψ post-multiplier); ValueError for the others."""
+        by differentiating the structured solve (Cholesky of D, Schur complement). Examples 1–3
+        and the β family (any Ψ and post-multiplier); ValueError for the weighted
+        (non-squeezing) distribution."""
     def linearize(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> Tuple[_Matrix, _Matrix]:
         """``(A, B)`` of δẋ = A δx + B δτ for the state x = [q; q̇] at (q, q̇, τ):
         A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] (2N, 2N), B = [[0], [∂q̈/∂τ]] (2N, N)."""

@@ -145,12 +145,18 @@ CHAIN_RTOL = 1e-9
 CHAIN_STATES = 6
 
 
-@pytest.fixture(scope="module", params=PAIRS, ids=["+".join(p) for p in PAIRS])
+CHAIN_DISTRIBUTIONS = {
+    "example2": lambda: cc.Distribution.example2([0.4, 0.6]),
+    "example3": cc.Distribution.example3,
+    "example1": cc.Distribution.example1,
+}
+CHAIN_CASES = [(p, d) for p in PAIRS for d in CHAIN_DISTRIBUTIONS]
+
+
+@pytest.fixture(scope="module", params=CHAIN_CASES, ids=["+".join(p) + "/" + d for p, d in CHAIN_CASES])
 def chain_case(request):
-    names = request.param
-    chain = make_chain(
-        names, distribution=cc.Distribution.example2([0.4, 0.6]), obj=the_object(), com_offset=COM_OFFSET
-    )
+    names, dist = request.param
+    chain = make_chain(names, distribution=CHAIN_DISTRIBUTIONS[dist](), obj=the_object(), com_offset=COM_OFFSET)
     seed = zlib.crc32(("d" + "+".join(names)).encode())
     rng = np.random.default_rng(seed)
     states = [(q, qd, rng.uniform(-15.0, 15.0, chain.dof)) for q, qd in random_states(chain, CHAIN_STATES, seed)]
@@ -196,7 +202,7 @@ def test_forward_dynamics_derivatives_match_pinocchio_constraint_dynamics_deriva
             ours_dir.append(ours.dqdd_dq @ dq + ours.dqdd_dqd @ dqd)
             ref_dir.append(ddq_dq @ dq + ddq_dv @ dqd)
         err["chain_dqdd_consistent"].append(rel_err(np.array(ours_dir), np.array(ref_dir)))
-    case_id = "+".join(names)
+    case_id = "+".join(names) + "/" + chain.distribution.kind
     for quantity, errors in err.items():
         worst = max(errors)
         worst_errors.record(quantity, case_id, worst)

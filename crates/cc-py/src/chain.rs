@@ -291,7 +291,8 @@ impl ClosedChain {
     /// Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ:
     /// a `DynamicsDerivatives` with `qdd`, `dqdd_dq`, `dqdd_dqd`, `dqdd_dtau` (N, N), `eps`,
     /// `deps_*` (6(k−1), N), `wrenches` (k, 6), `dwrenches_*` (6k, N). Load-share
-    /// distributions (Examples 1 and 2, any Ψ post-multiplier); ValueError for the others.
+    /// Examples 1–3 and the β family (any Ψ, any post-multiplier); ValueError for the
+    /// weighted (non-squeezing) distribution.
     fn forward_dynamics_derivatives(
         &self,
         py: Python<'_>,
