@@ -51,6 +51,7 @@ def test_package_exports_its_public_names():
         "Controller",
         "Distribution",
         "DynamicsError",
+        "DynamicsDerivatives",
         "DynamicsResult",
         "Gains",
         "LogIncompleteWarning",
