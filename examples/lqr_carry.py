@@ -29,8 +29,11 @@ qd = np.zeros(n)
 
 # Holding torque: q̈ is affine in τ, q̈(τ) = q̈(0) + (∂q̈/∂τ) τ.
 d0 = chain.forward_dynamics_derivatives(q, qd, np.zeros(n))
-tau0 = -np.linalg.pinv(d0.dqdd_dtau) @ d0.qdd
-print(f"holding torque: |q̈| = {np.linalg.norm(chain.forward_dynamics(q, qd, tau0).qdd):.2e} rad/s²")
+# ∂q̈/∂τ = D⁻¹Δ has rank N − 6: a relative cut-off keeps its numerically zero singular values out.
+tau0 = -np.linalg.pinv(d0.dqdd_dtau, rcond=1e-9) @ d0.qdd
+qdd_hold = np.linalg.norm(chain.forward_dynamics(q, qd, tau0).qdd)
+print(f"holding torque: |q̈| = {qdd_hold:.2e} rad/s²")
+assert qdd_hold < 1e-8, "the holding torque must hold the chain"
 
 
 def linearize_fd(h_q=1e-6, h_v=1e-4, h_t=1.0):
