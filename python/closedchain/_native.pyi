@@ -22,6 +22,7 @@ __all__ = [
     "Distribution",
     "DynamicsError",
     "DynamicsBatch",
+    "DynamicsDerivatives",
     "DynamicsResult",
     "Gains",
     "MinimumJerk",
@@ -194,6 +195,23 @@ class Arm:
                 point, world axes, moment about the tool point (the report's f_ci); the arm
                 feels −f_tool. ``None`` for no contact.
         """
+    def rnea_derivatives(
+        self,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        f_tool: Optional[_ArrayLike] = None,
+    ) -> Tuple[_Matrix, _Matrix]:
+        """Analytic derivatives of :meth:`rnea`: ``(dtau_dq, dtau_dqd)``, each (N, N), row i
+        = τ_i, column k = q_k (q̇_k); ``∂τ/∂q̈`` is :meth:`crba`. ``f_tool`` as in :meth:`rnea`,
+        held constant in world axes. Continuous joints are differentiated in their angle
+        (Pinocchio's ``computeRNEADerivatives``)."""
+    def tool_motion_derivatives(
+        self, q: _ArrayLike, qd: _ArrayLike, qdd: _ArrayLike
+    ) -> Tuple[_Matrix, _Matrix, _Matrix]:
+        """``(dtwist_dq, dacc_dq, dacc_dqd)``, each (6, N): derivatives of the tool twist
+        ``J q̇`` and of the classical tool acceleration ``J q̈ + J̇ q̇`` (world axes, tool point,
+        linear rows first). ``∂(J q̇)/∂q̇`` and ``∂(J q̈ + J̇ q̇)/∂q̈`` are :meth:`jacobian`."""
     def nle(self, q: _ArrayLike, qd: _ArrayLike) -> _Vector:
         """Nonlinear effects C(q, q̇) = RNEA(q, q̇, 0): Coriolis, centripetal and gravity
         (eq. 2's C_i), (N,)."""
@@ -425,6 +443,50 @@ class DynamicsBatch:
     def __repr__(self) -> str: ...
 
 @final
+class DynamicsDerivatives:
+    """Forward dynamics of a closed chain at one state (eq. 48) and its analytic derivatives.
+    Columns are the coordinates q_k, q̇_k or τ_k (arm order); the ``dwrenches_*`` rows stack
+    the k wrenches f_ci = [f; n] (6k). Frozen; the arrays are read-only."""
+
+    @property
+    def qdd(self) -> _Vector:
+        """q̈, (N,)."""
+    @property
+    def eps(self) -> _Vector:
+        """ε, (6(k−1),)."""
+    @property
+    def wrenches(self) -> _Matrix:
+        """f, (k, 6): f_ci on the object at tool point i, world axes."""
+    @property
+    def dqdd_dq(self) -> _Matrix:
+        """∂q̈/∂q, (N, N)."""
+    @property
+    def dqdd_dqd(self) -> _Matrix:
+        """∂q̈/∂q̇, (N, N)."""
+    @property
+    def dqdd_dtau(self) -> _Matrix:
+        """∂q̈/∂τ = D⁻¹Δ, (N, N) (eq. 49, 51)."""
+    @property
+    def deps_dq(self) -> _Matrix:
+        """∂ε/∂q, (6(k−1), N)."""
+    @property
+    def deps_dqd(self) -> _Matrix:
+        """∂ε/∂q̇, (6(k−1), N)."""
+    @property
+    def deps_dtau(self) -> _Matrix:
+        """∂ε/∂τ, (6(k−1), N)."""
+    @property
+    def dwrenches_dq(self) -> _Matrix:
+        """∂f/∂q, (6k, N)."""
+    @property
+    def dwrenches_dqd(self) -> _Matrix:
+        """∂f/∂q̇, (6k, N)."""
+    @property
+    def dwrenches_dtau(self) -> _Matrix:
+        """∂f/∂τ, (6k, N)."""
+    def __repr__(self) -> str: ...
+
+@final
 class ChainMatrices:
     """The matrices of a closed chain at one state (q, q̇), by the report's names; world axes;
     frozen, read-only arrays. The reduced-order entries (B … reduced_mass) are None when
@@ -591,6 +653,14 @@ class ClosedChain:
         the result is bit for bit a loop of :meth:`forward_dynamics` calls. The GIL is released
         and the rows are spread over ``workers`` threads (None: one per core). A state with no
         answer raises its :class:`DynamicsError` prefixed with its row (``row 17: …``)."""
+    def forward_dynamics_derivatives(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> "DynamicsDerivatives":
+        """Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ,
+        by differentiating the structured solve (Cholesky of D, Schur complement). Examples 1–3
+        and the β family (any Ψ and post-multiplier); ValueError for the weighted
+        (non-squeezing) distribution."""
+    def linearize(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> Tuple[_Matrix, _Matrix]:
+        """``(A, B)`` of δẋ = A δx + B δτ for the state x = [q; q̇] at (q, q̇, τ):
+        A = [[0, I], [∂q̈/∂q, ∂q̈/∂q̇]] (2N, 2N), B = [[0], [∂q̈/∂τ]] (2N, N)."""
     def forward_dynamics(self, q: _ArrayLike, qd: _ArrayLike, tau: _ArrayLike) -> DynamicsResult:
         """Forward dynamics, eq. (48), solved as eq. (49–50) through the Cholesky factor of D
         and the 6(k−1)-square Schur complement A D⁻¹ Aᵀ. ``qd`` should satisfy A q̇ = 0

@@ -52,6 +52,7 @@ def test_package_exports_its_public_names():
         "Distribution",
         "DynamicsBatch",
         "DynamicsError",
+        "DynamicsDerivatives",
         "DynamicsResult",
         "Gains",
         "LogIncompleteWarning",

@@ -16,6 +16,7 @@ mod batch;
 mod chain;
 mod control;
 mod convert;
+mod derivatives;
 mod distribution;
 mod errors;
 mod object;
@@ -37,6 +38,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<chain::ClosedChain>()?;
     m.add_class::<results::DynamicsResult>()?;
     m.add_class::<results::DynamicsBatch>()?;
+    m.add_class::<derivatives::DynamicsDerivatives>()?;
     m.add_class::<results::ChainMatrices>()?;
     m.add_class::<control::Gains>()?;
     m.add_class::<control::Controller>()?;
