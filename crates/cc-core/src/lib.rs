@@ -68,6 +68,7 @@ pub use arm::kinematics::forward_kinematics;
 pub use arm::rnea::{gravity_torques, nle, rnea, rnea_with_tool_wrench};
 pub use arm::{ArmData, ArmModel, ArmParts, Frame, InertiaPolicy, Joint, JointKind, JointLimits};
 pub use chain::distribution::{DistributionSpec, LoadDistribution, NullBasis};
+pub use chain::optimal::{OptimalDistribution, OptimalProblem};
 pub use chain::{
     ClosedChainData, ClosedChainModel, Grasp, GraspLever, RigidObject, forward_dynamics, joint_space_model,
 };

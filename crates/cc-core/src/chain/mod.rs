@@ -10,6 +10,7 @@
 //! | `model.rs` | §2 | [`ClosedChainModel`], immutable |
 //! | `joint_space.rs` | eq. 36–47 | [`ClosedChainData`] and [`joint_space_model`] |
 //! | `forward_dynamics.rs` | eq. 47–51, 14 | [`forward_dynamics`], the wrenches and their split |
+//! | [`optimal`] | eq. 4–5, 7–8, 14 | the optimal load distribution: `ε` by a QP/SOCP under torque limits and friction cones |
 
 mod forward_dynamics;
 mod joint_space;
@@ -19,6 +20,7 @@ pub mod distribution;
 pub mod grasp;
 pub mod internal;
 pub mod object;
+pub mod optimal;
 pub mod structure;
 
 pub use forward_dynamics::{delta, eps_eq50, forward_dynamics, qdd_eq49, solve_after_model};

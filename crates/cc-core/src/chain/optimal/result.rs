@@ -1,0 +1,72 @@
+//! The answer of one optimal-distribution solve.
+
+use nalgebra::{DVector, Vector3, Vector6};
+
+use crate::chain::optimal::program::Constraint;
+
+/// Whether the constraints could be met.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OptimalStatus {
+    /// Every constraint holds and the cost is minimal.
+    Optimal,
+    /// No `ε` meets every constraint. The answer is the least-violating one: it minimises the
+    /// sum of the violations (module docs), and among those, the cost.
+    Infeasible,
+}
+
+impl OptimalStatus {
+    /// `"optimal"` or `"infeasible"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            OptimalStatus::Optimal => "optimal",
+            OptimalStatus::Infeasible => "infeasible",
+        }
+    }
+}
+
+/// The chosen internal force and everything that follows from it (world axes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct OptimalResult {
+    /// Optimal, or infeasible with the least-violating answer.
+    pub status: OptimalStatus,
+    /// `ε` (6(k−1), eq. 9 with the chain's `Φ, Ψ`).
+    pub eps: DVector<f64>,
+    /// `f = ΦY + Ψε` (eq. 14), 6k: `f_ci = [f; n]` on the object at tool point i.
+    pub wrenches: DVector<f64>,
+    /// `τ = blockdiag(D_i) q̈ + C + Jᵀf` (eq. 2 stacked), N.
+    pub tau: DVector<f64>,
+    /// `Y` (eq. 4–5) at the given motion, at the CoM.
+    pub y: Vector6<f64>,
+    /// Per grasp, its contact forces on the object (empty for a rigid grasp).
+    pub contact_forces: Vec<Vec<Vector3<f64>>>,
+    /// The constraints that hold with equality (to 1e-6 relative), and, when infeasible, those
+    /// violated. The contact balance of a contact grasp, always tight, is not listed.
+    pub active: Vec<Constraint>,
+    /// The cost at the answer.
+    pub cost: f64,
+    /// The sum of the violations (N, N·m; 0 when optimal).
+    pub violation: f64,
+    /// Interior-point iterations (all phases).
+    pub iterations: u32,
+    /// Wall time of the solve (assembly + solver), seconds.
+    pub solve_time: f64,
+}
+
+impl OptimalResult {
+    pub(crate) fn new(k: usize, n: usize, contacts_per_grasp: &[usize], constraints: usize) -> Self {
+        let c = 6 * (k - 1);
+        Self {
+            status: OptimalStatus::Optimal,
+            eps: DVector::zeros(c),
+            wrenches: DVector::zeros(6 * k),
+            tau: DVector::zeros(n),
+            y: Vector6::zeros(),
+            contact_forces: contacts_per_grasp.iter().map(|&m| vec![Vector3::zeros(); m]).collect(),
+            active: Vec::with_capacity(constraints),
+            cost: f64::NAN,
+            violation: 0.0,
+            iterations: 0,
+            solve_time: 0.0,
+        }
+    }
+}

@@ -1,0 +1,263 @@
+//! The optimal load distribution (issue 14): the answer satisfies the grasp equations (`Lf = Y`,
+//! eq. 7), the torques are the arms' own inverse dynamics (eq. 2), the constraints hold, the
+//! unconstrained optimum has a zero gradient, infeasible problems give the least-violating
+//! answer, repeated solves in place equal fresh ones, and bad input is a typed error.
+
+use cc_core::chain::optimal::{
+    Constraint, Contact, Cost, GraspModel, OptimalDistribution, OptimalError, OptimalProblem, OptimalStatus,
+};
+use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics};
+use cc_core::{DistributionSpec, rnea_with_tool_wrench};
+use cc_tests::Rng;
+use cc_tests::chain::{chain_of, random_states};
+use nalgebra::{DVector, Vector3, Vector6};
+
+/// Random consistent `(q, q̇, q̈)`: `q̈` from forward dynamics under random torques.
+fn states(model: &ClosedChainModel, count: usize, seed: u64) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let mut data = ClosedChainData::new(model);
+    let mut rng = Rng::new(seed ^ 0x5eed);
+    random_states(model, count, seed)
+        .into_iter()
+        .map(|(q, qd)| {
+            let tau = rng.vector(model.dof(), -5.0, 5.0);
+            forward_dynamics(model, &mut data, &q, &qd, &tau).unwrap();
+            let qdd = data.qdd.as_slice().to_vec();
+            (q, qd, qdd)
+        })
+        .collect()
+}
+
+/// Parallel-jaw pads: two pads at tool y = ±4 cm pushing towards each other, four corners each.
+fn pads(mu: f64, min_normal: f64) -> Vec<Contact> {
+    let mut out = Vec::new();
+    for side in [1.0, -1.0] {
+        for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut c =
+                Contact::new(Vector3::new(0.015 * dx, 0.04 * side, 0.015 * dz), Vector3::new(0.0, -side, 0.0), mu);
+            c.min_normal = min_normal;
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn chains() -> Vec<ClosedChainModel> {
+    vec![
+        chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5])),
+        chain_of(&["ur5", "panda", "ur5"], DistributionSpec::example3()),
+    ]
+}
+
+fn rel_err(a: &[f64], b: &[f64]) -> f64 {
+    let num: f64 = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+    let den: f64 = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1.0);
+    num / den
+}
+
+/// `Σ L_i f_i = Y` (eq. 7) and `τ_i = RNEA_i(q̈_i) + J_iᵀ f_ci` (eq. 2) from the arms' own RNEA.
+fn check_physics(model: &ClosedChainModel, solver: &OptimalDistribution, q: &[f64], qd: &[f64], qdd: &[f64]) {
+    let res = solver.result();
+    let l = &solver.chain_data().dist.l;
+    let lf = l * &res.wrenches;
+    assert!(rel_err(lf.as_slice(), res.y.as_slice()) < 1e-10, "L f = Y: {lf} vs {}", res.y);
+    for (i, arm) in model.arms().iter().enumerate() {
+        let (off, n) = (model.offset(i), arm.dof());
+        let mut ad = cc_core::ArmData::new(arm);
+        let f = Vector6::from_column_slice(&res.wrenches.as_slice()[6 * i..6 * i + 6]);
+        let tau = rnea_with_tool_wrench(arm, &mut ad, &q[off..off + n], &qd[off..off + n], &qdd[off..off + n], &f)
+            .unwrap()
+            .clone();
+        let got = &res.tau.as_slice()[off..off + n];
+        assert!(rel_err(got, tau.as_slice()) < 1e-10, "arm {i} torques {got:?} vs RNEA {tau}");
+    }
+}
+
+#[test]
+fn unconstrained_torque_optimum_has_zero_gradient_and_obeys_the_grasp_equations() {
+    for model in chains() {
+        let mut solver = OptimalDistribution::new(&model, OptimalProblem::new(&model)).unwrap();
+        for (q, qd, qdd) in states(&model, 3, 11) {
+            let res = solver.solve(&model, &q, &qd, &qdd).unwrap().clone();
+            assert_eq!(res.status, OptimalStatus::Optimal);
+            assert!(res.active.is_empty());
+            check_physics(&model, &solver, &q, &qd, &qdd);
+            // ∇ = ΨᵀJ W τ = A W τ = 0, W the default 1/τ_max² of the URDF limits.
+            let w =
+                DVector::from_vec(OptimalProblem::urdf_torque_limits(&model).iter().map(|l| 1.0 / (l * l)).collect());
+            let a = &solver.chain_data().a;
+            let grad = a * res.tau.component_mul(&w);
+            let scale = (a.abs() * res.tau.abs().component_mul(&w)).max();
+            assert!(grad.amax() <= 1e-8 * scale, "gradient {grad} (scale {scale})");
+        }
+    }
+}
+
+#[test]
+fn torque_limits_hold_and_bind() {
+    let mut optimal = 0;
+    for model in chains() {
+        let unit = Cost::Torque { weights: Some(vec![1.0; model.dof()]) };
+        let mut free_problem = OptimalProblem::new(&model);
+        free_problem.cost = unit.clone();
+        let mut free = OptimalDistribution::new(&model, free_problem).unwrap();
+        for (q, qd, qdd) in states(&model, 2, 21) {
+            let tau_free = free.solve(&model, &q, &qd, &qdd).unwrap().tau.clone();
+            // Limits at 90 % of the free optimum's peak on its largest joint, elsewhere loose.
+            let j_max = tau_free.iamax();
+            let mut limits = vec![1e4; model.dof()];
+            limits[j_max] = 0.9 * tau_free[j_max].abs();
+            let mut problem = OptimalProblem::new(&model);
+            problem.torque_limits = Some(limits.clone());
+            problem.cost = unit.clone();
+            let mut s = OptimalDistribution::new(&model, problem).unwrap();
+            let res = s.solve(&model, &q, &qd, &qdd).unwrap().clone();
+            if res.status == OptimalStatus::Optimal {
+                optimal += 1;
+                for (j, (t, l)) in res.tau.iter().zip(&limits).enumerate() {
+                    assert!(t.abs() <= l * (1.0 + 1e-7), "joint {j}: |{t}| > {l}");
+                }
+                assert!(
+                    res.active.iter().any(|c| matches!(c,
+                        Constraint::TorqueUpper { joint } | Constraint::TorqueLower { joint } if *joint == j_max)),
+                    "the tightened limit is active: {:?}",
+                    res.active
+                );
+            } else {
+                assert!(res.violation > 0.0);
+            }
+            check_physics(&model, &s, &q, &qd, &qdd);
+        }
+    }
+    assert!(optimal >= 3, "only {optimal} of 4 limited problems were feasible");
+}
+
+#[test]
+fn pad_contacts_keep_every_force_in_its_cone_and_sum_to_the_grasp_wrench() {
+    for model in chains() {
+        let k = model.k();
+        let mut problem = OptimalProblem::new(&model);
+        problem.grasps = vec![GraspModel::Contacts(pads(0.5, 2.0)); k];
+        problem.cost = Cost::Wrench { length: 0.1 };
+        let mut solver = OptimalDistribution::new(&model, problem).unwrap();
+        for (q, qd, qdd) in states(&model, 2, 31) {
+            let res = solver.solve(&model, &q, &qd, &qdd).unwrap().clone();
+            assert_eq!(res.status, OptimalStatus::Optimal, "violation {}", res.violation);
+            check_physics(&model, &solver, &q, &qd, &qdd);
+            for i in 0..k {
+                let rot = solver.chain_data().arms[i].o_m_tool.rotation;
+                let mut sum = Vector6::zeros();
+                for (ct, f) in pads(0.5, 2.0).iter().zip(&res.contact_forces[i]) {
+                    let nw = rot * ct.normal;
+                    let fn_ = nw.dot(f);
+                    let ft = (f - nw * fn_).norm();
+                    assert!(fn_ >= 2.0 * (1.0 - 1e-7), "normal {fn_}");
+                    assert!(ft <= 0.5 * fn_ + 1e-7 * fn_.max(1.0), "friction {ft} > μ {fn_}");
+                    let p = rot * ct.point;
+                    let m = p.cross(f);
+                    sum += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+                }
+                let fi = &res.wrenches.as_slice()[6 * i..6 * i + 6];
+                assert!(rel_err(sum.as_slice(), fi) < 1e-8, "grasp {i}: Σ contacts {sum} vs {fi:?}");
+            }
+        }
+    }
+}
+
+#[test]
+fn infeasible_limits_give_the_least_violating_finite_answer() {
+    let model = &chains()[0];
+    let mut problem = OptimalProblem::new(model);
+    problem.torque_limits = Some(vec![1e-3; model.dof()]);
+    let mut solver = OptimalDistribution::new(model, problem).unwrap();
+    for (q, qd, qdd) in states(model, 2, 41) {
+        let res = solver.solve(model, &q, &qd, &qdd).unwrap().clone();
+        assert_eq!(res.status, OptimalStatus::Infeasible);
+        assert!(res.violation > 0.0 && res.violation.is_finite());
+        assert!(res.tau.iter().chain(res.eps.iter()).all(|v| v.is_finite()));
+        // Σ_j max(0, |τ_j| − limit) is the violation (the torque rows are the only ones).
+        let v: f64 = res.tau.iter().map(|t| (t.abs() - 1e-3).max(0.0)).sum();
+        assert!((v - res.violation).abs() <= 1e-6 * v, "Σ violations {v} vs {}", res.violation);
+        check_physics(model, &solver, &q, &qd, &qdd);
+    }
+}
+
+#[test]
+fn solving_in_place_equals_a_fresh_workspace() {
+    let model = &chains()[1];
+    let mut problem = OptimalProblem::new(model);
+    problem.grasps[0] = GraspModel::Contacts(pads(0.5, 1.0));
+    problem.grasps[2] = GraspModel::Rigid { max_force: 200.0, max_moment: 30.0 };
+    let mut reused = OptimalDistribution::new(model, problem.clone()).unwrap();
+    for (q, qd, qdd) in states(model, 4, 51) {
+        let a = reused.solve(model, &q, &qd, &qdd).unwrap().tau.clone();
+        let mut fresh = OptimalDistribution::new(model, problem.clone()).unwrap();
+        let b = fresh.solve(model, &q, &qd, &qdd).unwrap().tau.clone();
+        assert!(rel_err(a.as_slice(), b.as_slice()) < 1e-7, "{a} vs {b}");
+    }
+}
+
+#[test]
+fn internal_cost_without_constraints_returns_the_reference() {
+    let model = &chains()[0];
+    let eps_ref: Vec<f64> = (0..6).map(|i| i as f64 - 2.5).collect();
+    let mut problem = OptimalProblem::new(model);
+    problem.cost = Cost::Internal { eps_ref: eps_ref.clone() };
+    let mut solver = OptimalDistribution::new(model, problem).unwrap();
+    let (q, qd, qdd) = states(model, 1, 61).remove(0);
+    let res = solver.solve(model, &q, &qd, &qdd).unwrap();
+    assert!(rel_err(res.eps.as_slice(), &eps_ref) < 1e-8, "{} vs {eps_ref:?}", res.eps);
+    let mut upper = vec![f64::INFINITY; 6];
+    upper[5] = 1.0;
+    let mut problem = solver.problem().clone();
+    problem.eps_upper = Some(upper);
+    let mut bounded = OptimalDistribution::new(model, problem).unwrap();
+    let res = bounded.solve(model, &q, &qd, &qdd).unwrap();
+    assert!((res.eps[5] - 1.0).abs() < 1e-7 && (res.eps[0] - eps_ref[0]).abs() < 1e-7, "{}", res.eps);
+    assert_eq!(res.active, vec![Constraint::EpsUpper { index: 5 }]);
+}
+
+#[test]
+fn bad_input_is_a_typed_error_naming_the_entry() {
+    let model = &chains()[0];
+    let n = model.dof();
+    let msg = |p: OptimalProblem| OptimalDistribution::new(model, p).unwrap_err().to_string();
+    let mut p = OptimalProblem::new(model);
+    p.torque_limits = Some(vec![1.0; n - 1]);
+    assert!(msg(p).contains("torque_limits: expected length"));
+    let mut p = OptimalProblem::new(model);
+    let mut cs = pads(0.5, 0.0);
+    cs[2].mu = -0.1;
+    p.grasps[1] = GraspModel::Contacts(cs);
+    let m = msg(p);
+    assert!(m.contains("grasp 1 contact 2 mu") && m.contains("≥ 0"), "{m}");
+    let mut p = OptimalProblem::new(model);
+    let mut cs = pads(0.5, 0.0);
+    cs[0].normal = Vector3::zeros();
+    p.grasps[0] = GraspModel::Contacts(cs);
+    assert!(msg(p).contains("grasp 0 contact 0 normal: has length 0"));
+    let mut p = OptimalProblem::new(model);
+    let mut cs = pads(0.5, 0.0);
+    cs[1].normal = Vector3::new(0.0, 2.0, 0.0);
+    p.grasps[0] = GraspModel::Contacts(cs);
+    assert!(msg(p).contains("must be a unit vector"));
+    let mut p = OptimalProblem::new(model);
+    let mut cs = pads(0.5, 0.0);
+    cs[3].point.x = f64::NAN;
+    p.grasps[0] = GraspModel::Contacts(cs);
+    assert!(msg(p).contains("grasp 0 contact 3 point"));
+    let mut p = OptimalProblem::new(model);
+    p.grasps.pop();
+    assert!(msg(p).contains("grasps: expected one per arm"));
+    let mut p = OptimalProblem::new(model);
+    p.cost = Cost::Wrench { length: 0.0 };
+    assert!(msg(p).contains("wrench cost length"));
+    let mut p = OptimalProblem::new(model);
+    p.eps_lower = Some(vec![1.0; 6]);
+    p.eps_upper = Some(vec![0.0; 6]);
+    assert!(msg(p).contains("eps bounds [0]"));
+    let mut s = OptimalDistribution::new(model, OptimalProblem::new(model)).unwrap();
+    let (q, qd, mut qdd) = states(model, 1, 71).remove(0);
+    qdd[3] = f64::NAN;
+    assert!(matches!(s.solve(model, &q, &qd, &qdd), Err(OptimalError::Input(_))));
+    assert!(s.solve(model, &q, &qd, &qdd[..n - 1]).unwrap_err().to_string().contains("qdd: expected length"));
+}
