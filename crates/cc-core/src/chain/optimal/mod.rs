@@ -21,15 +21,16 @@
 //! [`OptimalStatus::Infeasible`] and the answer the least-violating one: phase 1 minimises the
 //! sum of the slacks that make every constraint hold (`aᵀz ≤ b + σ`, `‖s₁..‖ ≤ s₀ + σ`,
 //! `|aᵀz − b| ≤ σ⁺ + σ⁻` for the contact balance; N and N·m, unweighted), phase 2 the cost
-//! with that sum held (to 10⁻⁶ relative). Never a panic, never a NaN.
+//! with that sum held (to 10⁻⁸ relative). Never a panic, never a NaN.
 //!
 //! **Allocation.** [`OptimalDistribution::new`] lays the program out once (its rows, cones and
 //! sparsity pattern) and sizes every buffer; the first solve builds the clarabel solver (which
 //! copies the data, orders and allocates its KKT factorisation) and later solves refill it in
-//! place (`update_P/q/A/b`, same pattern). What clarabel itself allocates inside one
-//! `solve()` after that is measured by `tests/tests/optimal_distribution.rs`
-//! (`allocations_per_solve_after_warm_up`). An infeasible solve builds two fresh solvers for the
-//! relaxed programs and allocates.
+//! place (`update_P/q/A/b`, same pattern). After that a feasible solve makes **one** heap
+//! allocation, inside clarabel's `solve()` (its timer bookkeeping, by reading clarabel 0.11.1),
+//! measured by `tests/tests/optimal_allocation.rs`: a controller that calls it every step breaks
+//! the no-allocation rule of the control step by that one allocation. An infeasible solve builds
+//! two fresh solvers for the relaxed programs and allocates freely.
 //!
 //! Warm start: none. An interior-point method starts from its own central point; the
 //! workspace reuses the factorisation's ordering and the equilibration, not the previous answer.
@@ -42,7 +43,7 @@ mod result;
 mod solve;
 
 pub use error::OptimalError;
-pub use problem::{Contact, Cost, GraspModel, OptimalProblem};
+pub use problem::{Contact, Cost, GraspModel, OptimalProblem, parallel_jaw_pads};
 pub use program::Constraint;
 pub use result::{OptimalResult, OptimalStatus};
 pub use solve::{OptimalDistribution, contacts_per_grasp};

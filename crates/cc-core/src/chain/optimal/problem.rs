@@ -34,6 +34,25 @@ impl Contact {
     }
 }
 
+/// Two parallel-jaw pads at tool-frame `y = ±half_gap` pushing towards each other (normals
+/// `∓y`), each a square of side `2 half_side` in the tool's x–z plane given by its four corners:
+/// eight contacts with friction `mu` and normal forces ≥ `min_normal`.
+pub fn parallel_jaw_pads(half_gap: f64, half_side: f64, mu: f64, min_normal: f64) -> Vec<Contact> {
+    let mut out = Vec::with_capacity(8);
+    for side in [1.0, -1.0] {
+        for (dx, dz) in [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)] {
+            let mut c = Contact::new(
+                Vector3::new(half_side * dx, half_gap * side, half_side * dz),
+                Vector3::new(0.0, -side, 0.0),
+                mu,
+            );
+            c.min_normal = min_normal;
+            out.push(c);
+        }
+    }
+    out
+}
+
 /// How one grasp may push on the object.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GraspModel {

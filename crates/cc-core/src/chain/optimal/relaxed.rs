@@ -4,7 +4,7 @@
 //!    cone `‖s₁..‖ ≤ s₀ + σ` (for a friction cone `‖f_t‖ ≤ μ f_n + σ`), each equality row
 //!    `|aᵀz − b| ≤ σ⁺ + σ⁻` — and `Σσ` (N and N·m, unweighted) is minimised: `v*`;
 //! 2. **phase 2**: the original cost is minimised under the same relaxed constraints with
-//!    `Σσ ≤ v*(1 + 10⁻⁶) + 10⁻⁹`.
+//!    `Σσ ≤ v*(1 + 10⁻⁸) + 10⁻⁹`.
 //!
 //! Both build a fresh clarabel solver (they allocate): infeasible steps are the exception.
 
@@ -73,7 +73,7 @@ pub(crate) fn least_violating(
     let (x1, it1) = solve_once(&p1, &q1, &a_rel, &rhs1, &cones, settings)?;
     let v_star: f64 = x1[n..].iter().sum::<f64>().max(0.0);
 
-    // Phase 2: min cost with Σσ ≤ v*(1 + 1e-6) + 1e-9.
+    // Phase 2: min cost with Σσ ≤ v*(1 + 1e-8) + 1e-9.
     let c = program.c;
     let (mut pi, mut pj, mut pv) = (Vec::new(), Vec::new(), Vec::new());
     for j in 0..c {
@@ -87,7 +87,7 @@ pub(crate) fn least_violating(
     let mut q2 = vec![0.0; nv];
     q2[..n].copy_from_slice(&program.q);
     let mut rhs2 = rhs;
-    rhs2[budget_row] = v_star * (1.0 + 1e-6) + 1e-9;
+    rhs2[budget_row] = v_star * (1.0 + 1e-8) + 1e-9;
     let (x2, it2) = solve_once(&p2, &q2, &a_rel, &rhs2, &cones, settings)?;
     let v: f64 = x2[n..].iter().sum::<f64>().max(0.0);
     Ok((x2[..n].to_vec(), v, it1 + it2))
