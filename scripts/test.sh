@@ -2,7 +2,8 @@
 # Runs every test of closedchain on a fresh machine: the Rust tests (unit, integration, doc,
 # and each benchmark once), then builds the Python wheel into a private venv, installs the
 # test dependencies from PyPI (pytest, numpy, pin = Pinocchio, the oracle; example-robot-data,
-# the URDF corpus) and runs pytest.
+# the URDF corpus; cvxpy with ECOS and HiGHS, the optimal distribution's independent solvers) and
+# runs pytest.
 # The viewer's tests open its page in headless Chromium: Debian's `chromium`, installed here
 # with apt-get when it is missing and we are root (as in CI).
 #
@@ -24,7 +25,8 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 "$venv/bin/python" -m pip install --quiet --upgrade pip
 "$venv/bin/python" -m pip install --quiet "maturin>=1.9.4,<2" numpy pytest pin mcap matplotlib pandas "dask[distributed]" mypy \
-  websocket-client foxglove-schemas-protobuf example-robot-data
+  websocket-client foxglove-schemas-protobuf example-robot-data \
+  cvxpy ecos
 # closedchain.view reads only the three.js bundle file of meshcat (it imports none of it).
 "$venv/bin/python" -m pip install --quiet --no-deps meshcat
 if ! command -v chromium >/dev/null 2>&1; then

@@ -18,6 +18,7 @@ __all__ = [
     "ChainMatrices",
     "ClosedChain",
     "ClosedChainError",
+    "Contact",
     "Controller",
     "Distribution",
     "DynamicsError",
@@ -25,6 +26,7 @@ __all__ = [
     "Gains",
     "MinimumJerk",
     "ModelError",
+    "OptimalDistributionResult",
     "RigidObject",
     "Scenario",
     "SimulationError",
@@ -343,6 +345,85 @@ class Distribution:
     def __repr__(self) -> str: ...
 
 @final
+class Contact:
+    """A point contact of a grasp with Coulomb friction (issue 14): ``point`` and the unit
+    ``normal`` (the direction of the push on the object) in the tool frame, the friction
+    coefficient ``mu`` and bounds on the normal force (N). The force lies in the exact cone
+    ‖f − (n·f)n‖ ≤ μ n·f.
+
+    Raises:
+        ValueError: a non-finite point, a non-unit normal, μ < 0, min_normal < 0 or
+            max_normal < min_normal.
+    """
+
+    def __new__(
+        cls,
+        point: _ArrayLike,
+        normal: _ArrayLike,
+        mu: float,
+        min_normal: float = 0.0,
+        max_normal: Optional[float] = None,
+    ) -> Contact: ...
+    @property
+    def point(self) -> _Vector:
+        """Contact point, tool frame, (3,)."""
+    @property
+    def normal(self) -> _Vector:
+        """Unit push direction, tool frame, (3,)."""
+    @property
+    def mu(self) -> float:
+        """Friction coefficient μ."""
+    @property
+    def min_normal(self) -> float:
+        """Smallest normal force (N)."""
+    @property
+    def max_normal(self) -> Optional[float]:
+        """Largest normal force (N), or None."""
+    def __repr__(self) -> str: ...
+
+@final
+class OptimalDistributionResult:
+    """The optimal load distribution at one state (issue 14). Frozen; the arrays are
+    read-only."""
+
+    @property
+    def status(self) -> str:
+        """"optimal", or "infeasible" (then the least-violating answer: the smallest sum of
+        violations, N and N·m, and among those the smallest cost)."""
+    @property
+    def wrenches(self) -> _Matrix:
+        """f, (k, 6): row i is f_ci = [f; n] on the object at tool point i, world axes."""
+    @property
+    def eps(self) -> _Vector:
+        """ε, (6(k−1),), of the chain's distribution (f = ΦY + Ψε, eq. 14)."""
+    @property
+    def tau(self) -> _Vector:
+        """τ = blockdiag(D_i) q̈ + C + Jᵀ f, (N,)."""
+    @property
+    def Y(self) -> _Vector:
+        """Y, (6,): the net wrench on the object at its CoM (eq. 5)."""
+    @property
+    def contact_forces(self) -> List[_Matrix]:
+        """Per grasp, its contact forces on the object, (n_i, 3), world axes ((0, 3) if rigid)."""
+    @property
+    def active_constraints(self) -> List[str]:
+        """The constraints that hold with equality (and, when infeasible, those violated), e.g.
+        "torque_upper(joint=3)", "friction(grasp=0, contact=2)"."""
+    @property
+    def cost(self) -> float:
+        """The cost at the answer."""
+    @property
+    def violation(self) -> float:
+        """Sum of the violations (0 when optimal)."""
+    @property
+    def iterations(self) -> int:
+        """Interior-point iterations (all phases)."""
+    @property
+    def solve_time(self) -> float:
+        """Wall time of the core's solve, seconds."""
+    def __repr__(self) -> str: ...
+
+@final
 class DynamicsResult:
     """Forward dynamics of a closed chain at one state (eq. 48–50, 14). Frozen; the arrays are
     read-only."""
@@ -546,6 +627,35 @@ class ClosedChain:
         Raises:
             ValueError: a wrong length or shape, or a NaN/inf.
             DynamicsError: D or A D⁻¹ Aᵀ is singular (an arm at a kinematic singularity).
+        """
+    def optimal_distribution(
+        self,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        *,
+        cost: str = "torque",
+        torque_weights: Optional[_ArrayLike] = None,
+        torque_limits: Union[None, str, _ArrayLike] = None,
+        contacts: Optional[Sequence[Optional[Sequence[Contact]]]] = None,
+        wrench_length: float = 0.1,
+        eps_ref: Optional[_ArrayLike] = None,
+        eps_lower: Optional[_ArrayLike] = None,
+        eps_upper: Optional[_ArrayLike] = None,
+        max_force: Optional[float] = None,
+        max_moment: Optional[float] = None,
+    ) -> OptimalDistributionResult:
+        """The optimal load distribution (issue 14) at (q, q̇) with joint accelerations q̈
+        consistent with the grasps: ε (f = ΦY + Ψε, eq. 14) minimising ``cost`` — "torque"
+        ½Σ w_j τ_j² (default w_j = 1/τ_max,j² where a limit is known), "wrench"
+        ½Σ(‖f_i‖² + ‖n_i‖²/ℓ²) with ℓ = ``wrench_length``, or "internal" ½‖ε − ε_ref‖² — under
+        |τ_j| ≤ ``torque_limits`` (None, "urdf" or N limits, inf for none), rigid-grasp bounds
+        ``max_force``/``max_moment`` (norms), per-grasp point contacts (``contacts``: None for
+        all rigid, or one entry per grasp, None or a list of :class:`Contact`) in their exact
+        friction cones, and optional bounds on ε.
+
+        Raises:
+            ValueError: a wrong length, a NaN, an unknown cost, a bad contact.
         """
     def matrices(self, q: _ArrayLike, qd: _ArrayLike, *, reduced: bool = True) -> ChainMatrices:
         """Every matrix of the joint-space model (eq. 7–47) and, with ``reduced``, of the

@@ -17,6 +17,7 @@ use cc_core::Grasp;
 use cc_core::arm::ik::{self, IkOptions};
 use cc_core::chain::distribution::m_matrix;
 use cc_core::chain::internal;
+use cc_core::chain::optimal::OptimalDistribution;
 use cc_core::chain::{self, ClosedChainData, ClosedChainModel};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model, reduced_mass};
 
@@ -25,6 +26,7 @@ use crate::convert::{rigid_pose, to_py_matrix, to_py_pose, to_py_vector, to_py_w
 use crate::distribution::Distribution;
 use crate::errors::{Error, guard, run};
 use crate::object::{RigidObject, repr as object_repr};
+use crate::optimal::{OptimalDistributionResult, OptimalValues, ProblemArgs, problem_of};
 use crate::results::{ChainMatrices, DynamicsResult, FdValues, MatrixValues, ReducedValues};
 
 /// (motion, internal) wrench sets, (k, 6) each.
@@ -282,6 +284,53 @@ impl ClosedChain {
             Ok(FdValues::of(d))
         })?;
         Ok(DynamicsResult::new(py, v))
+    }
+
+    /// The optimal load distribution (issue 14) at (q, q̇) with joint accelerations q̈
+    /// consistent with the grasps: ε (f = ΦY + Ψε, eq. 14) minimising `cost` ("torque",
+    /// "wrench" or "internal") under |τ_j| ≤ torque_limits (None, "urdf" or N limits), rigid
+    /// bounds (max_force, max_moment) or per-grasp point contacts with exact friction cones,
+    /// and optional ε bounds. See `OptimalDistributionResult`.
+    #[pyo3(signature = (q, qd, qdd, *, cost="torque", torque_weights=None, torque_limits=None, contacts=None,
+        wrench_length=0.1, eps_ref=None, eps_lower=None, eps_upper=None, max_force=None, max_moment=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn optimal_distribution(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        qd: &Bound<'_, PyAny>,
+        qdd: &Bound<'_, PyAny>,
+        cost: &str,
+        torque_weights: Option<&Bound<'_, PyAny>>,
+        torque_limits: Option<&Bound<'_, PyAny>>,
+        contacts: Option<&Bound<'_, PyAny>>,
+        wrench_length: f64,
+        eps_ref: Option<&Bound<'_, PyAny>>,
+        eps_lower: Option<&Bound<'_, PyAny>>,
+        eps_upper: Option<&Bound<'_, PyAny>>,
+        max_force: Option<f64>,
+        max_moment: Option<f64>,
+    ) -> PyResult<OptimalDistributionResult> {
+        let (q, qd, qdd) = (self.joints("q", q)?, self.joints("qd", qd)?, self.joints("qdd", qdd)?);
+        let args = ProblemArgs {
+            cost,
+            torque_weights,
+            torque_limits,
+            contacts,
+            wrench_length,
+            eps_ref,
+            eps_lower,
+            eps_upper,
+            max_force,
+            max_moment,
+        };
+        let problem = problem_of(&self.model, &args)?;
+        let v = run(py, || {
+            let mut solver = OptimalDistribution::new(&self.model, problem)?;
+            let r = solver.solve(&self.model, &q, &qd, &qdd)?;
+            Ok(OptimalValues::of(r))
+        })?;
+        Ok(OptimalDistributionResult::new(py, v))
     }
 
     /// Every matrix of the joint-space model (eq. 7–47) at (q, q̇) and, with `reduced`, of the

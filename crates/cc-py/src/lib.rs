@@ -2,7 +2,7 @@
 //!
 //! Thin by design — one file per concept: [`arm`] the `Arm` class, [`object`] `RigidObject`,
 //! [`distribution`] `Distribution` (the load-distribution recipe), [`chain`] `ClosedChain`,
-//! [`results`] its result objects, [`control`] `Gains` and `Controller` (eq. 66–69),
+//! [`results`] its result objects, [`optimal`] `Contact` and the optimal load distribution's result, [`control`] `Gains` and `Controller` (eq. 66–69),
 //! [`sim`] `Simulator`, [`trajectory`] `MinimumJerk`, [`scenario`] `Scenario` and the loaders,
 //! [`run`] the scenario runner behind `simulate` and `simulate_many` (a recording sink, the MCAP
 //! tee, Ctrl-C, the rayon pool),
@@ -17,6 +17,7 @@ mod convert;
 mod distribution;
 mod errors;
 mod object;
+mod optimal;
 mod results;
 mod run;
 mod scenario;
@@ -35,6 +36,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<chain::ClosedChain>()?;
     m.add_class::<results::DynamicsResult>()?;
     m.add_class::<results::ChainMatrices>()?;
+    m.add_class::<optimal::Contact>()?;
+    m.add_class::<optimal::OptimalDistributionResult>()?;
     m.add_class::<control::Gains>()?;
     m.add_class::<control::Controller>()?;
     m.add_class::<sim::Simulator>()?;
