@@ -11,7 +11,8 @@
 //!   period of the scenario's integrator and substeps, stabilisation and divergence check). The
 //!   simulator is put back at the initial state every [`SIM_RESET`] steps (and after a failed
 //!   step) so that a long bench cannot drift away from it; the clone this costs is counted, once
-//!   per `SIM_RESET` calls.
+//!   per `SIM_RESET` calls. `optimal_distribution` is one optimal load distribution (issue 14)
+//!   at the initial state: torque cost, URDF torque limits, parallel-jaw pads on every grasp.
 //! - `bench --urdf FILE --tip LINK` times, on random joint states from a fixed seed, the public
 //!   single-arm entry points of cc-core (each checks its inputs and runs forward kinematics
 //!   itself): `fk` (forward kinematics: body poses, motion subspaces, world inertias, tool pose),
@@ -59,7 +60,8 @@ pub struct BenchArgs {
     #[arg(long, value_name = "S", default_value_t = SEED)]
     pub seed: u64,
     /// Print one JSON object on stdout and nothing else: for a scenario
-    /// `{"forward_dynamics": {"min_ns": .., "median_ns": ..}, "control_step": .., "sim_step": ..}`;
+    /// `{"forward_dynamics": {"min_ns": .., "median_ns": ..}, "control_step": .., "sim_step": ..,
+    /// "optimal_distribution": ..}`;
     /// with --urdf `{"rnea": .., "crba": .., "jacobian": .., "jdot_qdot": .., "fk": ..}`.
     #[arg(long)]
     pub json: bool,
@@ -159,7 +161,27 @@ fn time_closed_chain(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Vec<(
         ok = sim.step(black_box(tau)).is_ok();
         black_box((ok, sim.q()));
     });
-    Ok(vec![("forward_dynamics", fd), ("control_step", cs), ("sim_step", ss)])
+    let od = time_optimal_distribution(plan, sc, init)?;
+    Ok(vec![("forward_dynamics", fd), ("control_step", cs), ("sim_step", ss), ("optimal_distribution", od)])
+}
+
+/// One optimal load distribution (issue 14) at the initial state with the truth's `q̈`: torque
+/// cost, the URDF torque limits, every grasp a pair of parallel-jaw pads (8 contacts, μ = 0.5,
+/// ≥ 1 N each). Checked once (it must solve, feasible or not) before it is timed.
+fn time_optimal_distribution(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Stats, Failure> {
+    use cc_core::chain::optimal::{GraspModel, OptimalDistribution, OptimalProblem, parallel_jaw_pads};
+    let model = &sc.truth;
+    let (q0, qd0, qdd) = (sc.q0.as_slice(), init.qd0.as_slice(), init.truth.qdd.as_slice());
+    let mut problem = OptimalProblem::new(model);
+    problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(model));
+    problem.grasps = vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); model.k()];
+    let mut opt =
+        OptimalDistribution::new(model, problem).map_err(|e| Failure(format!("optimal distribution: {e}")))?;
+    opt.solve(model, q0, qd0, qdd).map_err(|e| Failure(format!("optimal distribution: {e}")))?;
+    Ok(timing::measure(plan, |_| {
+        let r = opt.solve(model, black_box(q0), black_box(qd0), black_box(qdd));
+        black_box(r.map(|r| r.tau[0]).is_ok());
+    }))
 }
 
 fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)]) -> String {

@@ -429,7 +429,7 @@ fn check_reports_the_moore_penrose_warning() {
 }
 
 #[test]
-fn bench_json_for_a_scenario_has_the_three_calls() {
+fn bench_json_for_a_scenario_has_the_four_calls() {
     let out = closedchain(&["bench", "--json", "--iterations", "50"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = stdout(&out);
@@ -438,7 +438,7 @@ fn bench_json_for_a_scenario_has_the_three_calls() {
     let obj = doc.as_object().unwrap_or_else(|| panic!("not an object: {text}"));
     let mut keys: Vec<&str> = obj.keys().map(String::as_str).collect();
     keys.sort_unstable();
-    assert_eq!(keys, ["control_step", "forward_dynamics", "sim_step"]);
+    assert_eq!(keys, ["control_step", "forward_dynamics", "optimal_distribution", "sim_step"]);
     for (name, v) in obj {
         let min = v["min_ns"].as_f64().unwrap_or(f64::NAN);
         let median = v["median_ns"].as_f64().unwrap_or(f64::NAN);
@@ -451,7 +451,7 @@ fn bench_json_for_a_scenario_has_the_three_calls() {
     let out = closedchain(&["bench", &path_str(&scenario), "--iterations", "20"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = stdout(&out);
-    for call in ["forward_dynamics", "control_step", "sim_step"] {
+    for call in ["forward_dynamics", "control_step", "sim_step", "optimal_distribution"] {
         assert!(text.lines().any(|l| l.starts_with(call)), "no {call} row in:\n{text}");
     }
 }

@@ -1,0 +1,73 @@
+//! The optimal load distribution (issue 14) against one control step of the same chain, for 2
+//! and 3 arms with parallel-jaw pad contacts (8 contacts per grasp, μ = 0.5, ≥ 1 N each),
+//! torque cost and the URDF torque limits.
+//!
+//! Ids are `CHAIN/CALL` (`ur5+panda/optimal_distribution_pads`, `ur5+panda/control_step`). The
+//! chains are the tests' (`cc-tests`' `chain_of`, a 3 kg box); each iteration takes the next of
+//! a pool of consistent states with `q̈` from forward dynamics under random torques.
+
+use std::hint::black_box;
+
+use cc_core::DistributionSpec;
+use cc_core::chain::optimal::{GraspModel, OptimalDistribution, OptimalProblem, parallel_jaw_pads};
+use cc_core::chain::{ClosedChainData, forward_dynamics};
+use cc_core::control::trajectory::ObjectReference;
+use cc_core::control::{Controller, ControllerOptions};
+use cc_tests::Rng;
+use cc_tests::chain::{chain_of, nominal_object_pose, random_states};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+const POOL: usize = 16;
+
+fn bench_chain(c: &mut Criterion, names: &[&str]) {
+    let shares = vec![1.0 / names.len() as f64; names.len()];
+    let model = chain_of(names, DistributionSpec::example2(shares));
+    let mut data = ClosedChainData::new(&model);
+    let mut rng = Rng::new(0x5EED);
+    let states: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = random_states(&model, POOL, 0x5EED)
+        .into_iter()
+        .map(|(q, qd)| {
+            let tau = rng.vector(model.dof(), -5.0, 5.0);
+            forward_dynamics(&model, &mut data, &q, &qd, &tau).expect("forward dynamics");
+            let qdd = data.qdd.as_slice().to_vec();
+            (q, qd, qdd)
+        })
+        .collect();
+    let mut problem = OptimalProblem::new(&model);
+    problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(&model));
+    problem.grasps = vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); model.k()];
+    let mut opt = OptimalDistribution::new(&model, problem).expect("problem");
+    for (q, qd, qdd) in &states {
+        opt.solve(&model, q, qd, qdd).expect("solves");
+    }
+    let mut controller = Controller::new(model.clone(), ControllerOptions::default()).expect("controller");
+    let reference = ObjectReference::hold(nominal_object_pose());
+    let eps_d = vec![0.0; model.constraint_dim()];
+    let mut group = c.benchmark_group(names.join("+"));
+    let mut k = 0usize;
+    let mut next = move || {
+        k = (k + 1) % POOL;
+        k
+    };
+    group.bench_function("optimal_distribution_pads", |b| {
+        b.iter(|| {
+            let (q, qd, qdd) = &states[next()];
+            black_box(opt.solve(&model, black_box(q), black_box(qd), black_box(qdd)).map(|r| r.tau[0]).is_ok());
+        })
+    });
+    group.bench_function("control_step", |b| {
+        b.iter(|| {
+            let (q, qd, _) = &states[next()];
+            black_box(controller.step(black_box(q), black_box(qd), &reference, &eps_d, None, 1e-3).is_ok());
+        })
+    });
+    group.finish();
+}
+
+fn optimal(c: &mut Criterion) {
+    bench_chain(c, &["ur5", "panda"]);
+    bench_chain(c, &["ur5", "panda", "ur5"]);
+}
+
+criterion_group!(benches, optimal);
+criterion_main!(benches);
