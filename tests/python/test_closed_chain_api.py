@@ -63,7 +63,7 @@ def rel(a, b) -> float:
 # Package surface
 
 
-CLASSES = ["RigidObject", "Distribution", "ClosedChain", "DynamicsResult", "ChainMatrices"]
+CLASSES = ["RigidObject", "Distribution", "ClosedChain", "DynamicsResult", "ChainMatrices", "Contact", "OptimalDistributionResult"]
 
 
 def test_stubs_name_exactly_the_public_members_of_the_chain_classes_with_docstrings():
