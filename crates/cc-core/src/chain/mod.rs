@@ -12,6 +12,7 @@
 //! | `forward_dynamics.rs` | eq. 47–51, 14 | [`forward_dynamics`], the wrenches and their split |
 //! | `derivatives.rs` | eq. 48, 14 | [`forward_dynamics_derivatives`]: `∂(q̈, ε, f)/∂(q, q̇, τ)` |
 //! | `consistent_velocity.rs` | eq. 38 | [`consistent_velocity`]: q̇ projected onto null(A) |
+//! | [`optimal`] | eq. 4–5, 7–8, 14 | the optimal load distribution: `ε` by a QP/SOCP under torque limits and friction cones |
 
 mod consistent_velocity;
 mod derivatives;
@@ -23,6 +24,7 @@ pub mod distribution;
 pub mod grasp;
 pub mod internal;
 pub mod object;
+pub mod optimal;
 pub mod structure;
 
 pub use consistent_velocity::consistent_velocity;
