@@ -41,73 +41,111 @@ impl DerivativeValues {
 /// Forward dynamics of the closed chain (eq. 48) at one state and its analytic derivatives.
 /// Columns are the coordinates q_k, q̇_k or τ_k (arm order); `wrenches` rows are f_ci (k, 6)
 /// and the `dwrenches_*` rows stack them (6k, N) in the same order.
+///
+/// The values are kept as computed; each array is made on its first access (then the same
+/// read-only array is returned), so a caller who reads `dqdd_dq` pays for one array, not twelve.
 #[pyclass(frozen, module = "closedchain._native", name = "DynamicsDerivatives")]
 pub struct DynamicsDerivatives {
-    /// q̈, (N,).
-    #[pyo3(get)]
-    qdd: Py<PyAny>,
-    /// ε, (6(k−1),).
-    #[pyo3(get)]
-    eps: Py<PyAny>,
-    /// f, (k, 6): f_ci on the object at tool point i, world axes.
-    #[pyo3(get)]
-    wrenches: Py<PyAny>,
-    /// ∂q̈/∂q, (N, N).
-    #[pyo3(get)]
-    dqdd_dq: Py<PyAny>,
-    /// ∂q̈/∂q̇, (N, N).
-    #[pyo3(get)]
-    dqdd_dqd: Py<PyAny>,
-    /// ∂q̈/∂τ = D⁻¹Δ, (N, N).
-    #[pyo3(get)]
-    dqdd_dtau: Py<PyAny>,
-    /// ∂ε/∂q, (6(k−1), N).
-    #[pyo3(get)]
-    deps_dq: Py<PyAny>,
-    /// ∂ε/∂q̇, (6(k−1), N).
-    #[pyo3(get)]
-    deps_dqd: Py<PyAny>,
-    /// ∂ε/∂τ, (6(k−1), N).
-    #[pyo3(get)]
-    deps_dtau: Py<PyAny>,
-    /// ∂f/∂q, (6k, N).
-    #[pyo3(get)]
-    dwrenches_dq: Py<PyAny>,
-    /// ∂f/∂q̇, (6k, N).
-    #[pyo3(get)]
-    dwrenches_dqd: Py<PyAny>,
-    /// ∂f/∂τ, (6k, N).
-    #[pyo3(get)]
-    dwrenches_dtau: Py<PyAny>,
+    v: DerivativeValues,
+    arrays: [std::sync::OnceLock<Py<PyAny>>; 12],
 }
 
 impl DynamicsDerivatives {
-    pub fn new(py: Python<'_>, v: DerivativeValues) -> Self {
-        let vec = |x: &[f64]| read_only(to_py_vector(py, x)).into_any().unbind();
-        let mat = |x: &DMatrix<f64>| read_only(to_py_matrix(py, x)).into_any().unbind();
-        let [a, b, c, d, e, f, g, h, i] = &v.m;
-        Self {
-            qdd: vec(&v.qdd),
-            eps: vec(&v.eps),
-            wrenches: read_only(to_py_wrenches(py, &v.wrenches)).into_any().unbind(),
-            dqdd_dq: mat(a),
-            dqdd_dqd: mat(b),
-            dqdd_dtau: mat(c),
-            deps_dq: mat(d),
-            deps_dqd: mat(e),
-            deps_dtau: mat(f),
-            dwrenches_dq: mat(g),
-            dwrenches_dqd: mat(h),
-            dwrenches_dtau: mat(i),
-        }
+    pub fn new(_py: Python<'_>, v: DerivativeValues) -> Self {
+        Self { v, arrays: Default::default() }
+    }
+
+    /// Array `index`: 0 q̈, 1 ε, 2 f, then the nine derivative matrices in the order of
+    /// [`DerivativeValues::m`]; made once.
+    fn array(&self, py: Python<'_>, index: usize) -> Py<PyAny> {
+        let v = &self.v;
+        self.arrays[index]
+            .get_or_init(|| match index {
+                0 => read_only(to_py_vector(py, &v.qdd)).into_any().unbind(),
+                1 => read_only(to_py_vector(py, &v.eps)).into_any().unbind(),
+                2 => read_only(to_py_wrenches(py, &v.wrenches)).into_any().unbind(),
+                m => read_only(to_py_matrix(py, &v.m[m - 3])).into_any().unbind(),
+            })
+            .clone_ref(py)
     }
 }
 
 #[pymethods]
 impl DynamicsDerivatives {
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let n = self.dqdd_dq.bind(py).getattr("shape")?.get_item(0)?.extract::<usize>()?;
-        Ok(format!("DynamicsDerivatives(N={n})"))
+    /// q̈, (N,).
+    #[getter]
+    fn qdd(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 0)
+    }
+
+    /// ε, (6(k−1),).
+    #[getter]
+    fn eps(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 1)
+    }
+
+    /// f, (k, 6): f_ci on the object at tool point i, world axes.
+    #[getter]
+    fn wrenches(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 2)
+    }
+
+    /// ∂q̈/∂q, (N, N).
+    #[getter]
+    fn dqdd_dq(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 3)
+    }
+
+    /// ∂q̈/∂q̇, (N, N).
+    #[getter]
+    fn dqdd_dqd(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 4)
+    }
+
+    /// ∂q̈/∂τ = D⁻¹Δ, (N, N).
+    #[getter]
+    fn dqdd_dtau(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 5)
+    }
+
+    /// ∂ε/∂q, (6(k−1), N).
+    #[getter]
+    fn deps_dq(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 6)
+    }
+
+    /// ∂ε/∂q̇, (6(k−1), N).
+    #[getter]
+    fn deps_dqd(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 7)
+    }
+
+    /// ∂ε/∂τ, (6(k−1), N).
+    #[getter]
+    fn deps_dtau(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 8)
+    }
+
+    /// ∂f/∂q, (6k, N).
+    #[getter]
+    fn dwrenches_dq(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 9)
+    }
+
+    /// ∂f/∂q̇, (6k, N).
+    #[getter]
+    fn dwrenches_dqd(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 10)
+    }
+
+    /// ∂f/∂τ, (6k, N).
+    #[getter]
+    fn dwrenches_dtau(&self, py: Python<'_>) -> Py<PyAny> {
+        self.array(py, 11)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("DynamicsDerivatives(N={})", self.v.qdd.len())
     }
 }
 

@@ -11,6 +11,8 @@
 //!   `closedchain.SimulationError` (under `ClosedChainError`) whose message has the step, the
 //!   time and the reason, also set as the attributes `step`, `time` and `reason`; its `Input`
 //!   case → `ValueError`.
+//! - The optimal distribution's solver stopping without an answer → `closedchain.ClosedChainError`
+//!   with the solver's status.
 //! - A panic inside the core (a bug) is caught at the boundary ([`crate::run`]) and raised as
 //!   `closedchain.ClosedChainError("internal error …")`, never as a `PanicException`.
 
@@ -74,6 +76,9 @@ pub enum Error {
         /// What went wrong.
         reason: String,
     },
+    /// A numerical method that stopped without an answer (the optimal distribution's conic
+    /// solver at its iteration limit): raised as `closedchain.ClosedChainError` with the message.
+    Numerical(String),
     /// A panic caught at the boundary (a bug): raised as `closedchain.ClosedChainError`.
     Internal(String),
     /// The error of row `row` of a batch: raised as that error, its message prefixed `row N: `.
@@ -166,6 +171,7 @@ impl From<Error> for PyErr {
                     PyErr::from_type(inner.get_type(py), format!("row {row}: {message}"))
                 })
             }
+            Error::Numerical(m) => ClosedChainError::new_err(m),
             Error::Internal(m) => ClosedChainError::new_err(format!(
                 "internal error in closedchain's core (a bug; please report it with the inputs): {m}"
             )),

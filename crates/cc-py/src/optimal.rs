@@ -20,7 +20,7 @@ impl From<OptimalError> for Error {
         match e {
             OptimalError::Input(e) => Self::from(e),
             OptimalError::Problem { .. } => Self::value(e.to_string()),
-            OptimalError::Solver { .. } => Self::Internal(e.to_string()),
+            OptimalError::Solver { .. } => Self::Numerical(e.to_string()),
         }
     }
 }
