@@ -243,7 +243,10 @@ def test_infeasible_cases_agree_and_give_the_least_violation(name, chain):
     contacts = [pads(0.0) for _ in chain.arms]
     res = chain.optimal_distribution(q, qd, qdd, contacts=contacts)
     prob, *_ = reference(chain, q, qd, qdd, Y, contacts=contacts)
-    assert prob.status == "infeasible" and res.status == "infeasible"
+    # μ = 0 makes each cone a ray: ECOS (some versions) reaches its infeasibility certificate only
+    # to reduced accuracy, which cvxpy reports as "infeasible_inaccurate" — still its verdict.
+    assert prob.status in ("infeasible", "infeasible_inaccurate"), prob.status
+    assert res.status == "infeasible"
     phase1, *_ = reference(chain, q, qd, qdd, Y, contacts=contacts, relaxed=True)
     assert abs(res.violation - phase1.value) <= 1e-6 * max(phase1.value, 1.0), (res.violation, phase1.value)
 
