@@ -51,6 +51,25 @@ pub(crate) struct ArmSource {
 }
 
 impl Arm {
+    /// A per-configuration call over the rows of q (B, N): `f` gives each row's matrix of
+    /// `shape` in row-major order; the rows are stacked to (B, shape…). See [`batch`].
+    fn configuration_batch<'py, F>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        workers: Option<usize>,
+        shape: [usize; 2],
+        f: F,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
+    where
+        F: Fn(&ArmModel, &mut ArmData, &[f64]) -> Result<Vec<f64>, Error> + Sync + Send,
+    {
+        let model = &self.model;
+        let out =
+            batch::map_rows(py, [("q", q)], model.dof(), workers, || ArmData::new(model), |d, [q]| f(model, d, q))?;
+        batch::stack(py, &[out.len(), shape[0], shape[1]], &out, Vec::as_slice)
+    }
+
     /// An Arm over `model`, with a fresh workspace.
     pub(crate) fn new(model: ArmModel, source: Option<ArmSource>) -> Self {
         let data = Mutex::new(ArmData::new(&model));
@@ -384,24 +403,17 @@ impl Arm {
         qdd: &Bound<'py, PyAny>,
         workers: Option<usize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let n = self.model.dof();
-        let ((bq, q), (bqd, qd), (ba, qdd)) =
-            (batch::rows("q", q, n)?, batch::rows("qd", qd, n)?, batch::rows("qdd", qdd, n)?);
-        let rows = batch::same_rows(&[("q", bq), ("qd", bqd), ("qdd", ba)])?;
-        batch::check_workers(workers)?;
-        let model = &self.model;
-        let tau = run(py, || {
-            batch::par_rows(
-                rows,
-                workers,
-                || ArmData::new(model),
-                |d, b| {
-                    let s = b * n..(b + 1) * n;
-                    Ok::<_, Error>(rnea::rnea(model, d, &q[s.clone()], &qd[s.clone()], &qdd[s])?.as_slice().to_vec())
-                },
-            )
-        })?;
-        batch::stack(py, &[rows, n], &tau, Vec::as_slice)
+        let (model, n) = (&self.model, self.model.dof());
+        let args = [("q", q), ("qd", qd), ("qdd", qdd)];
+        let tau = batch::map_rows(
+            py,
+            args,
+            n,
+            workers,
+            || ArmData::new(model),
+            |d, [q, qd, qdd]| Ok::<_, Error>(rnea::rnea(model, d, q, qd, qdd)?.as_slice().to_vec()),
+        )?;
+        batch::stack(py, &[tau.len(), n], &tau, Vec::as_slice)
     }
 
     /// `crba` of B configurations at once: q (B, N) → D (B, N, N), bit for bit a loop of `crba`
@@ -414,21 +426,9 @@ impl Arm {
         workers: Option<usize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let (rows, q) = batch::rows("q", q, n)?;
-        batch::check_workers(workers)?;
-        let model = &self.model;
-        let d = run(py, || {
-            batch::par_rows(
-                rows,
-                workers,
-                || ArmData::new(model),
-                |data, b| {
-                    // Row-major (numpy) order of the column-major matrix.
-                    Ok::<_, Error>(crba::crba(model, data, &q[b * n..(b + 1) * n])?.transpose().as_slice().to_vec())
-                },
-            )
-        })?;
-        batch::stack(py, &[rows, n, n], &d, Vec::as_slice)
+        self.configuration_batch(py, q, workers, [n, n], |m, d, q| {
+            Ok(crba::crba(m, d, q)?.transpose().as_slice().to_vec())
+        })
     }
 
     /// `jacobian` of B configurations at once: q (B, N) → J (B, 6, N), bit for bit a loop of
@@ -441,22 +441,9 @@ impl Arm {
         workers: Option<usize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        let (rows, q) = batch::rows("q", q, n)?;
-        batch::check_workers(workers)?;
-        let model = &self.model;
-        let j = run(py, || {
-            batch::par_rows(
-                rows,
-                workers,
-                || ArmData::new(model),
-                |data, b| {
-                    Ok::<_, Error>(
-                        jacobian::jacobian(model, data, &q[b * n..(b + 1) * n])?.transpose().as_slice().to_vec(),
-                    )
-                },
-            )
-        })?;
-        batch::stack(py, &[rows, 6, n], &j, Vec::as_slice)
+        self.configuration_batch(py, q, workers, [6, n], |m, d, q| {
+            Ok(jacobian::jacobian(m, d, q)?.transpose().as_slice().to_vec())
+        })
     }
 
     /// Tool Jacobian J_iw(q) (eq. 2, 35), (6, N): linear rows first, world axes, at the tool

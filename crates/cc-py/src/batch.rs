@@ -56,6 +56,37 @@ pub fn check_workers(workers: Option<usize>) -> PyResult<()> {
     Ok(())
 }
 
+/// A whole batch call: reads the `A` named (B, `n`) arguments (one state a row, the same B),
+/// checks `workers`, and runs `row(ws, [arg rows])` on every row without the GIL through
+/// [`par_rows`], a workspace from `make` per chunk; returns the rows' results in order.
+pub fn map_rows<const A: usize, W, T, E, M, F>(
+    py: Python<'_>,
+    args: [(&str, &Bound<'_, PyAny>); A],
+    n: usize,
+    workers: Option<usize>,
+    make: M,
+    row: F,
+) -> PyResult<Vec<T>>
+where
+    T: Send,
+    E: Into<Error> + Send,
+    M: Fn() -> W + Sync + Send,
+    F: Fn(&mut W, [&[f64]; A]) -> Result<T, E> + Sync + Send,
+{
+    let mut counts = Vec::with_capacity(A);
+    let mut data = Vec::with_capacity(A);
+    for (what, x) in args {
+        let (b, values) = rows(what, x, n)?;
+        counts.push((what, b));
+        data.push(values);
+    }
+    let b = same_rows(&counts)?;
+    check_workers(workers)?;
+    Ok(crate::errors::run(py, || {
+        par_rows(b, workers, make, |ws, r| row(ws, std::array::from_fn(|a| &data[a][r * n..(r + 1) * n])))
+    })?)
+}
+
 /// Runs `row(ws, b)` for every row b < `rows`, in chunks of rows spread over `workers` threads
 /// (None: rayon's pool, one per core), each chunk with its own workspace from `make`; returns
 /// the results in row order, or the error of the first failing row with its index. Call

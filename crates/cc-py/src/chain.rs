@@ -305,24 +305,19 @@ impl ClosedChain {
         tau: &Bound<'_, PyAny>,
         workers: Option<usize>,
     ) -> PyResult<DynamicsBatch> {
-        let n = self.model.dof();
-        let ((bq, q), (bqd, qd), (bt, tau)) =
-            (batch::rows("q", q, n)?, batch::rows("qd", qd, n)?, batch::rows("tau", tau, n)?);
-        let rows = batch::same_rows(&[("q", bq), ("qd", bqd), ("tau", bt)])?;
-        batch::check_workers(workers)?;
-        let model = &self.model;
-        let v = run(py, || {
-            batch::par_rows(
-                rows,
-                workers,
-                || ClosedChainData::new(model),
-                |d, b| {
-                    let s = b * n..(b + 1) * n;
-                    chain::forward_dynamics(model, d, &q[s.clone()], &qd[s.clone()], &tau[s])?;
-                    Ok::<_, Error>(FdValues::of(d))
-                },
-            )
-        })?;
+        let (model, n) = (&self.model, self.model.dof());
+        let args = [("q", q), ("qd", qd), ("tau", tau)];
+        let v = batch::map_rows(
+            py,
+            args,
+            n,
+            workers,
+            || ClosedChainData::new(model),
+            |d, [q, qd, tau]| {
+                chain::forward_dynamics(model, d, q, qd, tau)?;
+                Ok::<_, Error>(FdValues::of(d))
+            },
+        )?;
         DynamicsBatch::new(py, n, model.k(), &v)
     }
 
