@@ -108,6 +108,9 @@ fn pose_error(model: &ArmModel, data: &mut ArmData, target: &Se3, q: &[f64]) -> 
 /// of `q0`; when that fails, from `restarts` seeded random guesses inside the joint limits,
 /// keeping the solution farthest from limits and singularities. Fails naming the arm and the
 /// residual.
+///
+/// The arms are solved side by side on scoped threads (they share nothing); the guesses are
+/// drawn first, in arm order, so the answer is the same as solving one arm after the other.
 pub fn assemble(
     model: &crate::ClosedChainModel,
     x_w_obj: &Se3,
@@ -122,41 +125,50 @@ pub fn assemble(
         }
         None => vec![0.0; model.dof()],
     };
-    let mut seed: u64 = 0x5EED_CC01;
-    let mut next = move || {
-        seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    };
-    for (i, arm) in model.arms().iter().enumerate() {
-        let target = x_w_obj.compose(&model.grasps()[i].x_tool_object.inverse());
-        let (off, n) = (model.offset(i), arm.dof());
-        let mut data = ArmData::new(arm);
-        let mut last_err = None;
-        if q0.is_some() {
-            let mut qi = q[off..off + n].to_vec();
-            match solve(arm, &mut data, &target, &mut qi, opts) {
-                Ok(_) => {
-                    q[off..off + n].copy_from_slice(&qi);
-                    continue;
-                }
-                Err(e) => last_err = Some(e),
-            }
+    let arms = model.arms();
+    let targets: Vec<Se3> = model.grasps().iter().map(|g| x_w_obj.compose(&g.x_tool_object.inverse())).collect();
+    let part = |i: usize| model.offset(i)..model.offset(i) + arms[i].dof();
+    // From the given guess first: an arm that reaches its grasp from there draws no guesses.
+    let mut pending: Vec<(usize, Option<ModelError>)> = Vec::new();
+    for (i, arm) in arms.iter().enumerate() {
+        if q0.is_none() {
+            pending.push((i, None));
+            continue;
         }
-        let mut best: Option<(f64, Vec<f64>)> = None;
-        for _ in 0..restarts {
-            let mut guess: Vec<f64> = arm
-                .joints()
-                .iter()
-                .map(|j| {
-                    let (lo, hi) =
-                        (j.limits.lower.max(-std::f64::consts::PI), j.limits.upper.min(std::f64::consts::PI));
-                    lo + (hi - lo) * next()
+        let mut qi = q[part(i)].to_vec();
+        match solve(arm, &mut ArmData::new(arm), &targets[i], &mut qi, opts) {
+            Ok(_) => q[part(i)].copy_from_slice(&qi),
+            Err(e) => pending.push((i, Some(e))),
+        }
+    }
+    // The seeded guesses of the arms still to solve, drawn in arm order.
+    let mut next = seeded_uniform(0x5EED_CC01);
+    let guesses: Vec<Vec<Vec<f64>>> = pending
+        .iter()
+        .map(|&(i, _)| {
+            (0..restarts)
+                .map(|_| {
+                    arms[i]
+                        .joints()
+                        .iter()
+                        .map(|j| {
+                            let (lo, hi) =
+                                (j.limits.lower.max(-std::f64::consts::PI), j.limits.upper.min(std::f64::consts::PI));
+                            lo + (hi - lo) * next()
+                        })
+                        .collect()
                 })
-                .collect();
-            match solve(arm, &mut data, &target, &mut guess, opts) {
+                .collect()
+        })
+        .collect();
+    // Each pending arm from its guesses, side by side.
+    let best_of = |i: usize, guesses: &[Vec<f64>], first_err: Option<ModelError>| {
+        let (arm, mut data) = (&arms[i], ArmData::new(&arms[i]));
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        let mut last_err = first_err;
+        for guess in guesses {
+            let mut guess = guess.clone();
+            match solve(arm, &mut data, &targets[i], &mut guess, opts) {
                 Ok(_) => {
                     let score = quality(arm, &mut data, &guess);
                     if best.as_ref().is_none_or(|(s, _)| score > *s) {
@@ -166,22 +178,46 @@ pub fn assemble(
                 Err(e) => last_err = Some(e),
             }
         }
-        match best {
-            Some((_, sol)) => q[off..off + n].copy_from_slice(&sol),
-            None => {
+        best.map(|(_, sol)| sol).ok_or(last_err)
+    };
+    let results: Vec<Result<Vec<f64>, Option<ModelError>>> = std::thread::scope(|scope| {
+        let handles: Vec<_> = pending
+            .iter()
+            .zip(&guesses)
+            .skip(1)
+            .map(|(&(i, ref e), g)| scope.spawn(move || best_of(i, g, e.clone())))
+            .collect();
+        let first = pending.first().map(|(i, e)| best_of(*i, &guesses[0], e.clone()));
+        first.into_iter().chain(handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(None)))).collect()
+    });
+    for (&(i, _), result) in pending.iter().zip(results) {
+        match result {
+            Ok(sol) => q[part(i)].copy_from_slice(&sol),
+            Err(last_err) => {
                 // No attempt at all (restarts = 0 and no guess) is not "unreachable".
                 let why = last_err.map_or_else(
                     || "no attempt was made: restarts must be ≥ 1 without an initial guess".to_string(),
                     |e| e.reason,
                 );
                 return Err(ModelError::new(
-                    format!("assembly of arm {} ('{}')", i + 1, arm.name()),
+                    format!("assembly of arm {} ('{}')", i + 1, arms[i].name()),
                     format!("its grasp pose is not reachable ({} restarts): {why}", restarts),
                 ));
             }
         }
     }
     Ok(q)
+}
+
+/// Uniform numbers in [0, 1) from `seed` (splitmix64), the same sequence on every machine.
+fn seeded_uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
 }
 
 /// Distance to the nearest joint limit (capped at 1) times the smallest singular value of J.
