@@ -13,6 +13,13 @@ with the ratios ours / Pinocchio and the CPU.
 
 from __future__ import annotations
 
+import os
+
+# numpy's OpenBLAS threads spin for a while after each BLAS call and take the second core from
+# the batch's worker threads (measured: 0.72× → 0.41× per state); one BLAS thread, as a batch
+# user should set too.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import json
 import platform
