@@ -10,11 +10,12 @@ use std::cell::Cell;
 use cc_core::ArmData;
 use cc_core::DistributionSpec;
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
+use cc_core::chain::optimal::{Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
 use cc_core::chain::{ClosedChainData, forward_dynamics};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{Rng, shipped};
-use nalgebra::Vector6;
+use nalgebra::{Vector3, Vector6};
 
 struct Counting;
 
@@ -249,4 +250,37 @@ fn derivatives_allocate_nothing_after_warm_up() {
             assert_eq!(count, 0, "{names:?} {:?}: {count} allocations in 100 calls", model.distribution().phi);
         }
     }
+}
+
+/// What one optimal-distribution solve allocates once the solver is built (the module docs
+/// cite this test): one heap allocation per solve. Reading clarabel 0.11.1 places it in its
+/// `solve()`'s timer bookkeeping (`timers.rs`: each solve resets the "solve" timer, dropping the
+/// nested timer maps it then rebuilds); the assembly, the in-place data update and the result
+/// are preallocated. The bound fails if a change adds any.
+#[test]
+fn allocations_per_solve_after_warm_up() {
+    let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
+    let mut data = ClosedChainData::new(&model);
+    let (q, qd) = random_states(&model, 1, 3).remove(0);
+    forward_dynamics(&model, &mut data, &q, &qd, &vec![1.0; model.dof()]).unwrap();
+    let qdd = data.qdd.as_slice().to_vec();
+    let mut problem = OptimalProblem::new(&model);
+    problem.grasps = vec![
+        GraspModel::Contacts(vec![
+            Contact::new(Vector3::new(0.0, 0.04, 0.01), Vector3::new(0.0, -1.0, 0.0), 0.5),
+            Contact::new(Vector3::new(0.0, 0.04, -0.01), Vector3::new(0.0, -1.0, 0.0), 0.5),
+            Contact::new(Vector3::new(0.0, -0.04, 0.01), Vector3::new(0.0, 1.0, 0.0), 0.5),
+            Contact::new(Vector3::new(0.0, -0.04, -0.01), Vector3::new(0.0, 1.0, 0.0), 0.5),
+        ]);
+        2
+    ];
+    problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(&model));
+    let mut solver = OptimalDistribution::new(&model, problem).unwrap();
+    let mut statuses = Vec::with_capacity(200);
+    let count = allocations_during(|| {
+        let r = solver.solve(&model, &q, &qd, &qdd).unwrap();
+        statuses.push(r.status);
+    });
+    assert!(statuses.iter().all(|s| *s == OptimalStatus::Optimal));
+    assert!(count <= 100, "{count} allocations in 100 solves (at most one per solve expected)");
 }

@@ -28,7 +28,7 @@
 //! copies the data, orders and allocates its KKT factorisation) and later solves refill it in
 //! place (`update_P/q/A/b`, same pattern). After that a feasible solve makes **one** heap
 //! allocation, inside clarabel's `solve()` (its timer bookkeeping, by reading clarabel 0.11.1),
-//! measured by `tests/tests/optimal_allocation.rs`: a controller that calls it every step breaks
+//! measured by `tests/tests/no_allocation.rs`: a controller that calls it every step breaks
 //! the no-allocation rule of the control step by that one allocation. An infeasible solve builds
 //! two fresh solvers for the relaxed programs and allocates freely.
 //!
