@@ -45,7 +45,7 @@ use crate::chain::forward_dynamics::forward_dynamics;
 use crate::chain::joint_space::ClosedChainData;
 use crate::chain::model::ClosedChainModel;
 use crate::error::{DynamicsError, ModelError};
-use crate::math::linalg::cholesky_solve_slice;
+use crate::math::linalg::cholesky_solve_many;
 use crate::spatial::skew;
 
 /// Workspace and results of [`forward_dynamics_derivatives`], sized once for a model.
@@ -80,10 +80,16 @@ pub struct ForwardDynamicsDerivatives {
     arm_data: Vec<ArmData>,
     arm_deriv: Vec<RneaDerivatives>,
     tool: Vec<ToolMotionDerivatives>,
-    /// `[b₁]` for the 3N directions (q, q̇, τ), column-major N×3N; then `D⁻¹b₁`.
+    /// `[b₁]` for the 2N directions (q, q̇), column-major N×3N (the τ columns unused).
     b1: DMatrix<f64>,
-    /// `[b₂]`, 6(k−1)×3N; then `δε`.
+    /// `[b₂]`, 6(k−1)×3N (the τ columns unused).
     b2: DMatrix<f64>,
+    /// `δq̈` for the 3N directions (q, q̇, τ), N×3N: the τ columns are `T = D⁻¹Δ`.
+    dq: DMatrix<f64>,
+    /// `δε`, 6(k−1)×3N: the τ columns are `Gᵀ = S⁻¹(D⁻¹Aᵀ)ᵀ`.
+    de: DMatrix<f64>,
+    /// `G = D⁻¹Aᵀ S⁻¹`, N×6(k−1).
+    g: DMatrix<f64>,
     /// `∂f/∂x` at fixed `q̈, ε`, 6k×2N.
     df: DMatrix<f64>,
     /// Scratch 6×3N: `Λ ΦᵀJ δq̈`.
@@ -135,6 +141,9 @@ impl ForwardDynamicsDerivatives {
             tool: model.arms.iter().map(ToolMotionDerivatives::new).collect(),
             b1: DMatrix::zeros(n, 3 * n),
             b2: DMatrix::zeros(m, 3 * n),
+            dq: DMatrix::zeros(n, 3 * n),
+            de: DMatrix::zeros(m, 3 * n),
+            g: DMatrix::zeros(n, m),
             df: DMatrix::zeros(6 * k, 2 * n),
             obj: DMatrix::zeros(6, 3 * n),
             shares,
@@ -469,48 +478,71 @@ fn derivatives_after_solve(
             }
         }
     }
-    // τ directions: b₁ = e_k, b₂ = 0.
-    for c in 0..n {
-        out.b1[(c, 2 * n + c)] = 1.0;
-    }
-    // Solve: δε = S⁻¹(A D⁻¹ b₁ − b₂) (A D⁻¹ b₁ = (D⁻¹Aᵀ)ᵀ b₁), D⁻¹b₁ by the block structure,
-    // δq̈ = D⁻¹b₁ − D⁻¹Aᵀ δε.
+    // The solve (eq. 49–51), with X = D⁻¹Aᵀ and S = A D⁻¹ Aᵀ from forward dynamics:
+    //   ∂q̈/∂τ = T = D⁻¹Δ = D⁻¹ − X S⁻¹ Xᵀ,   ∂ε/∂τ = Gᵀ = S⁻¹ Xᵀ,   G = X S⁻¹,
+    // and for the q, q̇ directions (b₁, b₂ above)
+    //   δε = S⁻¹(Xᵀ b₁ − b₂) = Gᵀ b₁ − S⁻¹ b₂,   δq̈ = D⁻¹ b₁ − X δε = T b₁ + G b₂,
+    // as dense products with T and G instead of 3N triangular solves through the KKT route.
     let dinv_at = data.d_inv_at.as_slice();
     let schur = data.chol_schur.as_slice();
-    for c in 0..3 * n {
-        let z = &out.b1.as_slice()[c * n..c * n + n];
-        let e = &mut out.b2.as_mut_slice()[c * m..c * m + m];
-        for (r, x) in e.iter_mut().enumerate() {
-            let dot: f64 = dinv_at[r * n..r * n + n].iter().zip(z).map(|(a, b)| a * b).sum();
-            *x = dot - *x;
-        }
-        cholesky_solve_slice(schur, m, e);
-    }
     let l = data.chol_d.as_slice();
-    model.structure.forward_many(l, out.b1.as_mut_slice(), 3 * n);
-    model.structure.back_many(l, out.b1.as_mut_slice(), 3 * n);
-    for c in 0..3 * n {
-        let (b1, b2) = (out.b1.as_mut_slice(), out.b2.as_slice());
-        let z = &mut b1[c * n..c * n + n];
-        for (r, e) in b2[c * m..c * m + m].iter().enumerate() {
-            for (x, a) in z.iter_mut().zip(&dinv_at[r * n..r * n + n]) {
-                *x -= a * e;
+    let nd = 2 * n;
+    {
+        // D⁻¹ into the τ columns of dq.
+        let t = &mut out.dq.as_mut_slice()[nd * n..];
+        t.fill(0.0);
+        for c in 0..n {
+            t[c * n + c] = 1.0;
+        }
+        model.structure.forward_many(l, t, n);
+        model.structure.back_many(l, t, n);
+    }
+    {
+        // Gᵀ = S⁻¹ Xᵀ into the τ columns of de, and G.
+        let gt = &mut out.de.as_mut_slice()[nd * m..];
+        for c in 0..n {
+            for r in 0..m {
+                gt[c * m + r] = dinv_at[r * n + c];
             }
         }
+        cholesky_solve_many(schur, m, gt, n, false);
+        let g = out.g.as_mut_slice();
+        for c in 0..n {
+            for r in 0..m {
+                g[r * n + c] = gt[c * m + r];
+            }
+        }
+        // T = D⁻¹ − X Gᵀ.
+        let t = &mut out.dq.as_mut_slice()[nd * n..];
+        mat_mul(t, dinv_at, gt, n, m, n, -1.0, 1.0);
+    }
+    {
+        let (dq, de) = (out.dq.as_mut_slice(), out.de.as_mut_slice());
+        let (dqx, t) = dq.split_at_mut(nd * n);
+        let (dex, gt) = de.split_at_mut(nd * m);
+        let b1 = &out.b1.as_slice()[..nd * n];
+        let b2 = &out.b2.as_slice()[..nd * m];
+        // δε = Gᵀ b₁ − S⁻¹ b₂.
+        dex.copy_from_slice(b2);
+        cholesky_solve_many(schur, m, dex, nd, false);
+        mat_mul(dex, gt, b1, m, n, nd, 1.0, -1.0);
+        // δq̈ = T b₁ + G b₂.
+        mat_mul(dqx, t, b1, n, n, nd, 1.0, 0.0);
+        mat_mul(dqx, out.g.as_slice(), b2, n, m, nd, 1.0, 1.0);
     }
     // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
-    gemm(&mut out.obj, 1.0, &data.phi_t_j, &out.b1, 0, 0.0);
+    gemm(&mut out.obj, 1.0, &data.phi_t_j, &out.dq, 0, 0.0);
     for mut c in out.obj.column_iter_mut() {
         let x = Vector6::from_column_slice(c.as_slice());
         let lx = data.lambda * x;
         c.copy_from(&lx);
     }
-    out.dqdd_dq.copy_from(&out.b1.columns(0, n));
-    out.dqdd_dqd.copy_from(&out.b1.columns(n, n));
-    out.dqdd_dtau.copy_from(&out.b1.columns(2 * n, n));
-    out.deps_dq.copy_from(&out.b2.columns(0, n));
-    out.deps_dqd.copy_from(&out.b2.columns(n, n));
-    out.deps_dtau.copy_from(&out.b2.columns(2 * n, n));
+    out.dqdd_dq.copy_from(&out.dq.columns(0, n));
+    out.dqdd_dqd.copy_from(&out.dq.columns(n, n));
+    out.dqdd_dtau.copy_from(&out.dq.columns(2 * n, n));
+    out.deps_dq.copy_from(&out.de.columns(0, n));
+    out.deps_dqd.copy_from(&out.de.columns(n, n));
+    out.deps_dtau.copy_from(&out.de.columns(2 * n, n));
     for (target, start) in [(&mut out.dwrenches_dq, 0), (&mut out.dwrenches_dqd, n), (&mut out.dwrenches_dtau, 2 * n)] {
         if start < 2 * n {
             target.copy_from(&out.df.columns(start, n));
@@ -518,7 +550,77 @@ fn derivatives_after_solve(
             target.fill(0.0);
         }
         gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
-        gemm(target, 1.0, &data.dist.psi, &out.b2, start, 1.0);
+        gemm(target, 1.0, &data.dist.psi, &out.de, start, 1.0);
+    }
+}
+
+/// `c = alpha · a b + beta · c` for column-major slices, `a` r×p, `b` p×q, `c` r×q (axpy form:
+/// a column of `c` is accumulated in registers down the columns of `a`; the common row counts
+/// are fixed at compile time).
+#[allow(clippy::too_many_arguments)]
+fn mat_mul(c: &mut [f64], a: &[f64], b: &[f64], r: usize, p: usize, q: usize, alpha: f64, beta: f64) {
+    match r {
+        6 => mat_mul_kernel::<6>(c, a, b, r, p, q, alpha, beta),
+        7 => mat_mul_kernel::<7>(c, a, b, r, p, q, alpha, beta),
+        12 => mat_mul_kernel::<12>(c, a, b, r, p, q, alpha, beta),
+        13 => mat_mul_kernel::<13>(c, a, b, r, p, q, alpha, beta),
+        14 => mat_mul_kernel::<14>(c, a, b, r, p, q, alpha, beta),
+        18 => mat_mul_kernel::<18>(c, a, b, r, p, q, alpha, beta),
+        19 => mat_mul_kernel::<19>(c, a, b, r, p, q, alpha, beta),
+        20 => mat_mul_kernel::<20>(c, a, b, r, p, q, alpha, beta),
+        21 => mat_mul_kernel::<21>(c, a, b, r, p, q, alpha, beta),
+        _ => mat_mul_kernel::<0>(c, a, b, r, p, q, alpha, beta),
+    }
+}
+
+/// [`mat_mul`] with `R` rows when `R > 0` (else `r`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn mat_mul_kernel<const R: usize>(
+    c: &mut [f64],
+    a: &[f64],
+    b: &[f64],
+    r: usize,
+    p: usize,
+    q: usize,
+    alpha: f64,
+    beta: f64,
+) {
+    if R == 0 {
+        let (a, b, c) = (&a[..r * p], &b[..p * q], &mut c[..r * q]);
+        for (cj, bj) in c.chunks_exact_mut(r).zip(b.chunks_exact(p)) {
+            if beta == 0.0 {
+                cj.fill(0.0);
+            } else if beta != 1.0 {
+                for x in cj.iter_mut() {
+                    *x *= beta;
+                }
+            }
+            for (ak, &bk) in a.chunks_exact(r).zip(bj) {
+                let s = alpha * bk;
+                for (x, y) in cj.iter_mut().zip(ak) {
+                    *x += s * y;
+                }
+            }
+        }
+        return;
+    }
+    let (a, b, c) = (&a[..R * p], &b[..p * q], &mut c[..R * q]);
+    for (cj, bj) in c.chunks_exact_mut(R).zip(b.chunks_exact(p)) {
+        let mut acc = [0.0; R];
+        for (ak, &bk) in a.chunks_exact(R).zip(bj) {
+            let s = alpha * bk;
+            for (x, y) in acc.iter_mut().zip(ak) {
+                *x += s * y;
+            }
+        }
+        if beta == 0.0 {
+            cj.copy_from_slice(&acc);
+        } else {
+            for (x, v) in cj.iter_mut().zip(&acc) {
+                *x = beta * *x + v;
+            }
+        }
     }
 }
 
@@ -564,9 +666,9 @@ struct General {
 /// `out = alpha · a · b[:, c0..c0 + out.ncols()] + beta · out`, column by column (gemv): nalgebra's
 /// `gemm` on dynamic matrices packs through a heap buffer, and these run in the hot path.
 fn gemm(out: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, c0: usize, beta: f64) {
-    for c in 0..out.ncols() {
-        out.column_mut(c).gemv(alpha, a, &b.column(c0 + c), beta);
-    }
+    let (r, p, q) = (out.nrows(), a.ncols(), out.ncols());
+    debug_assert!(a.nrows() == r && b.nrows() == p && c0 + q <= b.ncols());
+    mat_mul(out.as_mut_slice(), a.as_slice(), &b.as_slice()[c0 * p..], r, p, q, alpha, beta);
 }
 
 /// `out = alpha · aᵀ b + beta · out`, column by column.
