@@ -45,7 +45,7 @@ use crate::chain::forward_dynamics::forward_dynamics;
 use crate::chain::joint_space::ClosedChainData;
 use crate::chain::model::ClosedChainModel;
 use crate::error::{DynamicsError, ModelError};
-use crate::math::linalg::cholesky_solve_many;
+use crate::math::linalg::{cholesky_solve_many, dot};
 use crate::spatial::skew;
 
 /// Workspace and results of [`forward_dynamics_derivatives`], sized once for a model.
@@ -90,6 +90,9 @@ pub struct ForwardDynamicsDerivatives {
     de: DMatrix<f64>,
     /// `G = D⁻¹Aᵀ S⁻¹`, N×6(k−1).
     g: DMatrix<f64>,
+    /// `W = L⁻¹` (N×N) for `D⁻¹ = WᵀW`, and the reciprocal pivots of `L`.
+    w: DMatrix<f64>,
+    recip: DVector<f64>,
     /// `∂f/∂x` at fixed `q̈, ε`, 6k×2N.
     df: DMatrix<f64>,
     /// Scratch 6×3N: `Λ ΦᵀJ δq̈`.
@@ -144,6 +147,8 @@ impl ForwardDynamicsDerivatives {
             dq: DMatrix::zeros(n, 3 * n),
             de: DMatrix::zeros(m, 3 * n),
             g: DMatrix::zeros(n, m),
+            w: DMatrix::zeros(n, n),
+            recip: DVector::zeros(n),
             df: DMatrix::zeros(6 * k, 2 * n),
             obj: DMatrix::zeros(6, 3 * n),
             shares,
@@ -284,9 +289,10 @@ fn derivatives_after_solve(
     let acc = data.object_acceleration;
     let omega_c = ang(&data.dist.object_twist);
     let k_omega = k_c * omega_c;
-    out.b1.fill(0.0);
-    out.b2.fill(0.0);
-    out.df.fill(0.0);
+    // Only the q, q̇ columns of b₁, b₂ are used.
+    out.b1.as_mut_slice()[..2 * n * n].fill(0.0);
+    out.b2.as_mut_slice()[..2 * n * m].fill(0.0);
+    out.df.as_mut_slice().fill(0.0);
     if let Some(g) = &mut out.general {
         g.prepare(data, &out.tool);
     }
@@ -488,14 +494,34 @@ fn derivatives_after_solve(
     let l = data.chol_d.as_slice();
     let nd = 2 * n;
     {
-        // D⁻¹ into the τ columns of dq.
-        let t = &mut out.dq.as_mut_slice()[nd * n..];
-        t.fill(0.0);
-        for c in 0..n {
-            t[c * n + c] = 1.0;
+        // D⁻¹ = WᵀW into the τ columns of dq, W = L⁻¹ (lower triangular: column c of W solves
+        // L w = e_c from row c on) in `w`. The factor is zero outside D's diagonal blocks, so
+        // this holds for every block structure.
+        let (w, recip) = (out.w.as_mut_slice(), out.recip.as_mut_slice());
+        for (k, x) in recip.iter_mut().enumerate() {
+            *x = 1.0 / l[k * n + k];
         }
-        model.structure.forward_many(l, t, n);
-        model.structure.back_many(l, t, n);
+        for c in 0..n {
+            let wc = &mut w[c * n..c * n + n];
+            wc[..c].fill(0.0);
+            wc[c] = 1.0;
+            wc[c + 1..].fill(0.0);
+            for k in c..n {
+                let y = wc[k] * recip[k];
+                wc[k] = y;
+                for (x, a) in wc[k + 1..].iter_mut().zip(&l[k * n + k + 1..k * n + n]) {
+                    *x -= a * y;
+                }
+            }
+        }
+        let t = &mut out.dq.as_mut_slice()[nd * n..];
+        for c in 0..n {
+            for r in c..n {
+                let v = dot(&w[r * n + r..r * n + n], &w[c * n + r..c * n + n]);
+                t[c * n + r] = v;
+                t[r * n + c] = v;
+            }
+        }
     }
     {
         // Gᵀ = S⁻¹ Xᵀ into the τ columns of de, and G.
@@ -549,8 +575,42 @@ fn derivatives_after_solve(
         } else {
             target.fill(0.0);
         }
-        gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
-        gemm(target, 1.0, &data.dist.psi, &out.de, start, 1.0);
+        match model.structure.shares_with_eq13() {
+            // Φ_l = c_l L_l⁻¹ (eq. 25–28) and Ψ of eq. (13): products with the levers.
+            Some(c) => {
+                let (obj, de) = (out.obj.as_slice(), out.de.as_slice());
+                for (col, tc) in target.as_mut_slice().chunks_exact_mut(6 * k).enumerate() {
+                    let y = &obj[6 * (start + col)..6 * (start + col) + 6];
+                    let e = &de[m * (start + col)..m * (start + col) + m];
+                    let mut sum = [0.0; 6];
+                    for (j, ej) in e.chunks_exact(6).enumerate() {
+                        for (s, v) in sum.iter_mut().zip(ej) {
+                            *s += v;
+                        }
+                        let w = data.grasp[j + 1].l_inv_times(ej, 1.0);
+                        for (x, v) in tc[6 * (j + 1)..6 * (j + 2)].iter_mut().zip(&w) {
+                            *x += v;
+                        }
+                    }
+                    let w = data.grasp[0].l_inv_times(&sum, -1.0);
+                    for (x, v) in tc[..6].iter_mut().zip(&w) {
+                        *x += v;
+                    }
+                    for (l, &c_l) in c.iter().enumerate() {
+                        if c_l != 0.0 {
+                            let w = data.grasp[l].l_inv_times(y, c_l);
+                            for (x, v) in tc[6 * l..6 * l + 6].iter_mut().zip(&w) {
+                                *x += v;
+                            }
+                        }
+                    }
+                }
+            }
+            None => {
+                gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
+                gemm(target, 1.0, &data.dist.psi, &out.de, start, 1.0);
+            }
+        }
     }
 }
 
