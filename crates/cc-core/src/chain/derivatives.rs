@@ -563,17 +563,20 @@ fn derivatives_after_solve(
         let lx = data.lambda * x;
         c.copy_from(&lx);
     }
-    out.dqdd_dq.copy_from(&out.dq.columns(0, n));
-    out.dqdd_dqd.copy_from(&out.dq.columns(n, n));
-    out.dqdd_dtau.copy_from(&out.dq.columns(2 * n, n));
-    out.deps_dq.copy_from(&out.de.columns(0, n));
-    out.deps_dqd.copy_from(&out.de.columns(n, n));
-    out.deps_dtau.copy_from(&out.de.columns(2 * n, n));
+    // Column blocks of column-major matrices are contiguous: slice copies.
+    let (dq, de) = (out.dq.as_slice(), out.de.as_slice());
+    out.dqdd_dq.as_mut_slice().copy_from_slice(&dq[..n * n]);
+    out.dqdd_dqd.as_mut_slice().copy_from_slice(&dq[n * n..2 * n * n]);
+    out.dqdd_dtau.as_mut_slice().copy_from_slice(&dq[2 * n * n..]);
+    out.deps_dq.as_mut_slice().copy_from_slice(&de[..m * n]);
+    out.deps_dqd.as_mut_slice().copy_from_slice(&de[m * n..2 * m * n]);
+    out.deps_dtau.as_mut_slice().copy_from_slice(&de[2 * m * n..]);
     for (target, start) in [(&mut out.dwrenches_dq, 0), (&mut out.dwrenches_dqd, n), (&mut out.dwrenches_dtau, 2 * n)] {
         if start < 2 * n {
-            target.copy_from(&out.df.columns(start, n));
+            let rows = 6 * k;
+            target.as_mut_slice().copy_from_slice(&out.df.as_slice()[start * rows..(start + n) * rows]);
         } else {
-            target.fill(0.0);
+            target.as_mut_slice().fill(0.0);
         }
         match model.structure.shares_with_eq13() {
             // Φ_l = c_l L_l⁻¹ (eq. 25–28) and Ψ of eq. (13): products with the levers.
