@@ -90,6 +90,8 @@ pub struct ForwardDynamicsDerivatives {
     de: DMatrix<f64>,
     /// `G = D⁻¹Aᵀ S⁻¹`, N×6(k−1).
     g: DMatrix<f64>,
+    /// `S⁻¹ = (A D⁻¹ Aᵀ)⁻¹`, 6(k−1)×6(k−1).
+    s_inv: DMatrix<f64>,
     /// `W = L⁻¹` (N×N) for `D⁻¹ = WᵀW`, and the reciprocal pivots of `L`.
     w: DMatrix<f64>,
     recip: DVector<f64>,
@@ -148,6 +150,7 @@ impl ForwardDynamicsDerivatives {
             de: DMatrix::zeros(m, 3 * n),
             g: DMatrix::zeros(n, m),
             w: DMatrix::zeros(n, n),
+            s_inv: DMatrix::zeros(m, m),
             recip: DVector::zeros(n),
             df: DMatrix::zeros(6 * k, 2 * n),
             obj: DMatrix::zeros(6, 3 * n),
@@ -524,18 +527,19 @@ fn derivatives_after_solve(
         }
     }
     {
-        // Gᵀ = S⁻¹ Xᵀ into the τ columns of de, and G.
+        // S⁻¹ (m×m, m right-hand sides), G = X S⁻¹ and Gᵀ = S⁻¹ Xᵀ into the τ columns of de.
+        let si = out.s_inv.as_mut_slice();
+        si.fill(0.0);
+        for c in 0..m {
+            si[c * m + c] = 1.0;
+        }
+        cholesky_solve_many(schur, m, si, m, false);
+        let g = out.g.as_mut_slice();
+        mat_mul(g, dinv_at, si, n, m, m, 1.0, 0.0);
         let gt = &mut out.de.as_mut_slice()[nd * m..];
         for c in 0..n {
             for r in 0..m {
-                gt[c * m + r] = dinv_at[r * n + c];
-            }
-        }
-        cholesky_solve_many(schur, m, gt, n, false);
-        let g = out.g.as_mut_slice();
-        for c in 0..n {
-            for r in 0..m {
-                g[r * n + c] = gt[c * m + r];
+                gt[c * m + r] = g[r * n + c];
             }
         }
         // T = D⁻¹ − X Gᵀ.
@@ -549,9 +553,8 @@ fn derivatives_after_solve(
         let b1 = &out.b1.as_slice()[..nd * n];
         let b2 = &out.b2.as_slice()[..nd * m];
         // δε = Gᵀ b₁ − S⁻¹ b₂.
-        dex.copy_from_slice(b2);
-        cholesky_solve_many(schur, m, dex, nd, false);
-        mat_mul(dex, gt, b1, m, n, nd, 1.0, -1.0);
+        mat_mul(dex, out.s_inv.as_slice(), b2, m, m, nd, -1.0, 0.0);
+        mat_mul(dex, gt, b1, m, n, nd, 1.0, 1.0);
         // δq̈ = T b₁ + G b₂.
         mat_mul(dqx, t, b1, n, n, nd, 1.0, 0.0);
         mat_mul(dqx, out.g.as_slice(), b2, n, m, nd, 1.0, 1.0);
