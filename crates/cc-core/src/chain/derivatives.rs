@@ -90,6 +90,8 @@ pub struct ForwardDynamicsDerivatives {
     de: DMatrix<f64>,
     /// `G = D⁻¹Aᵀ S⁻¹`, N×6(k−1).
     g: DMatrix<f64>,
+    /// `Λ ΦᵀJ`, 6×N.
+    lpj: DMatrix<f64>,
     /// `S⁻¹ = (A D⁻¹ Aᵀ)⁻¹`, 6(k−1)×6(k−1).
     s_inv: DMatrix<f64>,
     /// `W = L⁻¹` (N×N) for `D⁻¹ = WᵀW`, and the reciprocal pivots of `L`.
@@ -151,6 +153,7 @@ impl ForwardDynamicsDerivatives {
             g: DMatrix::zeros(n, m),
             w: DMatrix::zeros(n, n),
             s_inv: DMatrix::zeros(m, m),
+            lpj: DMatrix::zeros(6, n),
             recip: DVector::zeros(n),
             df: DMatrix::zeros(6 * k, 2 * n),
             obj: DMatrix::zeros(6, 3 * n),
@@ -560,12 +563,9 @@ fn derivatives_after_solve(
         mat_mul(dqx, out.g.as_slice(), b2, n, m, nd, 1.0, 1.0);
     }
     // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
-    gemm(&mut out.obj, 1.0, &data.phi_t_j, &out.dq, 0, 0.0);
-    for mut c in out.obj.column_iter_mut() {
-        let x = Vector6::from_column_slice(c.as_slice());
-        let lx = data.lambda * x;
-        c.copy_from(&lx);
-    }
+    // (Λ ΦᵀJ) δq̈, with Λ ΦᵀJ (6×N) formed once.
+    mat_mul(out.lpj.as_mut_slice(), data.lambda.as_slice(), data.phi_t_j.as_slice(), 6, 6, n, 1.0, 0.0);
+    mat_mul(out.obj.as_mut_slice(), out.lpj.as_slice(), out.dq.as_slice(), 6, n, 3 * n, 1.0, 0.0);
     // Column blocks of column-major matrices are contiguous: slice copies.
     let (dq, de) = (out.dq.as_slice(), out.de.as_slice());
     out.dqdd_dq.as_mut_slice().copy_from_slice(&dq[..n * n]);
