@@ -45,7 +45,7 @@ use crate::chain::forward_dynamics::forward_dynamics;
 use crate::chain::joint_space::ClosedChainData;
 use crate::chain::model::ClosedChainModel;
 use crate::error::{DynamicsError, ModelError};
-use crate::math::linalg::cholesky_solve_slice;
+use crate::math::linalg::{cholesky_solve_many, dot};
 use crate::spatial::skew;
 
 /// Workspace and results of [`forward_dynamics_derivatives`], sized once for a model.
@@ -80,10 +80,23 @@ pub struct ForwardDynamicsDerivatives {
     arm_data: Vec<ArmData>,
     arm_deriv: Vec<RneaDerivatives>,
     tool: Vec<ToolMotionDerivatives>,
-    /// `[b₁]` for the 3N directions (q, q̇, τ), column-major N×3N; then `D⁻¹b₁`.
+    /// `[b₁]` for the 2N directions (q, q̇), column-major N×3N (the τ columns unused).
     b1: DMatrix<f64>,
-    /// `[b₂]`, 6(k−1)×3N; then `δε`.
+    /// `[b₂]`, 6(k−1)×3N (the τ columns unused).
     b2: DMatrix<f64>,
+    /// `δq̈` for the 3N directions (q, q̇, τ), N×3N: the τ columns are `T = D⁻¹Δ`.
+    dq: DMatrix<f64>,
+    /// `δε`, 6(k−1)×3N: the τ columns are `Gᵀ = S⁻¹(D⁻¹Aᵀ)ᵀ`.
+    de: DMatrix<f64>,
+    /// `G = D⁻¹Aᵀ S⁻¹`, N×6(k−1).
+    g: DMatrix<f64>,
+    /// `Λ ΦᵀJ`, 6×N.
+    lpj: DMatrix<f64>,
+    /// `S⁻¹ = (A D⁻¹ Aᵀ)⁻¹`, 6(k−1)×6(k−1).
+    s_inv: DMatrix<f64>,
+    /// `W = L⁻¹` (N×N) for `D⁻¹ = WᵀW`, and the reciprocal pivots of `L`.
+    w: DMatrix<f64>,
+    recip: DVector<f64>,
     /// `∂f/∂x` at fixed `q̈, ε`, 6k×2N.
     df: DMatrix<f64>,
     /// Scratch 6×3N: `Λ ΦᵀJ δq̈`.
@@ -135,6 +148,13 @@ impl ForwardDynamicsDerivatives {
             tool: model.arms.iter().map(ToolMotionDerivatives::new).collect(),
             b1: DMatrix::zeros(n, 3 * n),
             b2: DMatrix::zeros(m, 3 * n),
+            dq: DMatrix::zeros(n, 3 * n),
+            de: DMatrix::zeros(m, 3 * n),
+            g: DMatrix::zeros(n, m),
+            w: DMatrix::zeros(n, n),
+            s_inv: DMatrix::zeros(m, m),
+            lpj: DMatrix::zeros(6, n),
+            recip: DVector::zeros(n),
             df: DMatrix::zeros(6 * k, 2 * n),
             obj: DMatrix::zeros(6, 3 * n),
             shares,
@@ -275,9 +295,10 @@ fn derivatives_after_solve(
     let acc = data.object_acceleration;
     let omega_c = ang(&data.dist.object_twist);
     let k_omega = k_c * omega_c;
-    out.b1.fill(0.0);
-    out.b2.fill(0.0);
-    out.df.fill(0.0);
+    // Only the q, q̇ columns of b₁, b₂ are used.
+    out.b1.as_mut_slice()[..2 * n * n].fill(0.0);
+    out.b2.as_mut_slice()[..2 * n * m].fill(0.0);
+    out.df.as_mut_slice().fill(0.0);
     if let Some(g) = &mut out.general {
         g.prepare(data, &out.tool);
     }
@@ -469,56 +490,203 @@ fn derivatives_after_solve(
             }
         }
     }
-    // τ directions: b₁ = e_k, b₂ = 0.
-    for c in 0..n {
-        out.b1[(c, 2 * n + c)] = 1.0;
-    }
-    // Solve: δε = S⁻¹(A D⁻¹ b₁ − b₂) (A D⁻¹ b₁ = (D⁻¹Aᵀ)ᵀ b₁), D⁻¹b₁ by the block structure,
-    // δq̈ = D⁻¹b₁ − D⁻¹Aᵀ δε.
+    // The solve (eq. 49–51), with X = D⁻¹Aᵀ and S = A D⁻¹ Aᵀ from forward dynamics:
+    //   ∂q̈/∂τ = T = D⁻¹Δ = D⁻¹ − X S⁻¹ Xᵀ,   ∂ε/∂τ = Gᵀ = S⁻¹ Xᵀ,   G = X S⁻¹,
+    // and for the q, q̇ directions (b₁, b₂ above)
+    //   δε = S⁻¹(Xᵀ b₁ − b₂) = Gᵀ b₁ − S⁻¹ b₂,   δq̈ = D⁻¹ b₁ − X δε = T b₁ + G b₂,
+    // as dense products with T and G instead of 3N triangular solves through the KKT route.
     let dinv_at = data.d_inv_at.as_slice();
     let schur = data.chol_schur.as_slice();
-    for c in 0..3 * n {
-        let z = &out.b1.as_slice()[c * n..c * n + n];
-        let e = &mut out.b2.as_mut_slice()[c * m..c * m + m];
-        for (r, x) in e.iter_mut().enumerate() {
-            let dot: f64 = dinv_at[r * n..r * n + n].iter().zip(z).map(|(a, b)| a * b).sum();
-            *x = dot - *x;
-        }
-        cholesky_solve_slice(schur, m, e);
-    }
     let l = data.chol_d.as_slice();
-    model.structure.forward_many(l, out.b1.as_mut_slice(), 3 * n);
-    model.structure.back_many(l, out.b1.as_mut_slice(), 3 * n);
-    for c in 0..3 * n {
-        let (b1, b2) = (out.b1.as_mut_slice(), out.b2.as_slice());
-        let z = &mut b1[c * n..c * n + n];
-        for (r, e) in b2[c * m..c * m + m].iter().enumerate() {
-            for (x, a) in z.iter_mut().zip(&dinv_at[r * n..r * n + n]) {
-                *x -= a * e;
+    let nd = 2 * n;
+    {
+        // D⁻¹ = WᵀW into the τ columns of dq, W = L⁻¹ (lower triangular: column c of W solves
+        // L w = e_c from row c on) in `w`. The factor is zero outside D's diagonal blocks, so
+        // this holds for every block structure.
+        let (w, recip) = (out.w.as_mut_slice(), out.recip.as_mut_slice());
+        for (k, x) in recip.iter_mut().enumerate() {
+            *x = 1.0 / l[k * n + k];
+        }
+        for c in 0..n {
+            let wc = &mut w[c * n..c * n + n];
+            wc[..c].fill(0.0);
+            wc[c] = 1.0;
+            wc[c + 1..].fill(0.0);
+            for k in c..n {
+                let y = wc[k] * recip[k];
+                wc[k] = y;
+                for (x, a) in wc[k + 1..].iter_mut().zip(&l[k * n + k + 1..k * n + n]) {
+                    *x -= a * y;
+                }
+            }
+        }
+        let t = &mut out.dq.as_mut_slice()[nd * n..];
+        for c in 0..n {
+            for r in c..n {
+                let v = dot(&w[r * n + r..r * n + n], &w[c * n + r..c * n + n]);
+                t[c * n + r] = v;
+                t[r * n + c] = v;
             }
         }
     }
-    // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
-    gemm(&mut out.obj, 1.0, &data.phi_t_j, &out.b1, 0, 0.0);
-    for mut c in out.obj.column_iter_mut() {
-        let x = Vector6::from_column_slice(c.as_slice());
-        let lx = data.lambda * x;
-        c.copy_from(&lx);
+    {
+        // S⁻¹ (m×m, m right-hand sides), G = X S⁻¹ and Gᵀ = S⁻¹ Xᵀ into the τ columns of de.
+        let si = out.s_inv.as_mut_slice();
+        si.fill(0.0);
+        for c in 0..m {
+            si[c * m + c] = 1.0;
+        }
+        cholesky_solve_many(schur, m, si, m, false);
+        let g = out.g.as_mut_slice();
+        mat_mul(g, dinv_at, si, n, m, m, 1.0, 0.0);
+        let gt = &mut out.de.as_mut_slice()[nd * m..];
+        for c in 0..n {
+            for r in 0..m {
+                gt[c * m + r] = g[r * n + c];
+            }
+        }
+        // T = D⁻¹ − X Gᵀ.
+        let t = &mut out.dq.as_mut_slice()[nd * n..];
+        mat_mul(t, dinv_at, gt, n, m, n, -1.0, 1.0);
     }
-    out.dqdd_dq.copy_from(&out.b1.columns(0, n));
-    out.dqdd_dqd.copy_from(&out.b1.columns(n, n));
-    out.dqdd_dtau.copy_from(&out.b1.columns(2 * n, n));
-    out.deps_dq.copy_from(&out.b2.columns(0, n));
-    out.deps_dqd.copy_from(&out.b2.columns(n, n));
-    out.deps_dtau.copy_from(&out.b2.columns(2 * n, n));
+    {
+        let (dq, de) = (out.dq.as_mut_slice(), out.de.as_mut_slice());
+        let (dqx, t) = dq.split_at_mut(nd * n);
+        let (dex, gt) = de.split_at_mut(nd * m);
+        let b1 = &out.b1.as_slice()[..nd * n];
+        let b2 = &out.b2.as_slice()[..nd * m];
+        // δε = Gᵀ b₁ − S⁻¹ b₂.
+        mat_mul(dex, out.s_inv.as_slice(), b2, m, m, nd, -1.0, 0.0);
+        mat_mul(dex, gt, b1, m, n, nd, 1.0, 1.0);
+        // δq̈ = T b₁ + G b₂.
+        mat_mul(dqx, t, b1, n, n, nd, 1.0, 0.0);
+        mat_mul(dqx, out.g.as_slice(), b2, n, m, nd, 1.0, 1.0);
+    }
+    // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
+    // (Λ ΦᵀJ) δq̈, with Λ ΦᵀJ (6×N) formed once.
+    mat_mul(out.lpj.as_mut_slice(), data.lambda.as_slice(), data.phi_t_j.as_slice(), 6, 6, n, 1.0, 0.0);
+    mat_mul(out.obj.as_mut_slice(), out.lpj.as_slice(), out.dq.as_slice(), 6, n, 3 * n, 1.0, 0.0);
+    // Column blocks of column-major matrices are contiguous: slice copies.
+    let (dq, de) = (out.dq.as_slice(), out.de.as_slice());
+    out.dqdd_dq.as_mut_slice().copy_from_slice(&dq[..n * n]);
+    out.dqdd_dqd.as_mut_slice().copy_from_slice(&dq[n * n..2 * n * n]);
+    out.dqdd_dtau.as_mut_slice().copy_from_slice(&dq[2 * n * n..]);
+    out.deps_dq.as_mut_slice().copy_from_slice(&de[..m * n]);
+    out.deps_dqd.as_mut_slice().copy_from_slice(&de[m * n..2 * m * n]);
+    out.deps_dtau.as_mut_slice().copy_from_slice(&de[2 * m * n..]);
     for (target, start) in [(&mut out.dwrenches_dq, 0), (&mut out.dwrenches_dqd, n), (&mut out.dwrenches_dtau, 2 * n)] {
         if start < 2 * n {
-            target.copy_from(&out.df.columns(start, n));
+            let rows = 6 * k;
+            target.as_mut_slice().copy_from_slice(&out.df.as_slice()[start * rows..(start + n) * rows]);
         } else {
-            target.fill(0.0);
+            target.as_mut_slice().fill(0.0);
         }
-        gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
-        gemm(target, 1.0, &data.dist.psi, &out.b2, start, 1.0);
+        match model.structure.shares_with_eq13() {
+            // Φ_l = c_l L_l⁻¹ (eq. 25–28) and Ψ of eq. (13): products with the levers.
+            Some(c) => {
+                let (obj, de) = (out.obj.as_slice(), out.de.as_slice());
+                for (col, tc) in target.as_mut_slice().chunks_exact_mut(6 * k).enumerate() {
+                    let y = &obj[6 * (start + col)..6 * (start + col) + 6];
+                    let e = &de[m * (start + col)..m * (start + col) + m];
+                    let mut sum = [0.0; 6];
+                    for (j, ej) in e.chunks_exact(6).enumerate() {
+                        for (s, v) in sum.iter_mut().zip(ej) {
+                            *s += v;
+                        }
+                        let w = data.grasp[j + 1].l_inv_times(ej, 1.0);
+                        for (x, v) in tc[6 * (j + 1)..6 * (j + 2)].iter_mut().zip(&w) {
+                            *x += v;
+                        }
+                    }
+                    let w = data.grasp[0].l_inv_times(&sum, -1.0);
+                    for (x, v) in tc[..6].iter_mut().zip(&w) {
+                        *x += v;
+                    }
+                    for (l, &c_l) in c.iter().enumerate() {
+                        if c_l != 0.0 {
+                            let w = data.grasp[l].l_inv_times(y, c_l);
+                            for (x, v) in tc[6 * l..6 * l + 6].iter_mut().zip(&w) {
+                                *x += v;
+                            }
+                        }
+                    }
+                }
+            }
+            None => {
+                gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
+                gemm(target, 1.0, &data.dist.psi, &out.de, start, 1.0);
+            }
+        }
+    }
+}
+
+/// `c = alpha · a b + beta · c` for column-major slices, `a` r×p, `b` p×q, `c` r×q (axpy form:
+/// a column of `c` is accumulated in registers down the columns of `a`; the common row counts
+/// are fixed at compile time).
+#[allow(clippy::too_many_arguments)]
+fn mat_mul(c: &mut [f64], a: &[f64], b: &[f64], r: usize, p: usize, q: usize, alpha: f64, beta: f64) {
+    match r {
+        6 => mat_mul_kernel::<6>(c, a, b, r, p, q, alpha, beta),
+        7 => mat_mul_kernel::<7>(c, a, b, r, p, q, alpha, beta),
+        12 => mat_mul_kernel::<12>(c, a, b, r, p, q, alpha, beta),
+        13 => mat_mul_kernel::<13>(c, a, b, r, p, q, alpha, beta),
+        14 => mat_mul_kernel::<14>(c, a, b, r, p, q, alpha, beta),
+        18 => mat_mul_kernel::<18>(c, a, b, r, p, q, alpha, beta),
+        19 => mat_mul_kernel::<19>(c, a, b, r, p, q, alpha, beta),
+        20 => mat_mul_kernel::<20>(c, a, b, r, p, q, alpha, beta),
+        21 => mat_mul_kernel::<21>(c, a, b, r, p, q, alpha, beta),
+        _ => mat_mul_kernel::<0>(c, a, b, r, p, q, alpha, beta),
+    }
+}
+
+/// [`mat_mul`] with `R` rows when `R > 0` (else `r`).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn mat_mul_kernel<const R: usize>(
+    c: &mut [f64],
+    a: &[f64],
+    b: &[f64],
+    r: usize,
+    p: usize,
+    q: usize,
+    alpha: f64,
+    beta: f64,
+) {
+    if R == 0 {
+        let (a, b, c) = (&a[..r * p], &b[..p * q], &mut c[..r * q]);
+        for (cj, bj) in c.chunks_exact_mut(r).zip(b.chunks_exact(p)) {
+            if beta == 0.0 {
+                cj.fill(0.0);
+            } else if beta != 1.0 {
+                for x in cj.iter_mut() {
+                    *x *= beta;
+                }
+            }
+            for (ak, &bk) in a.chunks_exact(r).zip(bj) {
+                let s = alpha * bk;
+                for (x, y) in cj.iter_mut().zip(ak) {
+                    *x += s * y;
+                }
+            }
+        }
+        return;
+    }
+    let (a, b, c) = (&a[..R * p], &b[..p * q], &mut c[..R * q]);
+    for (cj, bj) in c.chunks_exact_mut(R).zip(b.chunks_exact(p)) {
+        let mut acc = [0.0; R];
+        for (ak, &bk) in a.chunks_exact(R).zip(bj) {
+            let s = alpha * bk;
+            for (x, y) in acc.iter_mut().zip(ak) {
+                *x += s * y;
+            }
+        }
+        if beta == 0.0 {
+            cj.copy_from_slice(&acc);
+        } else {
+            for (x, v) in cj.iter_mut().zip(&acc) {
+                *x = beta * *x + v;
+            }
+        }
     }
 }
 
@@ -564,9 +732,9 @@ struct General {
 /// `out = alpha · a · b[:, c0..c0 + out.ncols()] + beta · out`, column by column (gemv): nalgebra's
 /// `gemm` on dynamic matrices packs through a heap buffer, and these run in the hot path.
 fn gemm(out: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, c0: usize, beta: f64) {
-    for c in 0..out.ncols() {
-        out.column_mut(c).gemv(alpha, a, &b.column(c0 + c), beta);
-    }
+    let (r, p, q) = (out.nrows(), a.ncols(), out.ncols());
+    debug_assert!(a.nrows() == r && b.nrows() == p && c0 + q <= b.ncols());
+    mat_mul(out.as_mut_slice(), a.as_slice(), &b.as_slice()[c0 * p..], r, p, q, alpha, beta);
 }
 
 /// `out = alpha · aᵀ b + beta · out`, column by column.
