@@ -6,7 +6,9 @@ Times, per state, on the UR5 + Panda pair of the tests (tests/python/test_closed
 pinocchio.py builds Pinocchio's loop model: arm 1 carries the object, one 6-D constraint):
   - ``ClosedChain.forward_dynamics`` (one call, arrays in, a result object out),
   - ``pin.constraintDynamics`` (one call, Pinocchio's arrays laid out beforehand),
-  - ``ClosedChain.forward_dynamics_batch`` over B states (GIL released, all cores), per state.
+  - ``ClosedChain.forward_dynamics_batch`` over B states (GIL released, all cores), per state;
+  - ``ClosedChain.forward_dynamics_derivatives`` against ``pin.constraintDynamics`` +
+    ``pin.computeConstraintDynamicsDerivatives``, each side's three q̈ Jacobians read out.
 Each round times every side once, in turn; the medians over rounds are printed as JSON lines
 with the ratios ours / Pinocchio and the CPU.
 """
@@ -79,9 +81,21 @@ def main() -> None:
     def pin_fd(qp, vp, tp):
         pin.constraintDynamics(m, d, qp, vp, tp, pc.cmodels, pc.cdatas, pc.prox)
 
+    def ours_fdd(q, qd, t):
+        r = chain.forward_dynamics_derivatives(q, qd, t)
+        return r.dqdd_dq, r.dqdd_dqd, r.dqdd_dtau
+
+    def pin_fdd(qp, vp, tp):
+        pin.constraintDynamics(m, d, qp, vp, tp, pc.cmodels, pc.cdatas, pc.prox)
+        pin.computeConstraintDynamicsDerivatives(m, d, pc.cmodels, pc.cdatas, pc.prox)
+        return d.ddq_dq, d.ddq_dv, d.ddq_dtau
+
     sides = {
         "ours_forward_dynamics": lambda: per_call(chain.forward_dynamics, states, 20),
         "pin_constraintDynamics": lambda: per_call(pin_fd, pin_states, 20),
+        # The derivatives, each side's three q̈ Jacobians read out (issue 15).
+        "ours_forward_dynamics_derivatives": lambda: per_call(ours_fdd, states, 5),
+        "pin_constraintDynamicsDerivatives": lambda: per_call(pin_fdd, pin_states, 5),
         "ours_forward_dynamics_batch": lambda: per_call(
             lambda: chain.forward_dynamics_batch(bq, bqd, bt), [()], 5
         )
@@ -100,6 +114,9 @@ def main() -> None:
         **{f"{k}_ns": round(v, 1) for k, v in med.items()},
         "ratio_single": round(med["ours_forward_dynamics"] / pin_ns, 3),
         "ratio_batch_per_state": round(med["ours_forward_dynamics_batch"] / pin_ns, 3),
+        "ratio_derivatives": round(
+            med["ours_forward_dynamics_derivatives"] / med["pin_constraintDynamicsDerivatives"], 3
+        ),
     }
     print(json.dumps(out))
 
