@@ -62,9 +62,18 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--batch", type=int, default=1000)
+    ap.add_argument(
+        "--distribution",
+        choices=["example3", "example2"],
+        default="example3",
+        help="the chain's load distribution: Moore–Penrose (the default of ClosedChain) or equal shares",
+    )
     args = ap.parse_args()
 
-    chain = make_chain(["ur5", "panda"], obj=the_object(), com_offset=COM_OFFSET)
+    import closedchain as cc
+
+    dist = cc.Distribution.example2([0.5, 0.5]) if args.distribution == "example2" else None
+    chain = make_chain(["ur5", "panda"], distribution=dist, obj=the_object(), com_offset=COM_OFFSET)
     pc = PinChain(("ur5", "panda"), chain)
     rng = np.random.default_rng(1)
     states = [(q, qd, rng.uniform(-10, 10, chain.dof)) for q, qd in random_states(chain, 50, seed=2)]
@@ -110,6 +119,7 @@ def main() -> None:
     out = {
         "cpu": cpu(),
         "pair": "ur5+panda",
+        "distribution": args.distribution,
         "batch": len(bq),
         **{f"{k}_ns": round(v, 1) for k, v in med.items()},
         "ratio_single": round(med["ours_forward_dynamics"] / pin_ns, 3),
