@@ -2,6 +2,7 @@
 //! models, and finite-difference utilities.
 
 pub mod chain;
+pub mod pseudovelocity;
 
 use std::path::PathBuf;
 

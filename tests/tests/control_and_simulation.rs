@@ -2,15 +2,15 @@
 //! perfect model, tracking, force feedback under payload error, energy conservation of the
 //! passive chain, the integrator's order, and grasp stabilisation.
 
-use cc_core::DynamicsError;
 use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
 use cc_core::control::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::control::{Controller, ControllerOptions, Gains};
-use cc_core::reduced::{ObjectTwist, Pseudovelocity, ReducedData, reduced_after_model};
+use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_core::sim::{Integrator, SimError, SimOptions, Simulator, grasp_error_vector};
 use cc_core::spatial::rotation_about;
 use cc_core::{ClosedChainModel, DistributionSpec, RigidObject, Se3};
 use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
+use cc_tests::pseudovelocity::Mixed;
 use cc_tests::{Rng, assert_close};
 use nalgebra::{DMatrix, DVector, Vector3};
 
@@ -178,54 +178,6 @@ fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
     }
 }
 
-/// A user's pseudovelocities with none of the built-in control route: `B = T B_obj` with
-/// `T = blockdiag(I₆, T_self)` (the object twist kept as the first six rows, the self-motion
-/// coordinates mixed), `Γ` and `Υ` by inverting `U` unless `closed_form` (then the built-in
-/// closed form, for `T = I`).
-struct UserB {
-    inner: ObjectTwist,
-    t: DMatrix<f64>,
-    tmp: ReducedData,
-    closed_form: bool,
-}
-
-impl UserB {
-    fn new(model: &ClosedChainModel, t_self: DMatrix<f64>, closed_form: bool) -> Self {
-        let p = model.dof() - model.constraint_dim();
-        let mut t = DMatrix::identity(p, p);
-        t.view_mut((6, 6), (p - 6, p - 6)).copy_from(&t_self);
-        Self { inner: ObjectTwist::new(model), t, tmp: ReducedData::new(model), closed_form }
-    }
-}
-
-impl Pseudovelocity for UserB {
-    fn evaluate(
-        &mut self,
-        model: &ClosedChainModel,
-        chain: &ClosedChainData,
-        qd: &[f64],
-        red: &mut ReducedData,
-    ) -> Result<(), DynamicsError> {
-        self.inner.evaluate(model, chain, qd, &mut self.tmp)?;
-        red.b.copy_from(&(&self.t * &self.tmp.b));
-        red.bdot_qdot.copy_from(&(&self.t * &self.tmp.bdot_qdot));
-        Ok(())
-    }
-
-    fn closed_form_inverse(
-        &mut self,
-        model: &ClosedChainModel,
-        chain: &ClosedChainData,
-        red: &mut ReducedData,
-    ) -> Result<bool, DynamicsError> {
-        if self.closed_form { self.inner.closed_form_inverse(model, chain, red) } else { Ok(false) }
-    }
-
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
-}
-
 fn tracked_states(model: &ClosedChainModel, seed: u64) -> Vec<(Vec<f64>, Vec<f64>)> {
     let (q0, qd) = random_states(model, 1, seed).remove(0);
     (0..4).map(|k| (q0.iter().zip(&qd).map(|(x, v)| x + 0.02 * k as f64 * v).collect(), qd.clone())).collect()
@@ -251,12 +203,18 @@ fn a_user_pseudovelocity_takes_the_general_route_to_the_same_torque() {
         let redundant = model.dof() - model.constraint_dim() - 6;
         let identity = DMatrix::identity(redundant, redundant);
         let mut built_in = Controller::new(model.clone(), options.clone()).unwrap();
-        let mut by_closed_form =
-            Controller::with_pseudovelocity(model.clone(), options.clone(), UserB::new(&model, identity.clone(), true))
-                .unwrap();
-        let mut by_inversion =
-            Controller::with_pseudovelocity(model.clone(), options.clone(), UserB::new(&model, identity, false))
-                .unwrap();
+        let mut by_closed_form = Controller::with_pseudovelocity(
+            model.clone(),
+            options.clone(),
+            Mixed::self_motion(&model, identity.clone(), true),
+        )
+        .unwrap();
+        let mut by_inversion = Controller::with_pseudovelocity(
+            model.clone(),
+            options.clone(),
+            Mixed::self_motion(&model, identity, false),
+        )
+        .unwrap();
         for (k, (q, qd)) in tracked_states(&model, 94).into_iter().enumerate() {
             let reference = ObjectReference {
                 pose: Se3::new(rotation_about(&Vector3::z(), 0.1), Vector3::new(0.01, 0.02, 0.47)),
@@ -292,7 +250,8 @@ fn a_user_pseudovelocity_decouples_the_closed_loop() {
         posture: Some(vec![0.1; model.dof()]),
         ..Default::default()
     };
-    let mut ctrl = Controller::with_pseudovelocity(model.clone(), options, UserB::new(&model, t_self, false)).unwrap();
+    let mut ctrl =
+        Controller::with_pseudovelocity(model.clone(), options, Mixed::self_motion(&model, t_self, false)).unwrap();
     let mut truth = ClosedChainData::new(&model);
     for (q, qd) in tracked_states(&model, 96) {
         let reference = ObjectReference {

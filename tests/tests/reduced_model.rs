@@ -2,13 +2,12 @@
 //! reproduce the joint-space model, invariance under B, and finite differences of Ḃq̇ and the
 //! null-space basis.
 
+use cc_core::DistributionSpec;
 use cc_core::chain::distribution::m_matrix;
 use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model};
-use cc_core::reduced::{
-    ObjectTwist, Pseudovelocity, ReducedData, eps_eq65, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass,
-};
-use cc_core::{DistributionSpec, DynamicsError};
+use cc_core::reduced::{ObjectTwist, ReducedData, eps_eq65, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass};
 use cc_tests::chain::{chain_of, random_states};
+use cc_tests::pseudovelocity::Mixed;
 use cc_tests::{Rng, assert_close};
 use nalgebra::{DMatrix, DVector};
 
@@ -41,29 +40,6 @@ fn m_of_the_reduced_model_is_psi_pinv_times_i_minus_phi_l() {
             assert_close("MΦ = 0", (&red.m * &d.phi).as_slice(), DMatrix::<f64>::zeros(c, 6).as_slice(), 1e-12);
             assert_eq!(red.m.shape(), (c, 6 * k));
         }
-    }
-}
-
-/// Another B: the built-in one premultiplied by a constant nonsingular matrix, Γ and Υ then
-/// found by inverting U (the generic path).
-struct Mixed {
-    inner: ObjectTwist,
-    t: DMatrix<f64>,
-    tmp: ReducedData,
-}
-
-impl Pseudovelocity for Mixed {
-    fn evaluate(
-        &mut self,
-        model: &ClosedChainModel,
-        chain: &ClosedChainData,
-        qd: &[f64],
-        red: &mut ReducedData,
-    ) -> Result<(), DynamicsError> {
-        self.inner.evaluate(model, chain, qd, &mut self.tmp)?;
-        red.b.copy_from(&(&self.t * &self.tmp.b));
-        red.bdot_qdot.copy_from(&(&self.t * &self.tmp.bdot_qdot));
-        Ok(())
     }
 }
 
@@ -124,7 +100,9 @@ fn qdd_does_not_depend_on_b() {
         let (mut red1, mut red2) = (ReducedData::new(&model), ReducedData::new(&model));
         let mut builtin = ObjectTwist::new(&model);
         let t = DMatrix::from_vec(p, p, rng.vector(p * p, -1.0, 1.0)) + DMatrix::identity(p, p) * 3.0;
-        let mut mixed = Mixed { inner: ObjectTwist::new(&model), t, tmp: ReducedData::new(&model) };
+        // Another B: the built-in one premultiplied by a constant nonsingular matrix, Γ and Υ
+        // then found by inverting U (the generic path).
+        let mut mixed = Mixed::new(&model, t, false);
         for (q, qd) in random_states(&model, 2, 44) {
             let tau = rng.vector(n, -20.0, 20.0);
             forward_dynamics(&model, &mut chain, &q, &qd, &tau).unwrap();
