@@ -50,7 +50,7 @@ fn bench_pair(c: &mut Criterion, names: [&str; 2]) {
         b.iter(|| {
             let i = next();
             let r = forward_dynamics(&model, &mut data, black_box(&p.q[i]), black_box(&p.qd[i]), black_box(&p.tau[i]));
-            black_box((r.is_ok(), &data.qdd));
+            black_box(r.map(|s| s.qdd()[0]).is_ok());
         })
     });
     group.bench_function("forward_dynamics_example2", |b| {
@@ -58,7 +58,7 @@ fn bench_pair(c: &mut Criterion, names: [&str; 2]) {
             let i = next();
             let r =
                 forward_dynamics(&example2, &mut data2, black_box(&p.q[i]), black_box(&p.qd[i]), black_box(&p.tau[i]));
-            black_box((r.is_ok(), &data2.qdd));
+            black_box(r.map(|s| s.qdd()[0]).is_ok());
         })
     });
     // The derivatives (issue 15) with Example 2's distribution (q̈ and its derivatives on the

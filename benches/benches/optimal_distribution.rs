@@ -28,8 +28,8 @@ fn bench_chain(c: &mut Criterion, names: &[&str]) {
         .into_iter()
         .map(|(q, qd)| {
             let tau = rng.vector(model.dof(), -5.0, 5.0);
-            forward_dynamics(&model, &mut data, &q, &qd, &tau).expect("forward dynamics");
-            let qdd = data.qdd.as_slice().to_vec();
+            let qdd =
+                forward_dynamics(&model, &mut data, &q, &qd, &tau).expect("forward dynamics").qdd().as_slice().to_vec();
             (q, qd, qdd)
         })
         .collect();

@@ -47,17 +47,14 @@ fn main() {
     let mut data = ClosedChainData::new(&model);
     out += &format!("states {}\n", states.q.len());
     for s in 0..states.q.len() {
-        if let Err(e) = forward_dynamics(&model, &mut data, &states.q[s], &states.qd[s], &states.tau[s]) {
-            eprintln!("forward dynamics failed at state {s}: {e}");
-            std::process::exit(1);
-        }
-        out += &format!(
-            "{}\n{}\n{}\n{}\n",
-            nums(&states.q[s]),
-            nums(&states.qd[s]),
-            nums(&states.tau[s]),
-            nums(data.qdd.as_slice())
-        );
+        let qdd = match forward_dynamics(&model, &mut data, &states.q[s], &states.qd[s], &states.tau[s]) {
+            Ok(fd) => nums(fd.qdd().as_slice()),
+            Err(e) => {
+                eprintln!("forward dynamics failed at state {s}: {e}");
+                std::process::exit(1);
+            }
+        };
+        out += &format!("{}\n{}\n{}\n{}\n", nums(&states.q[s]), nums(&states.qd[s]), nums(&states.tau[s]), qdd);
     }
     print!("{out}");
 }

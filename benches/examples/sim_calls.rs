@@ -61,8 +61,7 @@ fn main() {
         black_box(sim.step(black_box(tau)).is_ok());
     });
     let mut probe = start.clone();
-    probe.evaluate(tau).expect("evaluation at the initial state");
-    let wrenches = probe.data().wrenches.clone();
+    let wrenches = probe.evaluate(tau).expect("evaluation at the initial state").wrenches().clone();
     let ctl = timed(count, |_| {
         let r = ctrl.step_with(
             black_box(&sc.q0),

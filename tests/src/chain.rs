@@ -62,8 +62,7 @@ pub fn consistent_velocity(
 ) -> Vec<f64> {
     let n = model.dof();
     let zero = vec![0.0; n];
-    joint_space_model(model, data, q, &zero).unwrap();
-    let a: DMatrix<f64> = data.a.clone();
+    let a: DMatrix<f64> = joint_space_model(model, data, q, &zero).unwrap().a().clone();
     let v0 = DVector::from_vec(rng.vector(n, -scale, scale));
     let aat = &a * a.transpose();
     let y = aat.cholesky().expect("A has full rank").solve(&(&a * &v0));

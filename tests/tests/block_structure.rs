@@ -5,10 +5,12 @@
 //! follows the trajectory of the former truth (the chain's own Φ, Ψ of eq. 13, dense); and the
 //! motion / internal split it reports is the chain's own distribution's.
 
-use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::chain::{
+    Baumgarte, ClosedChainData, ClosedChainModel, forward_dynamics, forward_dynamics_stabilised, joint_space_model,
+};
 use cc_core::control::trajectory::MinimumJerk;
 use cc_core::control::{Controller, ControllerOptions};
-use cc_core::sim::{SimOptions, Simulator, grasp_error_vector};
+use cc_core::sim::{SimOptions, Simulator};
 use cc_core::spatial::rotation_about;
 use cc_core::{DistributionSpec, LoadDistribution, NullBasis, Se3};
 use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
@@ -51,11 +53,6 @@ fn specs(k: usize, rng: &mut Rng) -> Vec<(String, DistributionSpec, bool)> {
     out
 }
 
-/// The lower triangle of the column-major n×n `s`, as a vector.
-fn lower(s: &DMatrix<f64>) -> Vec<f64> {
-    s.lower_triangle().as_slice().to_vec()
-}
-
 #[test]
 fn block_diagonal_solve_equals_the_dense_solve() {
     let mut rng = Rng::new(70);
@@ -73,28 +70,48 @@ fn block_diagonal_solve_equals_the_dense_solve() {
                 forward_dynamics(&model, &mut a, q, qd, &tau).unwrap();
                 forward_dynamics(&dense, &mut b, q, qd, &tau).unwrap();
                 let what = |x: &str| format!("{names:?} {name}: {x}");
+                // The strategy: arm by arm (no D, A, Φ or Ψ formed) exactly when the structure
+                // says so; the dense model always assembles.
+                let per_arm = model.structure().solves_per_arm();
+                assert_eq!(per_arm, name.contains("the simulator's"), "{}", what("per-arm strategy"));
+                assert_eq!(a.joint_space().is_none(), per_arm, "{}", what("joint-space model formed"));
+                assert!(b.joint_space().is_some());
                 let tol = 1e-12;
-                assert_close(&what("D"), a.d.as_slice(), b.d.as_slice(), tol);
-                assert_close(&what("H_m q̇"), a.hm_qdot.as_slice(), b.hm_qdot.as_slice(), tol);
-                assert_close(&what("H_v"), a.hv.as_slice(), b.hv.as_slice(), tol);
-                assert_close(&what("ΦᵀJ"), a.phi_t_j.as_slice(), b.phi_t_j.as_slice(), tol);
-                assert_close(&what("ΦᵀJ̇q̇ + Φ̇ᵀJq̇"), a.object_bias.as_slice(), b.object_bias.as_slice(), tol);
-                assert_close(&what("chol D"), &lower(&a.chol_d), &lower(&b.chol_d), tol);
-                assert_close(&what("D⁻¹Aᵀ"), a.d_inv_at.as_slice(), b.d_inv_at.as_slice(), tol);
-                assert_close(&what("q̈"), a.qdd.as_slice(), b.qdd.as_slice(), tol);
-                assert_close(&what("ε"), a.eps.as_slice(), b.eps.as_slice(), tol);
-                assert_close(&what("f"), a.wrenches.as_slice(), b.wrenches.as_slice(), tol);
-                assert_close(&what("ΦY"), a.motion_wrenches.as_slice(), b.motion_wrenches.as_slice(), tol);
-                assert_close(&what("Ψε"), a.internal_wrenches.as_slice(), b.internal_wrenches.as_slice(), tol);
-                assert_close(&what("cond(AD⁻¹Aᵀ)"), &[a.schur_condition_estimate], &[b.schur_condition_estimate], tol);
-                if block_diagonal {
-                    // The factor really is block-diagonal: zero below the blocks.
-                    let n = model.dof();
-                    for &(off, size) in model.structure().blocks() {
-                        for c in off..off + size {
-                            assert!((off + size..n).all(|r| a.chol_d[(r, c)] == 0.0), "{}", what("chol D blocks"));
-                        }
-                    }
+                let (x, y) = (a.solution().unwrap(), b.solution().unwrap());
+                assert_close(&what("q̈"), x.qdd().as_slice(), y.qdd().as_slice(), tol);
+                assert_close(&what("ε"), x.eps().as_slice(), y.eps().as_slice(), tol);
+                assert_close(&what("f"), x.wrenches().as_slice(), y.wrenches().as_slice(), tol);
+                assert_close(&what("ΦY"), x.motion_wrenches().as_slice(), y.motion_wrenches().as_slice(), tol);
+                assert_close(&what("Ψε"), x.internal_wrenches().as_slice(), y.internal_wrenches().as_slice(), tol);
+                assert_close(&what("Y"), x.y().as_slice(), y.y().as_slice(), tol);
+                assert_close(
+                    &what("object acceleration"),
+                    x.object_acceleration().as_slice(),
+                    y.object_acceleration().as_slice(),
+                    tol,
+                );
+                assert_close(
+                    &what("cond(AD⁻¹Aᵀ)"),
+                    &[x.schur_condition_estimate()],
+                    &[y.schur_condition_estimate()],
+                    tol,
+                );
+                // The joint-space model of the block structure equals the dense one.
+                joint_space_model(&model, &mut a, q, qd).unwrap();
+                joint_space_model(&dense, &mut b, q, qd).unwrap();
+                let (x, y) = (a.joint_space().unwrap(), b.joint_space().unwrap());
+                assert_close(&what("D"), x.d().as_slice(), y.d().as_slice(), tol);
+                assert_close(&what("H_m q̇"), x.hm_qdot().as_slice(), y.hm_qdot().as_slice(), tol);
+                assert_close(&what("H_v"), x.hv().as_slice(), y.hv().as_slice(), tol);
+                assert_close(&what("ΦᵀJ"), x.phi_t_j().as_slice(), y.phi_t_j().as_slice(), tol);
+                assert_close(&what("ΦᵀJ̇q̇ + Φ̇ᵀJq̇"), x.object_bias().as_slice(), y.object_bias().as_slice(), tol);
+                assert_close(&what("A"), x.a().as_slice(), y.a().as_slice(), tol);
+                // Stabilised: both strategies again, when Ψ is eq. (13)'s.
+                if model.structure().psi_eq13() {
+                    let bg = Baumgarte { omega0: 30.0, zeta: 1.0 };
+                    let x = forward_dynamics_stabilised(&model, &mut a, q, qd, &tau, bg).unwrap().qdd().clone();
+                    let y = forward_dynamics_stabilised(&dense, &mut b, q, qd, &tau, bg).unwrap();
+                    assert_close(&what("stabilised q̈"), x.as_slice(), y.qdd().as_slice(), 1e-11);
                 }
             }
         }
@@ -111,12 +128,12 @@ fn carry_path() -> MinimumJerk {
 }
 
 /// A reference integrator: `chain` with the load distribution `phi` and Ψ of eq. (13), `D`
-/// dense, every stage through [`solve_after_model`], Baumgarte as the simulator applies it.
+/// dense, every stage through [`forward_dynamics_stabilised`] (the assembled route), Baumgarte
+/// as the simulator applies it.
 /// With the chain's own Φ it is the simulator's former truth.
 struct FormerTruth {
     model: ClosedChainModel,
     data: ClosedChainData,
-    err: DVector<f64>,
     baumgarte: (f64, f64),
 }
 
@@ -125,18 +142,14 @@ impl FormerTruth {
         let spec = DistributionSpec { phi, psi: NullBasis::Eq13, psi_post: None };
         let model = chain.with_distribution(spec).unwrap().without_block_structure();
         let data = ClosedChainData::new(&model);
-        Self { err: DVector::zeros(model.constraint_dim()), model, data, baumgarte }
+        Self { model, data, baumgarte }
     }
 
     fn qdd(&mut self, q: &DVector<f64>, qd: &DVector<f64>, tau: &[f64]) -> DVector<f64> {
-        let d = &mut self.data;
-        joint_space_model(&self.model, d, q.as_slice(), qd.as_slice()).unwrap();
-        let (w0, zeta) = self.baumgarte;
-        grasp_error_vector(&self.model, d, &mut self.err);
-        d.adot_qdot.gemv(2.0 * zeta * w0, &d.a, qd, 1.0);
-        d.adot_qdot.axpy(w0 * w0, &self.err, 1.0);
-        solve_after_model(&self.model, d, tau).unwrap();
-        d.qdd.clone()
+        let (omega0, zeta) = self.baumgarte;
+        let bg = Baumgarte { omega0, zeta };
+        let fd = forward_dynamics_stabilised(&self.model, &mut self.data, q.as_slice(), qd.as_slice(), tau, bg);
+        fd.unwrap().qdd().clone()
     }
 
     /// One classical RK4 step of length `h` with `tau` held.
@@ -218,39 +231,46 @@ fn simulator_split_is_the_chains_own_distribution() {
             let opts = SimOptions { baumgarte: None, ..SimOptions::default() };
             let mut sim = Simulator::new(&model, &states[0].0, &states[0].1, opts).unwrap();
             assert_eq!(sim.split_distribution(), model.distribution());
+            let truth = sim.truth().clone();
             let mut data = ClosedChainData::new(&model);
             for (q, qd) in &states {
                 let tau = rng.vector(model.dof(), -20.0, 20.0);
                 sim.reset(q, qd).unwrap();
-                sim.evaluate(&tau).unwrap();
-                forward_dynamics(&model, &mut data, q, qd, &tau).unwrap();
-                let s = sim.data();
+                let s = sim.evaluate(&tau).unwrap();
+                let data = forward_dynamics(&model, &mut data, q, qd, &tau).unwrap();
                 let what = |x: &str| format!("{names:?} {name}: {x}");
                 let tol = 1e-11;
-                assert_close(&what("q̈"), s.qdd.as_slice(), data.qdd.as_slice(), tol);
-                assert_close(&what("f"), s.wrenches.as_slice(), data.wrenches.as_slice(), tol);
-                assert_close(&what("motion ΦY"), s.motion_wrenches.as_slice(), data.motion_wrenches.as_slice(), tol);
+                assert_close(&what("q̈"), s.qdd().as_slice(), data.qdd().as_slice(), tol);
+                assert_close(&what("f"), s.wrenches().as_slice(), data.wrenches().as_slice(), tol);
                 assert_close(
-                    &what("internal Ψε"),
-                    s.internal_wrenches.as_slice(),
-                    data.internal_wrenches.as_slice(),
+                    &what("motion ΦY"),
+                    s.motion_wrenches().as_slice(),
+                    data.motion_wrenches().as_slice(),
                     tol,
                 );
-                assert_close(&what("Y"), s.y.as_slice(), data.y.as_slice(), tol);
+                assert_close(
+                    &what("internal Ψε"),
+                    s.internal_wrenches().as_slice(),
+                    data.internal_wrenches().as_slice(),
+                    tol,
+                );
+                assert_close(&what("Y"), s.y().as_slice(), data.y().as_slice(), tol);
                 assert_close(
                     &what("object acceleration"),
-                    s.object_acceleration.as_slice(),
-                    data.object_acceleration.as_slice(),
+                    s.object_acceleration().as_slice(),
+                    data.object_acceleration().as_slice(),
                     tol,
                 );
                 // ε of the simulator's truth (Example 1's Φ, Ψ of eq. 13): arm j+1's wrench at the CoM.
+                let mut probe = ClosedChainData::new(&truth);
+                let split_l = joint_space_model(&truth, &mut probe, q, qd).unwrap().distribution().l.clone();
                 for j in 0..k - 1 {
-                    let l = s.dist.l.columns(6 * (j + 1), 6);
-                    let f = s.wrenches.rows(6 * (j + 1), 6);
+                    let l = split_l.columns(6 * (j + 1), 6);
+                    let f = s.wrenches().rows(6 * (j + 1), 6);
                     assert_close(
                         &what("ε_j = L_{j+1} f_{j+1}"),
                         (l * f).as_slice(),
-                        &s.eps.as_slice()[6 * j..6 * j + 6],
+                        &s.eps().as_slice()[6 * j..6 * j + 6],
                         1e-12,
                     );
                 }
@@ -280,12 +300,19 @@ fn closed_form_wrenches_equal_the_products_with_phi_and_psi() {
                 let tau = rng.vector(model.dof(), -20.0, 20.0);
                 forward_dynamics(&model, &mut d, q, qd, &tau).unwrap();
                 let what = |x: &str| format!("{names:?} shares {c:?}: {x}");
-                let motion = &d.dist.phi * d.y;
-                let internal = &d.dist.psi * &d.eps;
-                assert!(d.wrenches.norm() > 1.0, "{}", what("the wrenches are not trivial"));
-                assert_close(&what("ΦY"), d.motion_wrenches.as_slice(), motion.as_slice(), 1e-12);
-                assert_close(&what("Ψε"), d.internal_wrenches.as_slice(), internal.as_slice(), 1e-12);
-                assert_close(&what("f"), d.wrenches.as_slice(), (motion + internal).as_slice(), 1e-12);
+                // Arm 1 carrying is solved arm by arm: Φ and Ψ from the joint-space model.
+                let (phi, psi) = {
+                    let mut probe = ClosedChainData::new(&model);
+                    let js = joint_space_model(&model, &mut probe, q, qd).unwrap();
+                    (js.distribution().phi.clone(), js.distribution().psi.clone())
+                };
+                let d = d.solution().unwrap();
+                let motion = &phi * d.y();
+                let internal = &psi * d.eps();
+                assert!(d.wrenches().norm() > 1.0, "{}", what("the wrenches are not trivial"));
+                assert_close(&what("ΦY"), d.motion_wrenches().as_slice(), motion.as_slice(), 1e-12);
+                assert_close(&what("Ψε"), d.internal_wrenches().as_slice(), internal.as_slice(), 1e-12);
+                assert_close(&what("f"), d.wrenches().as_slice(), (motion + internal).as_slice(), 1e-12);
             }
         }
     }

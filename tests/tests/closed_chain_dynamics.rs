@@ -4,9 +4,7 @@
 
 use cc_core::arm::rnea;
 use cc_core::chain::distribution::m_matrix;
-use cc_core::chain::{
-    ClosedChainData, ClosedChainModel, delta, eps_eq50, forward_dynamics, joint_space_model, qdd_eq49,
-};
+use cc_core::chain::{ClosedChainData, ClosedChainModel, analysis_forms, forward_dynamics, joint_space_model};
 use cc_core::{ArmData, DistributionSpec, NullBasis};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{Rng, assert_close};
@@ -51,25 +49,26 @@ fn qdd_and_true_wrenches_do_not_depend_on_the_distribution() {
         let specs = all_specs(k, &mut rng);
         for (q, qd) in &states {
             let tau = torques(&mut rng, base.dof());
-            forward_dynamics(&base, &mut reference, q, qd, &tau).unwrap();
+            let reference = forward_dynamics(&base, &mut reference, q, qd, &tau).unwrap();
             let mut eps_differ = false;
             for (name, spec) in &specs {
                 let model = base.with_distribution(spec.clone()).unwrap();
                 let mut data = ClosedChainData::new(&model);
                 forward_dynamics(&model, &mut data, q, qd, &tau).unwrap();
+                let (fd, js) = (data.solution().unwrap(), data.joint_space().unwrap());
                 let what = format!("{names:?} {name}");
-                assert_close(&format!("{what}: q̈"), data.qdd.as_slice(), reference.qdd.as_slice(), 1e-8);
-                assert_close(&format!("{what}: f"), data.wrenches.as_slice(), reference.wrenches.as_slice(), 1e-8);
+                assert_close(&format!("{what}: q̈"), fd.qdd().as_slice(), reference.qdd().as_slice(), 1e-8);
+                assert_close(&format!("{what}: f"), fd.wrenches().as_slice(), reference.wrenches().as_slice(), 1e-8);
                 assert_close(
                     &format!("{what}: object acceleration"),
-                    data.object_acceleration.as_slice(),
-                    reference.object_acceleration.as_slice(),
+                    fd.object_acceleration().as_slice(),
+                    reference.object_acceleration().as_slice(),
                     1e-8,
                 );
-                eps_differ |= (&data.eps - &reference.eps).amax() > 1e-6;
+                eps_differ |= (fd.eps() - reference.eps()).amax() > 1e-6;
                 // ε = M f for this M (eq. 9).
-                let m = m_matrix(&data.dist);
-                assert_close(&format!("{what}: ε = Mf"), (&m * &data.wrenches).as_slice(), data.eps.as_slice(), 1e-8);
+                let m = m_matrix(js.distribution());
+                assert_close(&format!("{what}: ε = Mf"), (&m * fd.wrenches()).as_slice(), fd.eps().as_slice(), 1e-8);
             }
             assert!(eps_differ, "ε should depend on the distribution");
         }
@@ -95,16 +94,16 @@ fn constraint_and_object_terms_equal_their_definitions() {
             let model = base.with_distribution(spec).unwrap();
             let mut data = ClosedChainData::new(&model);
             for (q, qd) in &states {
-                joint_space_model(&model, &mut data, q, qd).unwrap();
-                let a = data.dist.psi.transpose() * &data.j;
-                let ptj = data.dist.phi.transpose() * &data.j;
-                assert_close(&format!("{names:?} {name}: A = ΨᵀJ"), data.a.as_slice(), a.as_slice(), 1e-13);
-                assert_close(&format!("{names:?} {name}: ΦᵀJ"), data.phi_t_j.as_slice(), ptj.as_slice(), 1e-13);
-                let (d, t, jd) = (&data.dist, &data.j_qdot, &data.jdot_qdot);
+                let js = joint_space_model(&model, &mut data, q, qd).unwrap();
+                let a = js.distribution().psi.transpose() * js.j();
+                let ptj = js.distribution().phi.transpose() * js.j();
+                assert_close(&format!("{names:?} {name}: A = ΨᵀJ"), js.a().as_slice(), a.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: ΦᵀJ"), js.phi_t_j().as_slice(), ptj.as_slice(), 1e-13);
+                let (d, t, jd) = (js.distribution(), js.j_qdot(), js.jdot_qdot());
                 let adot_qdot = d.psi_dot.transpose() * t + d.psi.transpose() * jd;
                 let bias = d.phi_dot.transpose() * t + d.phi.transpose() * jd;
-                assert_close(&format!("{names:?} {name}: Ȧq̇"), data.adot_qdot.as_slice(), adot_qdot.as_slice(), 1e-13);
-                assert_close(&format!("{names:?} {name}: bias"), data.object_bias.as_slice(), bias.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: Ȧq̇"), js.adot_qdot().as_slice(), adot_qdot.as_slice(), 1e-13);
+                assert_close(&format!("{names:?} {name}: bias"), js.object_bias().as_slice(), bias.as_slice(), 1e-13);
             }
         }
     }
@@ -119,18 +118,19 @@ fn wrenches_satisfy_each_arm_and_the_object() {
         for (q, qd) in random_states(&model, 4, 33) {
             let tau = torques(&mut rng, model.dof());
             forward_dynamics(&model, &mut data, &q, &qd, &tau).unwrap();
+            let (fd, js) = (data.solution().unwrap(), data.joint_space().unwrap());
             // Each arm: τ_i = D_i q̈_i + C_i + J_iwᵀ f_ci (eq. 2).
             let mut tool_acc = Vec::new();
             for (i, arm) in model.arms().iter().enumerate() {
                 let (off, n) = (model.offset(i), arm.dof());
                 let mut ad = ArmData::new(arm);
-                let f = Vector6::from_column_slice(&data.wrenches.as_slice()[6 * i..6 * i + 6]);
+                let f = Vector6::from_column_slice(&fd.wrenches().as_slice()[6 * i..6 * i + 6]);
                 let t = rnea::rnea_with_tool_wrench(
                     arm,
                     &mut ad,
                     &q[off..off + n],
                     &qd[off..off + n],
-                    &data.qdd.as_slice()[off..off + n],
+                    &fd.qdd().as_slice()[off..off + n],
                     &f,
                 )
                 .unwrap();
@@ -138,16 +138,16 @@ fn wrenches_satisfy_each_arm_and_the_object() {
                 let j = cc_core::arm::jacobian::jacobian(arm, &mut ad, &q[off..off + n]).unwrap().clone();
                 let bias =
                     *cc_core::arm::jacobian::jdot_qdot(arm, &mut ad, &q[off..off + n], &qd[off..off + n]).unwrap();
-                tool_acc.push(j * DVector::from_column_slice(&data.qdd.as_slice()[off..off + n]) + bias);
+                tool_acc.push(j * DVector::from_column_slice(&fd.qdd().as_slice()[off..off + n]) + bias);
             }
             // The object: every tool's acceleration implies the same CoM acceleration, and
             // Σ f = m(a_c − g), Σ n_c = K α + ω × Kω about the CoM.
-            let omega = data.dist.object_twist.fixed_rows::<3>(3).into_owned();
-            let alpha = data.object_acceleration.fixed_rows::<3>(3).into_owned();
-            let a_c = data.object_acceleration.fixed_rows::<3>(0).into_owned();
+            let omega = js.distribution().object_twist.fixed_rows::<3>(3).into_owned();
+            let alpha = fd.object_acceleration().fixed_rows::<3>(3).into_owned();
+            let a_c = fd.object_acceleration().fixed_rows::<3>(0).into_owned();
             let (mut force, mut moment) = (Vector3::zeros(), Vector3::zeros());
             for i in 0..model.k() {
-                let r = data.grasp[i].r_world;
+                let r = js.grasp()[i].r_world;
                 let a_t = tool_acc[i].fixed_rows::<3>(0).into_owned();
                 let implied = a_t + alpha.cross(&r) + omega.cross(&omega.cross(&r));
                 assert_close(
@@ -162,14 +162,14 @@ fn wrenches_satisfy_each_arm_and_the_object() {
                     alpha.as_slice(),
                     1e-7,
                 );
-                let f = data.wrenches.fixed_rows::<3>(6 * i).into_owned();
-                let n = data.wrenches.fixed_rows::<3>(6 * i + 3).into_owned();
+                let f = fd.wrenches().fixed_rows::<3>(6 * i).into_owned();
+                let n = fd.wrenches().fixed_rows::<3>(6 * i + 3).into_owned();
                 force += f;
                 moment += n - r.cross(&f);
             }
             let m = model.object().mass();
             assert_close("Newton", force.as_slice(), ((a_c - model.gravity()) * m).as_slice(), 1e-8);
-            let k_c = data.k_c;
+            let k_c = *js.k_c();
             assert_close("Euler", moment.as_slice(), (k_c * alpha + omega.cross(&(k_c * omega))).as_slice(), 1e-8);
         }
     }
@@ -183,18 +183,19 @@ fn explicit_solution_eq49_eq50_and_delta() {
         let mut data = ClosedChainData::new(&model);
         for (q, qd) in random_states(&model, 3, 35) {
             let tau = torques(&mut rng, model.dof());
-            forward_dynamics(&model, &mut data, &q, &qd, &tau).unwrap();
-            assert_close("eq. (49)", qdd_eq49(&model, &data, &tau).as_slice(), data.qdd.as_slice(), 1e-9);
-            assert_close("eq. (50)", eps_eq50(&data, &tau).as_slice(), data.eps.as_slice(), 1e-9);
-            let d = delta(&model, &data);
-            assert_close("Δ² = Δ", (&d * &d).as_slice(), d.as_slice(), 1e-9);
+            let forms = analysis_forms(&model, &mut data, &q, &qd, &tau).unwrap();
+            let (fd, js) = (data.solution().unwrap(), data.joint_space().unwrap());
+            assert_close("eq. (49)", forms.qdd.as_slice(), fd.qdd().as_slice(), 1e-9);
+            assert_close("eq. (50)", forms.eps.as_slice(), fd.eps().as_slice(), 1e-9);
+            let d = &forms.delta;
+            assert_close("Δ² = Δ", (d * d).as_slice(), d.as_slice(), 1e-9);
             let rank = d.clone().svd(false, false).rank(1e-8);
             assert_eq!(rank, model.dof() - 6, "rank Δ = N₁₂ − 6");
             // A q̈ + Ȧ q̇ = 0 (eq. 47) and D is positive definite (eq. 43).
-            let acc = &data.a * &data.qdd + &data.adot_qdot;
+            let acc = js.a() * fd.qdd() + js.adot_qdot();
             assert!(acc.amax() < 1e-9, "eq. (47) residual {}", acc.amax());
-            assert!(data.d.clone().cholesky().is_some());
-            assert!(data.schur_condition_estimate.is_finite() && data.schur_condition_estimate >= 1.0);
+            assert!(js.d().clone().cholesky().is_some());
+            assert!(fd.schur_condition_estimate().is_finite() && fd.schur_condition_estimate() >= 1.0);
         }
     }
 }
@@ -213,28 +214,32 @@ fn rates_match_finite_differences() {
             for (q, qd) in random_states(&model, 2, 37) {
                 let at = |t: f64, data: &mut ClosedChainData| {
                     let qt: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + t * b).collect();
-                    joint_space_model(&model, data, &qt, &qd).unwrap();
-                    (data.dist.phi.clone(), data.dist.psi.clone(), data.a.clone() * DVector::from_column_slice(&qd))
+                    let js = joint_space_model(&model, data, &qt, &qd).unwrap();
+                    (
+                        js.distribution().phi.clone(),
+                        js.distribution().psi.clone(),
+                        js.a().clone() * DVector::from_column_slice(&qd),
+                    )
                 };
                 let (pp, sp, ap) = at(h, &mut data);
                 let (pm, sm, am) = at(-h, &mut data);
-                joint_space_model(&model, &mut data, &q, &qd).unwrap();
+                let js = joint_space_model(&model, &mut data, &q, &qd).unwrap();
                 let what = format!("{names:?} {name}");
                 assert_close(
                     &format!("{what}: Φ̇"),
-                    data.dist.phi_dot.as_slice(),
+                    js.distribution().phi_dot.as_slice(),
                     ((pp - pm) / (2.0 * h)).as_slice(),
                     1e-6,
                 );
                 assert_close(
                     &format!("{what}: Ψ̇"),
-                    data.dist.psi_dot.as_slice(),
+                    js.distribution().psi_dot.as_slice(),
                     ((sp - sm) / (2.0 * h)).as_slice(),
                     1e-6,
                 );
                 assert_close(
                     &format!("{what}: Ȧq̇"),
-                    data.adot_qdot.as_slice(),
+                    js.adot_qdot().as_slice(),
                     ((ap - am) / (2.0 * h)).as_slice(),
                     1e-6,
                 );
@@ -249,12 +254,12 @@ fn object_twist_is_the_same_from_every_tool() {
         let model = chain_of(&names, DistributionSpec::example1(2));
         let mut data = ClosedChainData::new(&model);
         for (q, qd) in random_states(&model, 3, 38) {
-            joint_space_model(&model, &mut data, &q, &qd).unwrap();
-            assert!((&data.a * DVector::from_column_slice(&qd)).amax() < 1e-10, "A q̇ = 0 (eq. 38)");
+            let js = joint_space_model(&model, &mut data, &q, &qd).unwrap();
+            assert!((js.a() * DVector::from_column_slice(&qd)).amax() < 1e-10, "A q̇ = 0 (eq. 38)");
             for i in 0..model.k() {
                 // eq. (32): [v_i; ω_i] = L_iᵀ [v_c; ω_c]
-                let want = data.grasp[i].l().transpose() * data.dist.object_twist;
-                assert_close("eq. (32)", data.grasp[i].twist.as_slice(), want.as_slice(), 1e-10);
+                let want = js.grasp()[i].l().transpose() * js.distribution().object_twist;
+                assert_close("eq. (32)", js.grasp()[i].twist.as_slice(), want.as_slice(), 1e-10);
             }
         }
     }

@@ -2,11 +2,11 @@
 //! perfect model, tracking, force feedback under payload error, energy conservation of the
 //! passive chain, the integrator's order, and grasp stabilisation.
 
-use cc_core::chain::{ClosedChainData, forward_dynamics, joint_space_model, solve_after_model};
+use cc_core::chain::{Baumgarte, ClosedChainData, forward_dynamics, forward_dynamics_stabilised, joint_space_model};
 use cc_core::control::trajectory::{MinimumJerk, ObjectReference};
 use cc_core::control::{Controller, ControllerOptions, Gains};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
-use cc_core::sim::{Integrator, SimError, SimOptions, Simulator, grasp_error_vector};
+use cc_core::sim::{Integrator, SimError, SimOptions, Simulator};
 use cc_core::spatial::rotation_about;
 use cc_core::{ClosedChainModel, DistributionSpec, RigidObject, Se3};
 use cc_tests::chain::{chain_of, nominal_configuration, nominal_object_pose, random_states};
@@ -47,9 +47,9 @@ fn perfect_model_decouples_exactly() {
                 };
                 let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
                 let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
-                forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
+                let truth = forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
                 let red = ctrl.reduced_data();
-                let nu_dot = &red.b * &truth.qdd + &red.bdot_qdot;
+                let nu_dot = red.b() * truth.qdd() + red.bdot_qdot();
                 assert_close(
                     &format!("{names:?}: ν̇ = τ_pˢ (eq. 68)"),
                     nu_dot.as_slice(),
@@ -58,7 +58,7 @@ fn perfect_model_decouples_exactly() {
                 );
                 assert_close(
                     &format!("{names:?}: ε = τ_fˢ (eq. 69)"),
-                    truth.eps.as_slice(),
+                    truth.eps().as_slice(),
                     ctrl.tau_f().as_slice(),
                     1e-9,
                 );
@@ -67,13 +67,12 @@ fn perfect_model_decouples_exactly() {
     }
 }
 
-/// The simulator solves eq. (48)–(50) arm by arm, without assembling `D` and `A`: its `q̈` and
-/// `ε` — of an evaluation and of an integration stage — equal [`solve_after_model`] on the
-/// assembled joint-space model of the truth, with the Baumgarte terms added to `Ȧq̇` by hand,
-/// and its `A q̇` the assembled `A` times `q̇`. Two and three arms, the carrying arm first with
-/// 6 or 7 joints, at states off the grasp (perturbed `q`) with `q̇` not in null(A). One
-/// semi-implicit Euler step from a state without an evaluation runs exactly one stage there and
-/// leaves its `q̈` and `ε` in `data()`.
+/// The simulator solves eq. (48)–(50) arm by arm, without assembling `D` and `A`: the `q̈`,
+/// `ε`, wrenches and `Y` of its evaluation equal [`forward_dynamics_stabilised`] on the truth
+/// with `D` assembled and dense (the other strategy), and its `A q̇` the assembled `A` times
+/// `q̇`. Two and three arms, the carrying arm first with 6 or 7 joints, at states off the grasp
+/// (perturbed `q`) with `q̇` not in null(A). One semi-implicit Euler step from a state without
+/// an evaluation runs exactly one stage there: `q̇ ← q̇ + h q̈`.
 #[test]
 fn the_simulator_solves_the_assembled_equations() {
     let mut rng = Rng::new(77);
@@ -89,32 +88,31 @@ fn the_simulator_solves_the_assembled_equations() {
                     SimOptions { integrator: Integrator::SemiImplicitEuler, baumgarte, ..SimOptions::default() };
                 let mut evaluated = Simulator::new(&model, &q, &qd, options).unwrap();
                 let mut staged = evaluated.clone();
-                evaluated.evaluate(&tau).unwrap();
                 staged.step(&tau).unwrap();
-                // The reference: the assembled model of the truth, Baumgarte by hand.
-                let truth = evaluated.truth();
-                let mut fd = ClosedChainData::new(truth);
-                joint_space_model(truth, &mut fd, &q, &qd).unwrap();
-                let a_qdot = &fd.a * DVector::from_column_slice(&qd);
-                if let Some((w0, zeta)) = baumgarte {
-                    let mut e = DVector::zeros(truth.constraint_dim());
-                    grasp_error_vector(truth, &fd, &mut e);
-                    fd.adot_qdot += a_qdot.scale(2.0 * zeta * w0) + e.scale(w0 * w0);
+                // The reference: the truth with D assembled (dense), Baumgarte as given.
+                let truth = evaluated.truth().without_block_structure();
+                let mut data = ClosedChainData::new(&truth);
+                let a_qdot =
+                    joint_space_model(&truth, &mut data, &q, &qd).unwrap().a() * DVector::from_column_slice(&qd);
+                let fd = match baumgarte {
+                    Some((omega0, zeta)) => {
+                        forward_dynamics_stabilised(&truth, &mut data, &q, &qd, &tau, Baumgarte { omega0, zeta })
+                    }
+                    None => forward_dynamics(&truth, &mut data, &q, &qd, &tau),
                 }
-                solve_after_model(truth, &mut fd, &tau).unwrap();
+                .unwrap();
                 let what = format!("{names:?}, Baumgarte {baumgarte:?}");
-                for (how, sim) in [("evaluation", &evaluated), ("stage", &staged)] {
-                    let s = sim.data();
-                    assert_close(&format!("{what}: {how} q̈"), s.qdd.as_slice(), fd.qdd.as_slice(), 1e-10);
-                    assert_close(&format!("{what}: {how} ε"), s.eps.as_slice(), fd.eps.as_slice(), 1e-10);
-                    let rate = sim.constraint_rate_of_last_evaluation();
-                    assert_close(&format!("{what}: {how} A q̇"), rate, a_qdot.as_slice(), 1e-12);
-                }
-                let s = evaluated.data();
-                assert_close(&format!("{what}: f"), s.wrenches.as_slice(), fd.wrenches.as_slice(), 1e-10);
-                assert_close(&format!("{what}: Y"), s.y.as_slice(), fd.y.as_slice(), 1e-10);
-                let (c1, c2) = (s.schur_condition_estimate, fd.schur_condition_estimate);
+                let s = evaluated.evaluate(&tau).unwrap();
+                assert_close(&format!("{what}: q̈"), s.qdd().as_slice(), fd.qdd().as_slice(), 1e-10);
+                assert_close(&format!("{what}: ε"), s.eps().as_slice(), fd.eps().as_slice(), 1e-10);
+                assert_close(&format!("{what}: A q̇"), s.constraint_rate(), a_qdot.as_slice(), 1e-12);
+                assert_close(&format!("{what}: f"), s.wrenches().as_slice(), fd.wrenches().as_slice(), 1e-10);
+                assert_close(&format!("{what}: Y"), s.y().as_slice(), fd.y().as_slice(), 1e-10);
+                let (c1, c2) = (s.schur_condition_estimate(), fd.schur_condition_estimate());
                 assert!((c1 - c2).abs() <= 1e-8 * c2, "{what}: condition estimate {c1} vs {c2}");
+                let h = options.dt;
+                let want: Vec<f64> = qd.iter().zip(fd.qdd().iter()).map(|(v, a)| v + h * a).collect();
+                assert_close(&format!("{what}: one Euler stage"), staged.qd().as_slice(), &want, 1e-12);
             }
         }
     }
@@ -163,16 +161,19 @@ fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
             let got = ctrl.reduced_data();
             let what = format!("{names:?} {:?}, state {k}", model.distribution().phi);
             for (x, a, b) in [
-                ("B", got.b.as_slice(), want.b.as_slice()),
-                ("Ḃq̇", got.bdot_qdot.as_slice(), want.bdot_qdot.as_slice()),
-                ("ν", got.nu.as_slice(), want.nu.as_slice()),
-                ("M", got.m.as_slice(), want.m.as_slice()),
-                ("(ΥȦ + ΓḂ)q̇", got.bias.as_slice(), want.bias.as_slice()),
+                ("B", got.b().as_slice(), want.b.as_slice()),
+                ("Ḃq̇", got.bdot_qdot().as_slice(), want.bdot_qdot.as_slice()),
+                ("ν", got.nu().as_slice(), want.nu.as_slice()),
+                ("M", got.m().as_slice(), want.m.as_slice()),
+                ("(ΥȦ + ΓḂ)q̇", got.bias().as_slice(), want.bias.as_slice()),
             ] {
                 assert_close(&format!("{what}: {x}"), a, b, 1e-10);
             }
+            // The built-in pseudovelocities apply Γ and Υ without forming them: not reachable.
+            assert!(got.gamma().is_none() && got.upsilon().is_none());
             let w = &want.gamma * ctrl.tau_p() - &want.bias;
-            let expected = &chain.c + &chain.hv + &chain.hm_qdot + &chain.d * w + chain.a.transpose() * ctrl.tau_f();
+            let js = chain.joint_space().unwrap();
+            let expected = js.c() + js.hv() + js.hm_qdot() + js.d() * w + js.a().transpose() * ctrl.tau_f();
             assert_close(&format!("{what}: τ (eq. 66–67)"), tau.as_slice(), expected.as_slice(), 1e-10);
         }
     }
@@ -229,10 +230,14 @@ fn a_user_pseudovelocity_takes_the_general_route_to_the_same_torque() {
                 assert_close(&format!("{what}, {route}: τ"), got.as_slice(), want.as_slice(), 1e-9);
                 assert_close(
                     &format!("{what}, {route}: ν"),
-                    ctrl.reduced_data().nu.as_slice(),
-                    built_in.reduced_data().nu.as_slice(),
+                    ctrl.reduced_data().nu().as_slice(),
+                    built_in.reduced_data().nu().as_slice(),
                     1e-10,
                 );
+                // A user's B goes through the default path, which forms Γ and Υ: BΓ = I.
+                let red = ctrl.reduced_data();
+                let b_gamma = red.b() * red.gamma().expect("Γ formed for a user's B");
+                assert!((b_gamma - DMatrix::<f64>::identity(red.nu().len(), red.nu().len())).amax() < 1e-9);
             }
         }
     }
@@ -261,11 +266,11 @@ fn a_user_pseudovelocity_decouples_the_closed_loop() {
         };
         let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
         let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
-        forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
+        let truth = forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
         let red = ctrl.reduced_data();
-        let nu_dot = &red.b * &truth.qdd + &red.bdot_qdot;
+        let nu_dot = red.b() * truth.qdd() + red.bdot_qdot();
         assert_close("ν̇ = τ_pˢ (eq. 68)", nu_dot.as_slice(), ctrl.tau_p().as_slice(), 1e-9);
-        assert_close("ε = τ_fˢ (eq. 69)", truth.eps.as_slice(), ctrl.tau_f().as_slice(), 1e-8);
+        assert_close("ε = τ_fˢ (eq. 69)", truth.eps().as_slice(), ctrl.tau_f().as_slice(), 1e-8);
     }
 }
 
@@ -307,8 +312,7 @@ fn run(
             .unwrap()
             .clone();
         // The wrist sensors read the true wrenches at this state and torque.
-        sim.evaluate(tau.as_slice()).unwrap();
-        wrenches.copy_from(&sim.data().wrenches);
+        wrenches.copy_from(sim.evaluate(tau.as_slice()).unwrap().wrenches());
         if t > t_end - 0.2 {
             track = track.max(ctrl.report().pose_error.amax());
             let eps_true = ctrl.eps_measured();
@@ -462,9 +466,9 @@ fn projections_put_the_state_back_on_the_grasp() {
     let mut sim = Simulator::new(&model, &q, &qd, opts).unwrap();
     sim.step(&vec![0.0; model.dof()]).unwrap();
     let mut data = ClosedChainData::new(&model);
-    joint_space_model(&model, &mut data, sim.q().as_slice(), sim.qd().as_slice()).unwrap();
+    let a_qd =
+        (joint_space_model(&model, &mut data, sim.q().as_slice(), sim.qd().as_slice()).unwrap().a() * sim.qd()).amax();
     let g = grasp_error_of(&model, &data);
-    let a_qd = (&data.a * sim.qd()).amax();
     assert!(g.translation < 1e-10 && g.rotation < 1e-10, "after projection: {g:?}");
     assert!(a_qd < 1e-10, "‖A q̇‖ after projection: {a_qd:.3e}");
 }

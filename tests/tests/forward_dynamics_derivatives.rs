@@ -24,9 +24,9 @@ const TOL: f64 = 1e-8;
 /// `(q̈, ε, f)` stacked.
 fn outputs(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64], tau: &[f64]) -> Vec<f64> {
     forward_dynamics(model, data, q, qd, tau).unwrap();
-    let mut v = data.qdd.as_slice().to_vec();
-    v.extend_from_slice(data.eps.as_slice());
-    v.extend_from_slice(data.wrenches.as_slice());
+    let mut v = data.solution().unwrap().qdd().as_slice().to_vec();
+    v.extend_from_slice(data.solution().unwrap().eps().as_slice());
+    v.extend_from_slice(data.solution().unwrap().wrenches().as_slice());
     v
 }
 

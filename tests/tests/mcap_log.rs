@@ -16,11 +16,11 @@ use cc_core::control::trajectory::ObjectReference;
 use cc_core::io::log::{
     FORCE_SCALE_M_PER_N, LogError, McapLog, ROBOT_DESCRIPTION_SCHEMA, ROBOT_DESCRIPTION_TOPIC, TOPICS,
 };
-use cc_core::io::sample::{Diagnostics, Sample, SampleSink};
-use cc_core::{ClosedChainModel, DistributionSpec, Se3};
+use cc_core::io::sample::{Diagnostics, Sample, SampleSink, TruthState};
+use cc_core::{ArmData, ClosedChainModel, DistributionSpec, Se3};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{assert_close, repo_root};
-use nalgebra::{Quaternion, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3, Vector6};
 use serde_json::Value;
 
 const SCENARIO: &str = "# test scenario\n[run]\nduration = 0.5\nlog_rate = 100.0\n";
@@ -29,13 +29,38 @@ const COUNT: usize = 50;
 /// Messages once per log: the two arms' robot descriptions (when the URDFs are attached).
 const DESCRIPTIONS: usize = 2;
 
+/// The truth of one instant, owned: what a [`TruthState`] borrows, and ε.
+#[derive(Clone)]
+struct Truth {
+    arms: Vec<ArmData>,
+    object_pose: Se3,
+    object_twist: Vector6<f64>,
+    wrenches: DVector<f64>,
+    motion_wrenches: DVector<f64>,
+    internal_wrenches: DVector<f64>,
+    eps: DVector<f64>,
+}
+
+impl Truth {
+    fn state(&self) -> TruthState<'_> {
+        TruthState {
+            arms: &self.arms,
+            object_pose: &self.object_pose,
+            object_twist: &self.object_twist,
+            wrenches: &self.wrenches,
+            motion_wrenches: &self.motion_wrenches,
+            internal_wrenches: &self.internal_wrenches,
+        }
+    }
+}
+
 /// Everything a [`Sample`] borrows, for one instant.
 struct Instant {
     time: f64,
     q: Vec<f64>,
     qd: Vec<f64>,
     tau: Vec<f64>,
-    truth: ClosedChainData,
+    truth: Truth,
     reference: ObjectReference,
     eps_desired: Vec<f64>,
     diagnostics: Diagnostics,
@@ -49,7 +74,7 @@ impl Instant {
             qd: &self.qd,
             tau_commanded: &self.tau,
             tau_applied: &self.tau,
-            truth: &self.truth,
+            truth: self.truth.state(),
             reference: &self.reference,
             pose_error: self.truth.object_pose.error_to(&self.reference.pose),
             eps: self.truth.eps.as_slice(),
@@ -70,11 +95,23 @@ fn fixture() -> &'static (ClosedChainModel, Vec<Instant>) {
             .map(|n| {
                 let (q, qd) = states[n % states.len()].clone();
                 let tau: Vec<f64> = (0..model.dof()).map(|i| 2.0 * ((n + 3 * i) as f64).sin()).collect();
-                let mut truth = ClosedChainData::new(&model);
-                forward_dynamics(&model, &mut truth, &q, &qd, &tau).unwrap();
-                for (arm, data) in model.arms().iter().zip(truth.arms.iter_mut()) {
+                let mut data = ClosedChainData::new(&model);
+                let fd = forward_dynamics(&model, &mut data, &q, &qd, &tau).unwrap();
+                let (wrenches, motion_wrenches, internal_wrenches, eps, schur_condition) = (
+                    fd.wrenches().clone(),
+                    fd.motion_wrenches().clone(),
+                    fd.internal_wrenches().clone(),
+                    fd.eps().clone(),
+                    fd.schur_condition_estimate(),
+                );
+                let js = data.joint_space().unwrap();
+                let mut arms = js.arms().to_vec();
+                for (arm, data) in model.arms().iter().zip(arms.iter_mut()) {
                     update_frame_poses(arm, data);
                 }
+                let (object_pose, object_twist) = (*js.object_pose(), *js.object_twist());
+                let truth =
+                    Truth { arms, object_pose, object_twist, wrenches, motion_wrenches, internal_wrenches, eps };
                 let mut pose = truth.object_pose;
                 pose.translation += Vector3::new(0.01, -0.02, 0.005 * n as f64);
                 let reference = ObjectReference {
@@ -88,7 +125,7 @@ fn fixture() -> &'static (ClosedChainModel, Vec<Instant>) {
                     a_qdot_norm: 1e-12,
                     energy_balance: -1e-6,
                     energy: 12.5 + n as f64,
-                    schur_condition: truth.schur_condition_estimate,
+                    schur_condition,
                     control_step_ns: 3100.0,
                     torque_limit_violations: n % 3,
                 };
@@ -604,7 +641,7 @@ fn nan_is_refused_naming_topic_and_field_and_the_file_stays_valid() {
     let mut truth = instants[2].truth.clone();
     truth.arms[1].o_m_i[3].translation.y = f64::NAN;
     let mut s = instants[2].sample();
-    s.truth = &truth;
+    s.truth = truth.state();
     let err = log.record(model, &s).unwrap_err().to_string();
     let frames = model.arms()[1].frames();
     let on_body = frames.iter().position(|f| f.body == Some(3)).expect("a link on body 3");

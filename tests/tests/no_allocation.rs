@@ -8,11 +8,11 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use cc_core::ArmData;
-use cc_core::DistributionSpec;
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
 use cc_core::chain::optimal::{Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
-use cc_core::chain::{ClosedChainData, forward_dynamics};
+use cc_core::chain::{Baumgarte, ClosedChainData, forward_dynamics, forward_dynamics_stabilised};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
+use cc_core::{DistributionSpec, LoadDistribution, NullBasis};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::{Rng, shipped};
 use nalgebra::{Vector3, Vector6};
@@ -123,6 +123,21 @@ fn closed_chain_dynamics_and_reduced_model_allocate_nothing_after_warm_up() {
             });
             assert_eq!(count, 0, "{names:?} {:?}: {count} allocations in 100 steps", model.distribution().phi);
         }
+        // Arm 1 carrying with Ψ of eq. (13): forward dynamics takes its arm-by-arm strategy.
+        let mut first = vec![0.0; k];
+        first[0] = 1.0;
+        let spec = DistributionSpec { phi: LoadDistribution::Shares(first), psi: NullBasis::Eq13, psi_post: None };
+        let model = chain_of(&names, spec);
+        assert!(model.structure().solves_per_arm());
+        let (q, qd) = random_states(&model, 1, 7).remove(0);
+        let tau = rng.vector(model.dof(), -5.0, 5.0);
+        let mut data = ClosedChainData::new(&model);
+        let bg = Baumgarte { omega0: 20.0, zeta: 1.0 };
+        let count = allocations_during(|| {
+            forward_dynamics(&model, &mut data, &q, &qd, &tau).unwrap();
+            forward_dynamics_stabilised(&model, &mut data, &q, &qd, &tau, bg).unwrap();
+        });
+        assert_eq!(count, 0, "{names:?} arm by arm: {count} allocations in 100 steps");
     }
 }
 
@@ -176,7 +191,7 @@ fn recording_into_the_mcap_log_allocates_nothing() {
     let n = sc.truth.dof();
     let (qd, tau) = (vec![0.0; n], vec![0.0; n]);
     let mut sim = Simulator::new(&sc.truth, &sc.q0, &qd, sc.sim).unwrap();
-    sim.evaluate(&tau).unwrap();
+    let truth = sim.evaluate(&tau).unwrap();
     let reference = sc.trajectory.sample(0.0);
     let eps = vec![0.0; sc.truth.constraint_dim()];
     let path = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("no_allocation_log.mcap");
@@ -189,7 +204,7 @@ fn recording_into_the_mcap_log_allocates_nothing() {
             qd: &qd,
             tau_commanded: &tau,
             tau_applied: &tau,
-            truth: sim.data(),
+            truth: truth.state(),
             reference: &reference,
             pose_error: Vector6::zeros(),
             eps: &eps,
@@ -262,8 +277,7 @@ fn allocations_per_solve_after_warm_up() {
     let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
     let mut data = ClosedChainData::new(&model);
     let (q, qd) = random_states(&model, 1, 3).remove(0);
-    forward_dynamics(&model, &mut data, &q, &qd, &vec![1.0; model.dof()]).unwrap();
-    let qdd = data.qdd.as_slice().to_vec();
+    let qdd = forward_dynamics(&model, &mut data, &q, &qd, &vec![1.0; model.dof()]).unwrap().qdd().as_slice().to_vec();
     let mut problem = OptimalProblem::new(&model);
     problem.grasps = vec![
         GraspModel::Contacts(vec![

@@ -21,7 +21,7 @@ fn states(model: &ClosedChainModel, count: usize, seed: u64) -> Vec<(Vec<f64>, V
         .map(|(q, qd)| {
             let tau = rng.vector(model.dof(), -5.0, 5.0);
             forward_dynamics(model, &mut data, &q, &qd, &tau).unwrap();
-            let qdd = data.qdd.as_slice().to_vec();
+            let qdd = data.solution().unwrap().qdd().as_slice().to_vec();
             (q, qd, qdd)
         })
         .collect()
@@ -57,7 +57,7 @@ fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 /// `Σ L_i f_i = Y` (eq. 7) and `τ_i = RNEA_i(q̈_i) + J_iᵀ f_ci` (eq. 2) from the arms' own RNEA.
 fn check_physics(model: &ClosedChainModel, solver: &OptimalDistribution, q: &[f64], qd: &[f64], qdd: &[f64]) {
     let res = solver.result();
-    let l = &solver.chain_data().dist.l;
+    let l = &solver.chain_data().joint_space().unwrap().distribution().l;
     let lf = l * &res.wrenches;
     assert!(rel_err(lf.as_slice(), res.y.as_slice()) < 1e-10, "L f = Y: {lf} vs {}", res.y);
     for (i, arm) in model.arms().iter().enumerate() {
@@ -84,7 +84,7 @@ fn unconstrained_torque_optimum_has_zero_gradient_and_obeys_the_grasp_equations(
             // ∇ = ΨᵀJ W τ = A W τ = 0, W the default 1/τ_max² of the URDF limits.
             let w =
                 DVector::from_vec(OptimalProblem::urdf_torque_limits(&model).iter().map(|l| 1.0 / (l * l)).collect());
-            let a = &solver.chain_data().a;
+            let a = solver.chain_data().joint_space().unwrap().a();
             let grad = a * res.tau.component_mul(&w);
             let scale = (a.abs() * res.tau.abs().component_mul(&w)).max();
             assert!(grad.amax() <= 1e-8 * scale, "gradient {grad} (scale {scale})");
@@ -144,7 +144,7 @@ fn pad_contacts_keep_every_force_in_its_cone_and_sum_to_the_grasp_wrench() {
             assert_eq!(res.status, OptimalStatus::Optimal, "violation {}", res.violation);
             check_physics(&model, &solver, &q, &qd, &qdd);
             for i in 0..k {
-                let rot = solver.chain_data().arms[i].o_m_tool.rotation;
+                let rot = solver.chain_data().arms().unwrap()[i].o_m_tool.rotation;
                 let mut sum = Vector6::zeros();
                 for (ct, f) in pads(0.5, 2.0).iter().zip(&res.contact_forces[i]) {
                     let nw = rot * ct.normal;

@@ -4,8 +4,8 @@
 
 use cc_core::DistributionSpec;
 use cc_core::chain::distribution::m_matrix;
-use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics, joint_space_model};
-use cc_core::reduced::{ObjectTwist, ReducedData, eps_eq65, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass};
+use cc_core::chain::{ClosedChainData, ClosedChainModel, analysis_forms, joint_space_model};
+use cc_core::reduced::{ObjectTwist, ReducedData, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::pseudovelocity::Mixed;
 use cc_tests::{Rng, assert_close};
@@ -33,7 +33,7 @@ fn m_of_the_reduced_model_is_psi_pinv_times_i_minus_phi_l() {
         for (q, qd) in random_states(&model, 3, 41) {
             joint_space_model(&model, &mut chain, &q, &qd).unwrap();
             reduced_after_model(&model, &chain, &mut pv, &mut red, &qd).unwrap();
-            let d = &chain.dist;
+            let d = chain.joint_space().unwrap().distribution();
             let m = m_matrix(d);
             assert_close("M", red.m.as_slice(), m.as_slice(), 1e-12);
             assert_close("MΨ = I", (&red.m * &d.psi).as_slice(), DMatrix::<f64>::identity(c, c).as_slice(), 1e-12);
@@ -56,16 +56,21 @@ fn eq55_identities_and_positive_definite_blocks() {
             reduced_after_model(&model, &chain, &mut pv, &mut red, &qd).unwrap();
             assert_close(
                 "AΥ = I",
-                (&chain.a * &red.upsilon).as_slice(),
+                (chain.joint_space().unwrap().a() * &red.upsilon).as_slice(),
                 DMatrix::<f64>::identity(c, c).as_slice(),
                 1e-10,
             );
-            assert_close("AΓ = 0", (&chain.a * &red.gamma).as_slice(), DMatrix::<f64>::zeros(c, p).as_slice(), 1e-10);
+            assert_close(
+                "AΓ = 0",
+                (chain.joint_space().unwrap().a() * &red.gamma).as_slice(),
+                DMatrix::<f64>::zeros(c, p).as_slice(),
+                1e-10,
+            );
             assert_close("BΥ = 0", (&red.b * &red.upsilon).as_slice(), DMatrix::<f64>::zeros(p, c).as_slice(), 1e-10);
             assert_close("BΓ = I", (&red.b * &red.gamma).as_slice(), DMatrix::<f64>::identity(p, p).as_slice(), 1e-10);
-            let sum = &red.upsilon * &chain.a + &red.gamma * &red.b;
+            let sum = &red.upsilon * chain.joint_space().unwrap().a() + &red.gamma * &red.b;
             assert_close("ΥA + ΓB = I", sum.as_slice(), DMatrix::<f64>::identity(n, n).as_slice(), 1e-10);
-            assert!(reduced_mass(&chain, &red).cholesky().is_some(), "ΓᵀDΓ positive definite");
+            assert!(reduced_mass(chain.joint_space().unwrap(), &red).cholesky().is_some(), "ΓᵀDΓ positive definite");
             // q̇ = Γν (eq. 58) for consistent rates.
             assert_close("q̇ = Γν", (&red.gamma * &red.nu).as_slice(), &qd, 1e-10);
         }
@@ -81,11 +86,13 @@ fn reduced_equations_reproduce_the_joint_space_model() {
         let mut pv = ObjectTwist::new(&model);
         for (q, qd) in random_states(&model, 3, 42) {
             let tau = rng.vector(model.dof(), -20.0, 20.0);
-            forward_dynamics(&model, &mut chain, &q, &qd, &tau).unwrap();
+            // Eq. (65) is eq. (50) term by term on the manifold: the one solve of analysis_forms.
+            let eps_eq65 = analysis_forms(&model, &mut chain, &q, &qd, &tau).unwrap().eps;
             reduced_after_model(&model, &chain, &mut pv, &mut red, &qd).unwrap();
-            let nu_dot = nu_dot_eq64(&chain, &red, &tau).unwrap();
-            assert_close("eq. (64) → eq. (60) q̈", qdd_eq60(&red, &nu_dot).as_slice(), chain.qdd.as_slice(), 1e-8);
-            assert_close("eq. (65) ε", eps_eq65(&chain, &tau).as_slice(), chain.eps.as_slice(), 1e-8);
+            let (js, fd) = (chain.joint_space().unwrap(), chain.solution().unwrap());
+            let nu_dot = nu_dot_eq64(js, &red, &tau).unwrap();
+            assert_close("eq. (64) → eq. (60) q̈", qdd_eq60(&red, &nu_dot).as_slice(), fd.qdd().as_slice(), 1e-8);
+            assert_close("eq. (65) ε", eps_eq65.as_slice(), fd.eps().as_slice(), 1e-8);
         }
     }
 }
@@ -105,7 +112,7 @@ fn qdd_does_not_depend_on_b() {
         let mut mixed = Mixed::new(&model, t, false);
         for (q, qd) in random_states(&model, 2, 44) {
             let tau = rng.vector(n, -20.0, 20.0);
-            forward_dynamics(&model, &mut chain, &q, &qd, &tau).unwrap();
+            joint_space_model(&model, &mut chain, &q, &qd).unwrap();
             reduced_after_model(&model, &chain, &mut builtin, &mut red1, &qd).unwrap();
             reduced_after_model(&model, &chain, &mut mixed, &mut red2, &qd).unwrap();
             assert_close(
@@ -114,8 +121,8 @@ fn qdd_does_not_depend_on_b() {
                 DMatrix::<f64>::identity(p, p).as_slice(),
                 1e-9,
             );
-            let q1 = qdd_eq60(&red1, &nu_dot_eq64(&chain, &red1, &tau).unwrap());
-            let q2 = qdd_eq60(&red2, &nu_dot_eq64(&chain, &red2, &tau).unwrap());
+            let q1 = qdd_eq60(&red1, &nu_dot_eq64(chain.joint_space().unwrap(), &red1, &tau).unwrap());
+            let q2 = qdd_eq60(&red2, &nu_dot_eq64(chain.joint_space().unwrap(), &red2, &tau).unwrap());
             assert_close("q̈ under another B", q2.as_slice(), q1.as_slice(), 1e-8);
         }
     }

@@ -138,7 +138,7 @@ fn time_closed_chain(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Vec<(
     forward_dynamics(model, &mut data, q0, qd0, tau).map_err(|e| Failure(format!("forward dynamics: {e}")))?;
     let fd = timing::measure(plan, |_| {
         let r = forward_dynamics(model, &mut data, black_box(q0), black_box(qd0), black_box(tau));
-        black_box((r.is_ok(), &data.qdd));
+        black_box(r.map(|s| s.qdd()[0]).is_ok());
     });
 
     // As in a run: the truth's wrenches at this state are the wrist measurement.

@@ -13,13 +13,13 @@ use std::path::PathBuf;
 
 use cc_core::chain::distribution::{LoadDistribution, NullBasis};
 use cc_core::io::scenario::{InternalForce, Scenario};
-use cc_core::sim::{Integrator, grasp_error_of};
-use cc_core::{ArmModel, ClosedChainData, ClosedChainModel, Se3};
+use cc_core::sim::Integrator;
+use cc_core::{ArmModel, ClosedChainModel, Se3};
 use clap::Args;
 use nalgebra::SymmetricEigen;
 
 use crate::info::num;
-use crate::scenario::{self, DEFAULT_LABEL, Initial, xyz_rpy};
+use crate::scenario::{self, DEFAULT_LABEL, Initial, TruthAtStart, xyz_rpy};
 use crate::{Failure, emit};
 
 /// Arguments of `closedchain check`.
@@ -102,7 +102,7 @@ fn describe(sc: &Scenario, init: &Initial, label: &str) -> String {
         let off = truth.offset(i);
         let _ = writeln!(out, "  arm {} {}: {}", i + 1, arm.name(), list(&sc.q0[off..off + arm.dof()], 6));
     }
-    let residual = grasp_error_of(truth, &init.truth);
+    let residual = init.truth.grasp_residual;
     let _ = writeln!(out, "grasp residual {:.3e} m, {:.3e} rad", residual.translation, residual.rotation);
     let (cond, estimate) = schur_condition(&init.truth);
     let _ = writeln!(out, "cond(A D⁻¹ Aᵀ) {cond:.4e} (Cholesky lower bound {estimate:.4e})");
@@ -211,13 +211,13 @@ fn internal_force(sc: &Scenario) -> String {
 }
 
 /// cond(A D⁻¹ Aᵀ) from its eigenvalues, and the solver's lower bound, after forward dynamics.
-fn schur_condition(data: &ClosedChainData) -> (f64, f64) {
-    let s = &data.a * &data.d_inv_at;
-    let s = (&s + s.transpose()) * 0.5;
+fn schur_condition(truth: &TruthAtStart) -> (f64, f64) {
+    let s = &truth.schur;
+    let s = (s + s.transpose()) * 0.5;
     let eig = SymmetricEigen::new(s).eigenvalues;
     let (lo, hi) = (eig.min(), eig.max());
     let cond = if lo > 0.0 { hi / lo } else { f64::INFINITY };
-    (cond, data.schur_condition_estimate)
+    (cond, truth.schur_condition_estimate)
 }
 
 /// `, largest 34 % of its limit (shoulder_lift_joint)` when the arm has effort limits.

@@ -5,12 +5,12 @@
 
 use std::path::Path;
 
-use cc_core::chain::forward_dynamics;
+use cc_core::chain::{GraspError, forward_dynamics, grasp_error_of, joint_space_model};
 use cc_core::control::trajectory::ObjectReference;
 use cc_core::control::{Controller, InternalForceReference};
 use cc_core::io::scenario::Scenario;
 use cc_core::{ClosedChainData, Se3};
-use nalgebra::{DVector, Rotation3};
+use nalgebra::{DMatrix, DVector, Rotation3, Vector6};
 
 use crate::Failure;
 
@@ -73,9 +73,26 @@ pub struct Initial {
     pub controller: Controller,
     /// The controller's first command: the torque that holds the chain at rest (N).
     pub tau_hold: DVector<f64>,
-    /// The truth's joint-space model and forward dynamics at `(q0, 0, tau_hold)` with the
-    /// scenario's load distribution: `A`, `D⁻¹Aᵀ`, the contact wrenches, the object acceleration.
-    pub truth: ClosedChainData,
+    /// The truth's forward dynamics at `(q0, 0, tau_hold)` with the scenario's load
+    /// distribution.
+    pub truth: TruthAtStart,
+}
+
+/// What `check` and `bench` read of the truth at the initial state.
+#[derive(Debug, Clone)]
+pub struct TruthAtStart {
+    /// `q̈` (N).
+    pub qdd: DVector<f64>,
+    /// The true contact wrenches (6k).
+    pub wrenches: DVector<f64>,
+    /// `[v̇_c; ω̇_c]`.
+    pub object_acceleration: Vector6<f64>,
+    /// The solver's lower bound of cond(A D⁻¹ Aᵀ).
+    pub schur_condition_estimate: f64,
+    /// `A D⁻¹ Aᵀ` (6(k−1)×6(k−1), eq. 50), from the joint-space model.
+    pub schur: DMatrix<f64>,
+    /// The grasp residual of `q0`.
+    pub grasp_residual: GraspError,
 }
 
 impl Initial {
@@ -90,9 +107,20 @@ impl Initial {
             .step_with(&scenario.q0, &qd0, &reference, internal.as_reference(), None, scenario.sim.dt)
             .map_err(|e| Failure(format!("the controller fails at the initial state: {e}")))?
             .clone();
-        let mut truth = ClosedChainData::new(&scenario.truth);
-        forward_dynamics(&scenario.truth, &mut truth, &scenario.q0, &qd0, tau_hold.as_slice())
+        let model = &scenario.truth;
+        let mut data = ClosedChainData::new(model);
+        let fd = forward_dynamics(model, &mut data, &scenario.q0, &qd0, tau_hold.as_slice())
             .map_err(|e| Failure(format!("the closed-chain dynamics fail at the initial state: {e}")))?;
+        let (qdd, wrenches, object_acceleration) = (fd.qdd().clone(), fd.wrenches().clone(), *fd.object_acceleration());
+        let schur_condition_estimate = fd.schur_condition_estimate();
+        let grasp_residual = grasp_error_of(model, &data);
+        let js = joint_space_model(model, &mut data, &scenario.q0, &qd0)?;
+        let d_inv_at = js.d().clone().cholesky().map(|c| c.solve(&js.a().transpose())).ok_or_else(|| {
+            Failure("the closed-chain inertia D is not positive definite at the initial state".into())
+        })?;
+        let schur = js.a() * d_inv_at;
+        let truth =
+            TruthAtStart { qdd, wrenches, object_acceleration, schur_condition_estimate, schur, grasp_residual };
         Ok(Self { qd0, reference, internal, controller, tau_hold, truth })
     }
 }

@@ -34,6 +34,16 @@ pub enum InputError {
         /// Which result (e.g. `"rnea: tau"`).
         what: &'static str,
     },
+    /// A call that continues from an earlier one found the workspace holding no current result
+    /// of it (e.g. [`crate::chain::solve_after_model`] without a preceding
+    /// [`crate::chain::joint_space_model`]).
+    #[error("{what} is not current in the workspace: call {call} first")]
+    NotCurrent {
+        /// What is missing (e.g. `"the joint-space model"`).
+        what: &'static str,
+        /// The call that computes it.
+        call: &'static str,
+    },
 }
 
 /// A model that cannot be built: a malformed or unsupported URDF, or inconsistent parts.
@@ -148,6 +158,14 @@ pub enum DynamicsError {
     NonFiniteResult {
         /// Which result.
         what: &'static str,
+    },
+    /// The model does not support what was asked.
+    #[error("{what} is not available for this model: {reason}")]
+    Unsupported {
+        /// What was asked.
+        what: &'static str,
+        /// Why not.
+        reason: &'static str,
     },
     /// `A D⁻¹ Aᵀ` (eq. 50) is singular: the constraint Jacobian A = ΨᵀJ has lost rank, e.g. an
     /// arm is at a kinematic singularity.

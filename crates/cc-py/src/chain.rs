@@ -18,7 +18,7 @@ use cc_core::arm::ik::{self, IkOptions};
 use cc_core::chain::distribution::m_matrix;
 use cc_core::chain::internal;
 use cc_core::chain::optimal::OptimalDistribution;
-use cc_core::chain::{self, ClosedChainData, ClosedChainModel};
+use cc_core::chain::{self, ClosedChainData, ClosedChainModel, JointSpaceModel};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model, reduced_mass};
 
 use crate::arm::{Arm, ArmSource};
@@ -106,20 +106,19 @@ impl ClosedChain {
         &self,
         py: Python<'_>,
         q: &[f64],
-        f: impl FnOnce(&ClosedChainData) -> Result<T, Error> + Send,
+        f: impl for<'a> FnOnce(JointSpaceModel<'a>) -> Result<T, Error> + Send,
     ) -> PyResult<T> {
         let zero = vec![0.0; self.model.dof()];
         Ok(run(py, || {
             let mut ws = self.ws();
-            chain::joint_space_model(&self.model, &mut ws.data, q, &zero)?;
-            f(&ws.data)
+            f(chain::joint_space_model(&self.model, &mut ws.data, q, &zero)?)
         })?)
     }
 }
 
-/// The tool points (world) of the arms at the state in `data`.
-fn tool_points(data: &ClosedChainData) -> Vec<Vector3<f64>> {
-    data.arms.iter().map(|a| a.o_m_tool.translation).collect()
+/// The tool points (world) of the arms at the state of `js`.
+fn tool_points(js: JointSpaceModel<'_>) -> Vec<Vector3<f64>> {
+    js.arms().iter().map(|a| a.o_m_tool.translation).collect()
 }
 
 fn squeeze_error(e: cc_core::ModelError) -> Error {
@@ -284,9 +283,7 @@ impl ClosedChain {
         let (q, qd, tau) = (self.joints("q", q)?, self.joints("qd", qd)?, self.joints("tau", tau)?);
         let v = run(py, || {
             let mut ws = self.ws();
-            let d = &mut ws.data;
-            chain::forward_dynamics(&self.model, d, &q, &qd, &tau)?;
-            Ok(FdValues::of(d))
+            Ok(FdValues::of(chain::forward_dynamics(&self.model, &mut ws.data, &q, &qd, &tau)?))
         })?;
         Ok(DynamicsResult::new(py, v))
     }
@@ -313,10 +310,7 @@ impl ClosedChain {
             n,
             workers,
             || ClosedChainData::new(model),
-            |d, [q, qd, tau]| {
-                chain::forward_dynamics(model, d, q, qd, tau)?;
-                Ok::<_, Error>(FdValues::of(d))
-            },
+            |d, [q, qd, tau]| Ok::<_, Error>(FdValues::of(chain::forward_dynamics(model, d, q, qd, tau)?)),
         )?;
         DynamicsBatch::new(py, n, model.k(), &v)
     }
@@ -439,32 +433,39 @@ impl ClosedChain {
                     gamma: red.gamma.clone(),
                     upsilon: red.upsilon.clone(),
                     nu: red.nu.clone(),
-                    reduced_mass: reduced_mass(d, red),
+                    reduced_mass: reduced_mass(
+                        d.joint_space().ok_or_else(|| Error::value("the joint-space model is not current (a bug)"))?,
+                        red,
+                    ),
                 })
             } else {
                 None
             };
+            // The reduced model reads the workspace without changing it: the joint-space model
+            // is still that of (q, q̇).
+            let js = d.joint_space().ok_or_else(|| Error::value("the joint-space model is not current (a bug)"))?;
+            let dist = js.distribution();
             Ok(MatrixValues {
-                l: d.dist.l.clone(),
-                l_dot: d.dist.l_dot.clone(),
-                phi: d.dist.phi.clone(),
-                phi_dot: d.dist.phi_dot.clone(),
-                psi: d.dist.psi.clone(),
-                psi_dot: d.dist.psi_dot.clone(),
-                m: m_matrix(&d.dist),
-                j: d.j.clone(),
-                j_qdot: d.j_qdot.clone(),
-                jdot_qdot: d.jdot_qdot.clone(),
-                lambda: d.lambda,
-                k_c: d.k_c,
-                d: d.d.clone(),
-                c: d.c.clone(),
-                hm_qdot: d.hm_qdot.clone(),
-                hv: d.hv.clone(),
-                a: d.a.clone(),
-                adot_qdot: d.adot_qdot.clone(),
-                object_pose: d.object_pose,
-                object_twist: d.dist.object_twist,
+                l: dist.l.clone(),
+                l_dot: dist.l_dot.clone(),
+                phi: dist.phi.clone(),
+                phi_dot: dist.phi_dot.clone(),
+                psi: dist.psi.clone(),
+                psi_dot: dist.psi_dot.clone(),
+                m: m_matrix(dist),
+                j: js.j().clone(),
+                j_qdot: js.j_qdot().clone(),
+                jdot_qdot: js.jdot_qdot().clone(),
+                lambda: *js.lambda(),
+                k_c: *js.k_c(),
+                d: js.d().clone(),
+                c: js.c().clone(),
+                hm_qdot: js.hm_qdot().clone(),
+                hv: js.hv().clone(),
+                a: js.a().clone(),
+                adot_qdot: js.adot_qdot().clone(),
+                object_pose: *js.object_pose(),
+                object_twist: *js.object_twist(),
                 reduced: r,
             })
         })?;
@@ -487,8 +488,7 @@ impl ClosedChain {
         let zero = vec![0.0; self.model.dof()];
         let delta = run(py, || {
             let mut ws = self.ws();
-            chain::forward_dynamics(&self.model, &mut ws.data, &q, &zero, &zero)?;
-            Ok(chain::delta(&self.model, &ws.data))
+            Ok(chain::analysis_forms(&self.model, &mut ws.data, &q, &zero, &zero)?.delta)
         })?;
         Ok(to_py_matrix(py, &delta))
     }
@@ -543,7 +543,7 @@ impl ClosedChain {
         let f = wrench_set("wrenches", wrenches, self.model.k())?;
         let (motion, internal) = self.at_configuration(py, &q, |d| {
             let (mut m, mut i) = (DVector::zeros(f.len()), DVector::zeros(f.len()));
-            internal::split_by_distribution(&d.dist.phi, &d.dist.l, &f, &mut m, &mut i);
+            internal::split_by_distribution(&d.distribution().phi, &d.distribution().l, &f, &mut m, &mut i);
             Ok((m, i))
         })?;
         Ok((to_py_wrenches(py, motion.as_slice()), to_py_wrenches(py, internal.as_slice())))
@@ -559,7 +559,7 @@ impl ClosedChain {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let q = self.joints("q", q)?;
         let f = wrench_set("wrenches", wrenches, self.model.k())?;
-        let p = self.at_configuration(py, &q, |d| Ok(internal::null_space_projection(&d.dist.l, &f)))?;
+        let p = self.at_configuration(py, &q, |d| Ok(internal::null_space_projection(&d.distribution().l, &f)))?;
         Ok(to_py_wrenches(py, p.as_slice()))
     }
 

@@ -11,7 +11,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use cc_core::Se3;
-use cc_core::chain::ClosedChainData;
+use cc_core::chain::ForwardDynamics;
+use cc_core::sim::Evaluation;
 
 use crate::convert::{read_only, to_py_matrix, to_py_pose, to_py_vector, to_py_wrenches};
 
@@ -28,17 +29,32 @@ pub struct FdValues {
 }
 
 impl FdValues {
-    /// The results of a forward-dynamics evaluation left in `d`.
-    pub fn of(d: &ClosedChainData) -> Self {
+    /// The results of a closed-chain forward dynamics.
+    pub fn of(d: ForwardDynamics<'_>) -> Self {
         Self {
-            qdd: d.qdd.clone(),
-            eps: d.eps.clone(),
-            wrenches: d.wrenches.clone(),
-            motion_wrenches: d.motion_wrenches.clone(),
-            internal_wrenches: d.internal_wrenches.clone(),
-            object_acceleration: d.object_acceleration,
-            y: d.y,
-            schur_condition: d.schur_condition_estimate,
+            qdd: d.qdd().clone(),
+            eps: d.eps().clone(),
+            wrenches: d.wrenches().clone(),
+            motion_wrenches: d.motion_wrenches().clone(),
+            internal_wrenches: d.internal_wrenches().clone(),
+            object_acceleration: *d.object_acceleration(),
+            y: *d.y(),
+            schur_condition: d.schur_condition_estimate(),
+        }
+    }
+
+    /// The results of a simulator's evaluation (ε of its truth; the split by the chain's own
+    /// distribution).
+    pub fn of_evaluation(e: Evaluation<'_>) -> Self {
+        Self {
+            qdd: e.qdd().clone(),
+            eps: e.eps().clone(),
+            wrenches: e.wrenches().clone(),
+            motion_wrenches: e.motion_wrenches().clone(),
+            internal_wrenches: e.internal_wrenches().clone(),
+            object_acceleration: *e.object_acceleration(),
+            y: *e.y(),
+            schur_condition: e.schur_condition_estimate(),
         }
     }
 }

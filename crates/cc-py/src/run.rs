@@ -171,7 +171,7 @@ impl SampleSink for Recorder {
             log.record(model, s)?;
         }
         let b = &mut self.b;
-        let x = &s.truth.object_pose;
+        let x = s.truth.object_pose;
         let r = &s.reference.pose;
         b.t.push(s.time);
         b.q.extend_from_slice(s.q);
@@ -180,7 +180,7 @@ impl SampleSink for Recorder {
         b.tau_applied.extend_from_slice(s.tau_applied);
         b.object_position.extend_from_slice(x.translation.as_slice());
         b.object_orientation.extend_from_slice(&quaternion_xyzw(&x.rotation));
-        b.object_twist.extend_from_slice(s.truth.dist.object_twist.as_slice());
+        b.object_twist.extend_from_slice(s.truth.object_twist.as_slice());
         b.desired_position.extend_from_slice(r.translation.as_slice());
         b.desired_orientation.extend_from_slice(&quaternion_xyzw(&r.rotation));
         b.desired_twist.extend_from_slice(s.reference.twist.as_slice());

@@ -135,9 +135,7 @@ impl Simulator {
         let tau = vector("tau", tau, self.dof)?;
         let v = run(py, || {
             let mut sim = self.inner();
-            sim.evaluate(&tau)?;
-            let d = sim.data();
-            Ok(FdValues::of(d))
+            Ok(FdValues::of_evaluation(sim.evaluate(&tau)?))
         })?;
         Ok(DynamicsResult::new(py, v))
     }

@@ -41,7 +41,7 @@ use crate::arm::rnea_derivatives::{
     RneaDerivatives, ToolMotionDerivatives, rnea_derivatives_after_fk, tool_motion_derivatives_after_velocities,
 };
 use crate::chain::distribution::{LoadDistribution, NullBasis};
-use crate::chain::forward_dynamics::forward_dynamics;
+use crate::chain::forward_dynamics::forward_dynamics_assembled;
 use crate::chain::joint_space::ClosedChainData;
 use crate::chain::model::ClosedChainModel;
 use crate::error::{DynamicsError, ModelError};
@@ -226,7 +226,8 @@ fn com_bias(s: &ToolState) -> Vector6<f64> {
     six(lin(&s.a) - s.r.cross(&al) - w.cross(&s.r).cross(&w), al)
 }
 
-/// Forward dynamics (eq. 48, by [`forward_dynamics`], which fills `data`) and its derivatives
+/// Forward dynamics (eq. 48, by the assembled route of [`crate::chain::forward_dynamics`], which
+/// fills `data`: its factors are what the derivatives reuse) and its derivatives
 /// with respect to `q`, `q̇` and `τ`, into `out` (see the module doc). After the call the
 /// per-arm workspaces of `data` hold what forward dynamics left; `out` holds copies with the
 /// derivative passes.
@@ -238,7 +239,10 @@ pub fn forward_dynamics_derivatives(
     qd: &[f64],
     tau: &[f64],
 ) -> Result<(), DynamicsError> {
-    forward_dynamics(model, data, q, qd, tau)?;
+    crate::error::check_vector("q", q, model.dof())?;
+    crate::error::check_vector("qd", qd, model.dof())?;
+    crate::error::check_vector("tau", tau, model.dof())?;
+    forward_dynamics_assembled(model, data, q, qd, tau)?;
     if out.arm_data.len() != model.k() || out.qdd.len() != model.dof() {
         return Err(DynamicsError::Input(crate::error::InputError::Length {
             what: "ForwardDynamicsDerivatives workspace",

@@ -10,75 +10,89 @@ use crate::arm::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_w
 use crate::chain::distribution::{DistributionData, evaluate};
 use crate::chain::grasp::GraspLever;
 use crate::chain::model::ClosedChainModel;
+use crate::chain::per_arm::PerArmSolve;
+use crate::chain::results::{Current, JointSpaceModel};
 use crate::error::{InputError, check_vector};
 use crate::math::linalg::{dot6, get_block6, put_block};
 use crate::spatial::Se3;
 
-/// Workspace and results of the closed-chain algorithms, sized once for a model.
+/// The workspace of the closed-chain algorithms, sized once for a model. Its buffers are
+/// private: the entry points return typed views of what they computed
+/// ([`JointSpaceModel`](crate::chain::JointSpaceModel),
+/// [`ForwardDynamics`](crate::chain::ForwardDynamics)), and [`ClosedChainData::joint_space`],
+/// [`ClosedChainData::solution`] and [`ClosedChainData::arms`] give them again until the next
+/// call — only the parts that call made current (`chain/results.rs`).
 #[derive(Debug, Clone)]
 pub struct ClosedChainData {
     /// Per-arm workspaces.
-    pub arms: Vec<ArmData>,
+    pub(crate) arms: Vec<ArmData>,
     /// `L, Φ, Ψ` and their rates, and the object twist.
-    pub dist: DistributionData,
+    pub(crate) dist: DistributionData,
     /// Per-grasp `ʷr_i` and tool twists.
-    pub grasp: Vec<GraspLever>,
+    pub(crate) grasp: Vec<GraspLever>,
     /// `X_W_obj`: object pose (from arm 1).
-    pub object_pose: Se3,
+    pub(crate) object_pose: Se3,
     /// `K_c`: world-frame object inertia about the CoM.
-    pub k_c: Matrix3<f64>,
+    pub(crate) k_c: Matrix3<f64>,
     /// `Λ` (eq. 5).
-    pub lambda: Matrix6<f64>,
+    pub(crate) lambda: Matrix6<f64>,
     /// `J = blockdiag(J_1w, …, J_kw)` (6k×N, eq. 36).
-    pub j: DMatrix<f64>,
+    pub(crate) j: DMatrix<f64>,
     /// `J q̇`: stacked tool twists (6k).
-    pub j_qdot: DVector<f64>,
+    pub(crate) j_qdot: DVector<f64>,
     /// `J̇ q̇` stacked (6k).
-    pub jdot_qdot: DVector<f64>,
+    pub(crate) jdot_qdot: DVector<f64>,
     /// `ΦᵀJ` (6×N): object twist from joint rates (eq. 36).
-    pub phi_t_j: DMatrix<f64>,
+    pub(crate) phi_t_j: DMatrix<f64>,
     /// `ΦᵀJ̇q̇ + Φ̇ᵀJq̇`: object acceleration at `q̈ = 0` (eq. 41).
-    pub object_bias: Vector6<f64>,
+    pub(crate) object_bias: Vector6<f64>,
     /// `[−m_c g; Ω_c K_c ω_c]` (eq. 5).
-    pub y_bias: Vector6<f64>,
+    pub(crate) y_bias: Vector6<f64>,
     /// `D` (N×N, eq. 43).
-    pub d: DMatrix<f64>,
+    pub(crate) d: DMatrix<f64>,
     /// `C` (N, eq. 44).
-    pub c: DVector<f64>,
+    pub(crate) c: DVector<f64>,
     /// `H_m q̇` (N, eq. 45).
-    pub hm_qdot: DVector<f64>,
+    pub(crate) hm_qdot: DVector<f64>,
     /// `H_v` (N, eq. 46).
-    pub hv: DVector<f64>,
+    pub(crate) hv: DVector<f64>,
     /// `A = ΨᵀJ` (6(k−1)×N, eq. 38).
-    pub a: DMatrix<f64>,
+    pub(crate) a: DMatrix<f64>,
     /// `Ȧ q̇` (6(k−1), eq. 47).
-    pub adot_qdot: DVector<f64>,
+    pub(crate) adot_qdot: DVector<f64>,
     /// Forward dynamics: `q̈` (N).
-    pub qdd: DVector<f64>,
+    pub(crate) qdd: DVector<f64>,
     /// Forward dynamics: `ε` (6(k−1), eq. 50).
-    pub eps: DVector<f64>,
+    pub(crate) eps: DVector<f64>,
     /// `Y` (eq. 5) at the computed acceleration.
-    pub y: Vector6<f64>,
+    pub(crate) y: Vector6<f64>,
     /// Object acceleration `[v̇_c; ω̇_c]`, world axes.
-    pub object_acceleration: Vector6<f64>,
+    pub(crate) object_acceleration: Vector6<f64>,
     /// True contact wrenches `f = ΦY + Ψε` (6k): `f_ci` on the object at tool i, `[f; n]`.
-    pub wrenches: DVector<f64>,
+    pub(crate) wrenches: DVector<f64>,
     /// Motion-inducing part `ΦY` (6k).
-    pub motion_wrenches: DVector<f64>,
+    pub(crate) motion_wrenches: DVector<f64>,
     /// Internal part `Ψε` (6k).
-    pub internal_wrenches: DVector<f64>,
+    pub(crate) internal_wrenches: DVector<f64>,
     /// Lower bound of cond(A D⁻¹ Aᵀ) from its Cholesky factor.
-    pub schur_condition_estimate: f64,
+    pub(crate) schur_condition_estimate: f64,
     /// Cholesky factor of `D` (lower triangle).
-    pub chol_d: DMatrix<f64>,
+    pub(crate) chol_d: DMatrix<f64>,
     /// `D⁻¹Aᵀ` (N×6(k−1)).
-    pub d_inv_at: DMatrix<f64>,
+    pub(crate) d_inv_at: DMatrix<f64>,
     /// Cholesky factor of `A D⁻¹ Aᵀ`.
-    pub chol_schur: DMatrix<f64>,
-    pub(super) rhs: DVector<f64>,
-    pub(super) r: DVector<f64>,
+    pub(crate) chol_schur: DMatrix<f64>,
+    pub(crate) rhs: DVector<f64>,
+    pub(crate) r: DVector<f64>,
     /// Scratch `[Aᵀ, rhs]` (N×(6(k−1)+1)), solved with `D` in one sweep.
-    pub(super) work: DMatrix<f64>,
+    pub(crate) work: DMatrix<f64>,
+    /// The buffers of the arm-by-arm solve, when the model's structure chooses it
+    /// ([`BlockStructure::solves_per_arm`](crate::chain::BlockStructure::solves_per_arm)).
+    pub(crate) per_arm: Option<PerArmSolve>,
+    /// The grasp error vector of a stabilised solve (6(k−1)).
+    pub(crate) grasp_error: DVector<f64>,
+    /// Which parts belong to the state of the last call.
+    pub(crate) current: Current,
 }
 
 impl ClosedChainData {
@@ -118,19 +132,23 @@ impl ClosedChainData {
             rhs: DVector::zeros(n),
             r: DVector::zeros(m),
             work: DMatrix::zeros(n, m + 1),
+            per_arm: model.structure.solves_per_arm().then(|| PerArmSolve::new(model)),
+            grasp_error: DVector::zeros(m),
+            current: Current::default(),
         }
     }
 }
 
 /// Builds every term of the joint-space model (eq. 36–47) at `(q, q̇)`: per-arm `D_i, C_i,
 /// J_iw, J̇q̇`, the grasp geometry, `L, Φ, Ψ` and rates, `D, C, H_m q̇, H_v, A, Ȧq̇`.
-pub fn joint_space_model(
+pub fn joint_space_model<'d>(
     model: &ClosedChainModel,
-    data: &mut ClosedChainData,
+    data: &'d mut ClosedChainData,
     q: &[f64],
     qd: &[f64],
-) -> Result<(), InputError> {
-    checked_model(model, data, q, qd, true)
+) -> Result<JointSpaceModel<'d>, InputError> {
+    checked_model(model, data, q, qd, true)?;
+    Ok(data.joint_space_view())
 }
 
 pub(super) fn joint_space_model_unchecked(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64]) {
@@ -167,11 +185,13 @@ fn checked_model(
 }
 
 fn arm_terms_and_assembly(model: &ClosedChainModel, data: &mut ClosedChainData, q: &[f64], qd: &[f64], matrices: bool) {
+    data.current = Current::default();
     for (i, arm) in model.arms.iter().enumerate() {
         let (off, n) = (model.offsets[i], arm.dof());
         arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
     }
     assemble_after_arms(model, data, matrices);
+    data.current = Current { arms: true, joint_space: matrices, ..Current::default() };
 }
 
 /// One arm's terms of the joint-space model at `(q_i, q̇_i)`: forward kinematics with world

@@ -44,6 +44,8 @@ pub struct BlockStructure {
     shares: Option<Vec<f64>>,
     /// Ψ is eq. (13)'s with no post-multiplier.
     psi_eq13: bool,
+    /// Example 1's Φ (arm 1 carries all, eq. 24) with Ψ of eq. (13) and a block-diagonal `D`.
+    per_arm: bool,
 }
 
 impl BlockStructure {
@@ -77,7 +79,10 @@ impl BlockStructure {
             _ => None,
         };
         let psi_eq13 = distribution.psi == NullBasis::Eq13 && distribution.psi_post.is_none();
-        Self { carries, coupled, blocks, dof, shares, psi_eq13 }
+        let per_arm = psi_eq13
+            && dofs.len() > 1
+            && shares.as_deref().is_some_and(|c| c[0] == 1.0 && c[1..].iter().all(|&ci| ci == 0.0));
+        Self { carries, coupled, blocks, dof, shares, psi_eq13, per_arm }
     }
 
     /// No block structure: every arm carries, `D` one dense block (valid for any distribution);
@@ -88,6 +93,7 @@ impl BlockStructure {
             carries: vec![true; dofs.len()],
             coupled: (0, dof),
             blocks: vec![(0, dof)],
+            per_arm: false,
             ..Self::new(distribution, dofs)
         }
     }
@@ -111,6 +117,14 @@ impl BlockStructure {
         if self.psi_eq13 { self.shares() } else { None }
     }
 
+    /// The forward dynamics (eq. 48–50) is solved arm by arm, without forming `D` or `A`:
+    /// Example 1's `Φ = [L_1⁻¹; 0; …; 0]` (eq. 24) with Ψ of eq. (13), so that
+    /// `D = blockdiag(D_1 + U_1ᵀΛU_1, D_2, …, D_k)` and `A`'s block row j is `−U_1` on arm 1's
+    /// joints and `U_{j+1}` on arm j+1's (`U_i = L_i⁻ᵀJ_iw`; `chain/per_arm.rs`). The
+    /// simulator's truth has this structure; [`BlockStructure::dense`] never does.
+    pub fn solves_per_arm(&self) -> bool {
+        self.per_arm
+    }
     /// `Φ_i` of arm `i` may be nonzero; `false` when it vanishes by definition.
     pub fn carries(&self, i: usize) -> bool {
         self.carries[i]

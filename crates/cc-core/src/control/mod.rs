@@ -19,7 +19,7 @@ use crate::chain::{
     ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model, joint_space_model_for_control,
 };
 use crate::error::{DynamicsError, InputError, check_vector};
-use crate::reduced::{ObjectTwist, Pseudovelocity, ReducedData};
+use crate::reduced::{ObjectTwist, Pseudovelocity, ReducedData, ReducedTerms};
 use trajectory::ObjectReference;
 
 /// Gains of the servo laws (per unit of mass-normalised acceleration: the controller already
@@ -173,12 +173,12 @@ impl<P: Pseudovelocity> Controller<P> {
         self.integral.fill(0.0);
         self.pv.reset();
     }
-    /// The joint-space model at the last step (C, H_m q̇, H_v, A, Ȧq̇, ΦᵀJ, L, the per-arm
-    /// terms, …). The law applies `D` as `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms.
-    /// With the built-in pseudovelocities ([`Pseudovelocity::lean_control`]) `d` is not filled,
-    /// and for load shares with Ψ of eq. (13) neither are Φ, Ψ or their rates (closed forms
-    /// through `L_i⁻¹`): `dist` holds only `L` and the object twist. Run
-    /// [`crate::chain::joint_space_model`] for the rest.
+    /// The closed-chain workspace of the last step. The law applies `D` as
+    /// `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms; with the built-in pseudovelocities
+    /// ([`Pseudovelocity::lean_control`]) it does not form `D` (nor, for load shares with Ψ of
+    /// eq. 13, `Φ`, `Ψ` or their rates), so [`ClosedChainData::joint_space`] is `None` then and
+    /// only [`ClosedChainData::arms`] is current; with a user's `P` the whole joint-space model
+    /// is. After a run lent the per-arm workspaces to the simulator, neither is.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }
@@ -186,15 +186,16 @@ impl<P: Pseudovelocity> Controller<P> {
     /// state, which exchanges them for its own (the run loop): every step recomputes all the
     /// per-arm terms it reads, so what comes back needs no care.
     pub(crate) fn arms_mut(&mut self) -> &mut Vec<ArmData> {
+        self.chain.current = Default::default();
         &mut self.chain.arms
     }
-    /// The reduced model at the last step: `B`, `Ḃq̇`, `ν`, `M` and the bias `(ΥȦ + ΓḂ)q̇`.
-    /// With the built-in pseudovelocities the step applies `Γ` and `Υ` arm by arm (through the
-    /// Cholesky factor of `J_iwJ_iwᵀ`) without forming them, so `gamma` and `upsilon` are not
-    /// filled here (a user's `P` forms them by default): run
-    /// [`crate::reduced::reduced_after_model`] on [`Controller::chain_data`] for them.
-    pub fn reduced_data(&self) -> &ReducedData {
-        &self.red
+    /// The reduced model at the last step: `B`, `Ḃq̇`, `ν`, `M` and the bias `(ΥȦ + ΓḂ)q̇`;
+    /// `Γ` and `Υ` only when the step formed them. The built-in pseudovelocities apply them arm
+    /// by arm (through the Cholesky factor of `J_iwJ_iwᵀ`) without forming them (`None`); a
+    /// user's `P` forms them by default. [`crate::reduced::reduced_after_model`] after
+    /// [`crate::chain::joint_space_model`] gives them for any state.
+    pub fn reduced_data(&self) -> ReducedTerms<'_> {
+        ReducedTerms { red: &self.red }
     }
     /// `τ_pˢ` of the last step (pseudo-acceleration command, eq. 68).
     pub fn tau_p(&self) -> &DVector<f64> {
@@ -260,6 +261,7 @@ impl<P: Pseudovelocity> Controller<P> {
         } else {
             joint_space_model(&self.model, &mut self.chain, q, qd)?;
         }
+        self.red.gamma_current = false;
         self.pv.for_control(&self.model, &self.chain, qd, &mut self.red)?;
 
         // Object servo: PD in SE(3) with feedforward.

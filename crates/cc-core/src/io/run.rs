@@ -336,17 +336,18 @@ fn run_inner(
         let step_ns = t0.elapsed().as_nanos() as f64;
         // The truth at this state and torque: the wrist sensors, the log.
         let arms = if share_arms { Some(ctrl.arms_mut()) } else { None };
-        sim.evaluate_sharing(tau.as_slice(), arms).map_err(|source| RunStop::Dynamics { step, time: t, source })?;
-        measured.copy_from(&sim.data().wrenches);
+        let truth_now =
+            sim.evaluate_sharing(tau.as_slice(), arms).map_err(|source| RunStop::Dynamics { step, time: t, source })?;
+        measured.copy_from(truth_now.wrenches());
         have_measurement = true;
-        let m = &ctrl.reduced_data().m;
+        let m = ctrl.reduced_data().m();
         eps_true.gemv(1.0, m, &measured, 0.0);
         let eps_err =
             eps_true.iter().zip(ctrl.eps_desired().iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
         let pe = ctrl.report().pose_error;
         let (ep, er) = (pe.fixed_rows::<3>(0).norm(), pe.fixed_rows::<3>(3).norm());
-        let grasp = sim.grasp_error_of_last_evaluation();
-        let (balance, energy) = sim.energy_balance_of_last_evaluation();
+        let grasp = truth_now.grasp_error();
+        let (balance, energy) = truth_now.energy_balance();
         sums.position += ep * ep;
         sums.rotation += er * er;
         sums.eps += eps_err * eps_err;
@@ -377,14 +378,14 @@ fn run_inner(
         if let Some(s) = sink.as_mut()
             && (step % log_every == 0 || last)
         {
-            let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
+            let a_qdot = truth_now.constraint_rate().iter().map(|v| v * v).sum::<f64>().sqrt();
             let sample = Sample {
                 time: t,
                 q: q.as_slice(),
                 qd: qd.as_slice(),
                 tau_commanded: ctrl.tau_unsaturated().as_slice(),
                 tau_applied: tau.as_slice(),
-                truth: sim.data(),
+                truth: truth_now.state(),
                 reference: &reference,
                 pose_error: pe,
                 eps: eps_true.as_slice(),
@@ -395,7 +396,7 @@ fn run_inner(
                     a_qdot_norm: a_qdot,
                     energy_balance: balance,
                     energy,
-                    schur_condition: sim.data().schur_condition_estimate,
+                    schur_condition: truth_now.schur_condition_estimate(),
                     control_step_ns: step_ns,
                     torque_limit_violations: ctrl.report().limit_violations,
                 },

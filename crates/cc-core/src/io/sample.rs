@@ -3,9 +3,10 @@
 
 use nalgebra::Vector6;
 
-use crate::chain::{ClosedChainData, ClosedChainModel};
+use crate::chain::ClosedChainModel;
 use crate::control::trajectory::ObjectReference;
 use crate::io::log_error::LogError;
+pub use crate::sim::TruthState;
 
 /// Scalar health signals of one instant (DESIGN §5–6).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -42,9 +43,8 @@ pub struct Sample<'a> {
     /// Torques applied to the truth (after saturation) (N).
     pub tau_applied: &'a [f64],
     /// The truth's state: object pose and twist, true wrenches (total, motion, internal), and
-    /// each arm's body and tool poses (`arms[i].o_m_i`, `o_m_tool`; a sink places the frames
-    /// from them, e.g. by [`crate::arm::kinematics::update_frame_poses`]).
-    pub truth: &'a ClosedChainData,
+    /// each arm's body and tool poses.
+    pub truth: TruthState<'a>,
     /// The object reference at this time.
     pub reference: &'a ObjectReference,
     /// `[p_d − p; log(R_d Rᵀ)]` of the object.

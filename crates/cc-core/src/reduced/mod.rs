@@ -11,8 +11,8 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 
 use crate::arm::jacobian::jacobian_time_derivative_after_velocities;
 use crate::chain::distribution::m_matrix_into;
-use crate::chain::{ClosedChainData, ClosedChainModel};
-use crate::error::DynamicsError;
+use crate::chain::{ClosedChainData, ClosedChainModel, JointSpaceModel};
+use crate::error::{DynamicsError, InputError, check_vector};
 use crate::math::linalg::{
     cholesky_in_place, cholesky_slice, cholesky_solve_in_place, cholesky_solve_many, cholesky_solve_slice, dot6,
     invert_in_place,
@@ -131,6 +131,8 @@ pub struct ReducedData {
     /// Then `M = (C⁻¹[2…k, :] ⊗ I₆) blockdiag(L_i)` (the rows of `[Φ Ψ]⁻¹` with `MΨ = I`,
     /// `MΦ = 0`), a constant times `L_i` per block.
     shares_inverse: Option<DMatrix<f64>>,
+    /// `Γ` and `Υ` belong to the last state ([`reduced_after_model`] formed them).
+    pub(crate) gamma_current: bool,
 }
 
 impl ReducedData {
@@ -151,6 +153,7 @@ impl ReducedData {
             ptp: DMatrix::zeros(c, c),
             psi_t_phi: DMatrix::zeros(c, 6),
             shares_inverse: model.structure().shares_with_eq13().and_then(shares_inverse),
+            gamma_current: false,
         }
     }
 
@@ -530,6 +533,10 @@ pub fn reduced_after_model(
     red: &mut ReducedData,
     qd: &[f64],
 ) -> Result<(), DynamicsError> {
+    red.gamma_current = false;
+    if chain.joint_space().is_none() {
+        return Err(InputError::NotCurrent { what: "the joint-space model", call: "joint_space_model" }.into());
+    }
     pv.evaluate(model, chain, qd, red)?;
     if !pv.closed_form_inverse(model, chain, red)? {
         let c = model.constraint_dim();
@@ -543,17 +550,58 @@ pub fn reduced_after_model(
     red.nu.gemv(1.0, &red.b, &qdv, 0.0);
     red.bias.gemv(1.0, &red.upsilon, &chain.adot_qdot, 0.0);
     red.bias.gemv(1.0, &red.gamma, &red.bdot_qdot, 1.0);
+    red.gamma_current = true;
     Ok(())
 }
 
+/// The reduced model a control step used ([`crate::control::Controller::reduced_data`]): what
+/// every step computes, and `Γ`, `Υ` only when that step formed them.
+#[derive(Debug, Clone, Copy)]
+pub struct ReducedTerms<'a> {
+    pub(crate) red: &'a ReducedData,
+}
+
+impl<'a> ReducedTerms<'a> {
+    /// `B` (p×N, eq. 52).
+    pub fn b(&self) -> &'a DMatrix<f64> {
+        &self.red.b
+    }
+    /// `Ḃ q̇` (p, eq. 59).
+    pub fn bdot_qdot(&self) -> &'a DVector<f64> {
+        &self.red.bdot_qdot
+    }
+    /// `ν = B q̇` (p).
+    pub fn nu(&self) -> &'a DVector<f64> {
+        &self.red.nu
+    }
+    /// `(ΥȦ + ΓḂ) q̇` (N, eq. 60).
+    pub fn bias(&self) -> &'a DVector<f64> {
+        &self.red.bias
+    }
+    /// `M` (6(k−1)×6k).
+    pub fn m(&self) -> &'a DMatrix<f64> {
+        &self.red.m
+    }
+    /// `Γ` (N×p, eq. 54), when the step formed it: the built-in pseudovelocities apply it arm
+    /// by arm without forming it (`None`); a user's `B` by the default path forms it.
+    pub fn gamma(&self) -> Option<&'a DMatrix<f64>> {
+        self.red.gamma_current.then_some(&self.red.gamma)
+    }
+    /// `Υ` (N×6(k−1), eq. 54), as [`ReducedTerms::gamma`].
+    pub fn upsilon(&self) -> Option<&'a DMatrix<f64>> {
+        self.red.gamma_current.then_some(&self.red.upsilon)
+    }
+}
+
 /// `ΓᵀDΓ` (p×p, eq. 64), positive definite. Allocates: for analysis.
-pub fn reduced_mass(chain: &ClosedChainData, red: &ReducedData) -> DMatrix<f64> {
-    red.gamma.transpose() * &chain.d * &red.gamma
+pub fn reduced_mass(chain: JointSpaceModel<'_>, red: &ReducedData) -> DMatrix<f64> {
+    red.gamma.transpose() * chain.d() * &red.gamma
 }
 
 /// `ν̇` from eq. (64): `ΓᵀDΓν̇ = Γᵀ{τ − C − H_v + (D[ΥȦ + ΓḂ] − H_m)Γν}`. Allocates.
-pub fn nu_dot_eq64(chain: &ClosedChainData, red: &ReducedData, tau: &[f64]) -> Result<DVector<f64>, DynamicsError> {
-    let rhs = DVector::from_column_slice(tau) - &chain.c - &chain.hv + &chain.d * &red.bias - &chain.hm_qdot;
+pub fn nu_dot_eq64(chain: JointSpaceModel<'_>, red: &ReducedData, tau: &[f64]) -> Result<DVector<f64>, DynamicsError> {
+    check_vector("tau", tau, chain.c().len())?;
+    let rhs = DVector::from_column_slice(tau) - chain.c() - chain.hv() + chain.d() * &red.bias - chain.hm_qdot();
     let mut mass = reduced_mass(chain, red);
     cholesky_in_place(&mut mass).map_err(|pivot| DynamicsError::SingularInertia { pivot })?;
     let mut x = red.gamma.transpose() * rhs;
@@ -561,13 +609,8 @@ pub fn nu_dot_eq64(chain: &ClosedChainData, red: &ReducedData, tau: &[f64]) -> R
     Ok(x)
 }
 
-/// `ε` from eq. (65): `AD⁻¹Aᵀε = AD⁻¹{τ − C − H_v − H_mΓν} + ȦΓν`, using the factors of a
-/// preceding [`crate::chain::forward_dynamics`]. On the grasp manifold `q̇ = Γν`, so
-/// eq. (65) is eq. (50) term by term: the one solve is [`crate::chain::eps_eq50`].
-/// Allocates.
-pub fn eps_eq65(chain: &ClosedChainData, tau: &[f64]) -> DVector<f64> {
-    crate::chain::eps_eq50(chain, tau)
-}
+// `ε` from eq. (65) — `AD⁻¹Aᵀε = AD⁻¹{τ − C − H_v − H_mΓν} + ȦΓν` — is eq. (50) term by term on
+// the grasp manifold (`q̇ = Γν`): the one solve is `crate::chain::analysis_forms`'s `eps`.
 
 /// `q̈ = Γν̇ − (ΥȦ + ΓḂ)Γν` (eq. 60).
 pub fn qdd_eq60(red: &ReducedData, nu_dot: &DVector<f64>) -> DVector<f64> {

@@ -9,8 +9,10 @@
 //! minus that implied by arm 1). Baumgarte replaces eq. (47) by
 //! `A q̈ + Ȧ q̇ = −2ζω₀ A q̇ − ω₀² e`. With Example 1, `ΦᵀJ` has zero columns for arms 2…k, so
 //! `D = blockdiag(D_1 + J_1ᵀL_1⁻ᵀΛL_1⁻¹J_1, D_2, …, D_k)` (eq. 43) is block-diagonal, and every
-//! evaluation solves eq. (48)–(50) arm by arm without assembling `D` or `A` (`sim/stage.rs`;
-//! equal to [`crate::chain::forward_dynamics`] on the truth to rounding).
+//! evaluation solves eq. (48)–(50) arm by arm without assembling `D` or `A` — the strategy
+//! [`crate::chain::forward_dynamics`] itself takes for this structure
+//! ([`BlockStructure::solves_per_arm`](crate::chain::BlockStructure::solves_per_arm),
+//! `chain/per_arm.rs`), here with the stabilisation and without the wrenches in the stages.
 //!
 //! The motion-inducing / internal split of the wrenches is the chain's own distribution's
 //! (`Φ_user`): [`Simulator::evaluate`] computes it once per control step. The integration
@@ -22,13 +24,17 @@ use crate::arm::data::ArmData;
 use crate::arm::energy::{kinetic_energy_after_velocities, potential_energy_after_fk};
 use crate::arm::kinematics::forward_kinematics_unchecked;
 use crate::chain::distribution::{self, DistributionData, DistributionSpec, LoadDistribution, NullBasis};
-use crate::chain::{ClosedChainData, ClosedChainModel, joint_space_model, shares_motion_wrenches, solve_after_model};
+use crate::chain::{
+    ClosedChainData, ClosedChainModel, PerArmSolve, grasp_error_from_vector, joint_space_model, shares_motion_wrenches,
+    solve_after_model,
+};
+pub use crate::chain::{GraspError, grasp_error_of, grasp_error_vector};
 use crate::error::{DynamicsError, InputError, ModelError, check_vector};
 use crate::math::linalg::cholesky_solve_in_place;
 
-mod stage;
+mod evaluation;
 
-use stage::StageDynamics;
+pub use evaluation::{Evaluation, TruthState};
 
 /// Fixed-step integrators.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -153,16 +159,6 @@ impl SimError {
     }
 }
 
-/// Grasp error of the current state: the largest translation (m) and rotation (rad) between the
-/// object pose implied by arm 1 and by any other arm.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct GraspError {
-    /// m.
-    pub translation: f64,
-    /// rad.
-    pub rotation: f64,
-}
-
 /// The simulator: state, truth model, workspaces.
 #[derive(Debug, Clone)]
 pub struct Simulator {
@@ -193,8 +189,10 @@ pub struct Simulator {
     fresh: bool,
     err: DVector<f64>,
     corr: DVector<f64>,
-    /// The truth's `q̈` arm by arm, for the integration stages.
-    stage: StageDynamics,
+    /// `data` holds an evaluation ([`Simulator::evaluate`]) at the current state.
+    evaluated: bool,
+    /// The truth's forward dynamics arm by arm (eq. 48–50), taken from the truth's workspace.
+    stage: PerArmSolve,
 }
 
 impl Simulator {
@@ -220,9 +218,14 @@ impl Simulator {
         })?;
         let c = truth.constraint_dim();
         let z = || DVector::zeros(n);
+        let mut data = ClosedChainData::new(&truth);
+        let stage = data.per_arm.take().ok_or_else(|| {
+            ModelError::new("truth", "Example 1's Φ with Ψ of eq. (13) is not solved arm by arm (a bug)")
+        })?;
         let mut sim = Self {
-            data: ClosedChainData::new(&truth),
-            stage: StageDynamics::new(&truth),
+            data,
+            evaluated: false,
+            stage,
             truth,
             split,
             split_shares,
@@ -255,7 +258,7 @@ impl Simulator {
         &self.truth
     }
     /// The given chain's distribution: that of the motion / internal split in
-    /// [`Simulator::data`].
+    /// [`Simulator::evaluation`].
     pub fn split_distribution(&self) -> &DistributionSpec {
         &self.split
     }
@@ -279,39 +282,18 @@ impl Simulator {
     pub fn steps(&self) -> usize {
         self.steps
     }
-    /// The truth's ([`Simulator::truth`]: Example 1's Φ, Ψ of eq. 13) forward-dynamics results
-    /// of the last [`Simulator::evaluate`]:
-    ///
-    /// - `qdd`, `wrenches` (the true `f_ci`, 6k), `y` (`= L f`), `object_acceleration`: physical,
-    ///   independent of the distribution;
-    /// - `motion_wrenches` `= Φ_user Y` and `internal_wrenches` `= (I − Φ_user L) f` (6k): the
-    ///   split by the given chain's distribution ([`Simulator::split_distribution`]), equal to
-    ///   [`crate::chain::forward_dynamics`]'s `ΦY` and `Ψε` with it (for any Ψ);
-    /// - `eps` (6(k−1)): ε of the truth's Φ and Ψ (`f = ΦY + Ψε`, eq. 14, with Example 1's Φ
-    ///   and Ψ of eq. 13), i.e. `ε_j = L_{j+1} f_{c,j+1}`: arm j+1's wrench moved to the CoM
-    ///   (eq. 7–8). It is the chain's own ε only when the chain uses that same distribution;
-    ///   `ε = M f` for the chain's `M` follows from `wrenches`;
-    /// - `chol_schur` (the Cholesky factor of `A D⁻¹ Aᵀ`) and `schur_condition_estimate`;
-    /// - the per-arm terms (`arms`), `grasp`, `object_pose`, `k_c`, `lambda` and, of `dist`, the
-    ///   object twist.
-    ///
-    /// The evaluation solves eq. (48) arm by arm (`D` is block-diagonal for the truth), so the
-    /// assembled matrices — `d`, `a`, `c`, `phi_t_j`, the `H` terms, `chol_d`, `d_inv_at` — and
-    /// `L`, `Φ`, `Ψ` are not formed: [`crate::chain::forward_dynamics`] on
-    /// [`Simulator::truth`] fills them (with the same `q̈` and ε to rounding).
-    /// [`Simulator::constraint_rate_of_last_evaluation`] gives `A q̇`.
-    ///
-    /// After [`Simulator::step`], `qdd`, `eps`, the per-arm terms, `grasp`, `object_pose`, `k_c`
-    /// and the object twist are those of the last integration stage; the other fields keep the
-    /// last evaluation's. Call [`Simulator::evaluate`] to refresh at the current state.
-    pub fn data(&self) -> &ClosedChainData {
-        &self.data
+    /// The last [`Simulator::evaluate`], while the state is the one it evaluated (`None` after
+    /// [`Simulator::step`] or [`Simulator::reset`], and before the first evaluation): `q̈`, the
+    /// true wrenches and their split, ε, `Y`, the object's motion, the per-arm terms, the grasp
+    /// error, `A q̇` and the energy balance — all of that one state.
+    pub fn evaluation(&self) -> Option<Evaluation<'_>> {
+        self.evaluated.then_some(Evaluation { sim: self })
     }
 
-    /// Forward dynamics at the current state with `tau`, with stabilisation: fills
-    /// [`Simulator::data`] (`q̈`, true contact wrenches and their split by the chain's own
-    /// distribution, ε, object acceleration, `Y`, conditioning).
-    pub fn evaluate(&mut self, tau: &[f64]) -> Result<(), DynamicsError> {
+    /// Forward dynamics at the current state with `tau`, with stabilisation: `q̈`, the true
+    /// contact wrenches and their split by the chain's own distribution, ε, the object
+    /// acceleration, `Y`, conditioning ([`Evaluation`]).
+    pub fn evaluate(&mut self, tau: &[f64]) -> Result<Evaluation<'_>, DynamicsError> {
         self.evaluate_sharing(tau, None)
     }
 
@@ -324,7 +306,7 @@ impl Simulator {
         &mut self,
         tau: &[f64],
         arms: Option<&mut Vec<ArmData>>,
-    ) -> Result<(), DynamicsError> {
+    ) -> Result<Evaluation<'_>, DynamicsError> {
         check_vector("tau", tau, self.truth.dof())?;
         self.forget_evaluation();
         match arms {
@@ -345,7 +327,8 @@ impl Simulator {
         self.split_wrenches();
         self.evaluated_tau.copy_from_slice(tau);
         self.fresh = true;
-        Ok(())
+        self.evaluated = true;
+        Ok(Evaluation { sim: self })
     }
 
     /// `motion = Φ_user Y` (`Y = L f`, eq. 14 with `LΨ = 0`) and `internal = f − motion`, with
@@ -366,6 +349,7 @@ impl Simulator {
     /// `q̈` of eq. (48) with stabilisation at the current state, or (with `stage`) at the RK4
     /// stage state `(q_tmp, v_tmp)`, into `data` (the integrator's fast path: no wrenches).
     fn accelerations_at(&mut self, stage: bool, tau: &[f64]) -> Result<(), DynamicsError> {
+        self.evaluated = false;
         let (q, qd) = if stage { (&self.q_tmp, &self.v_tmp) } else { (&self.q, &self.qd) };
         self.evaluated_qd.copy_from(qd);
         self.stage.accelerations(
@@ -380,6 +364,7 @@ impl Simulator {
 
     fn forget_evaluation(&mut self) {
         self.fresh = false;
+        self.evaluated = false;
     }
 
     /// True when `data.qdd` holds the accelerations at the current state for `tau` (a preceding
@@ -430,31 +415,18 @@ impl Simulator {
         grasp_error_of(&self.truth, &self.data)
     }
 
-    /// The grasp error at the state of the last evaluation — [`Simulator::evaluate`], or after
-    /// [`Simulator::step`] its last integration stage — from its stabilisation error vector
-    /// when Baumgarte is on, else from its kinematics (no extra work either way).
-    pub fn grasp_error_of_last_evaluation(&self) -> GraspError {
+    /// The grasp error at the state of the last dynamics evaluation — [`Simulator::evaluate`],
+    /// or after [`Simulator::step`] its last integration stage — from its stabilisation error
+    /// vector when Baumgarte is on, else from its kinematics (no extra work either way).
+    fn grasp_error_of_last_stage(&self) -> GraspError {
         match self.options.baumgarte {
             Some(_) => grasp_error_from_vector(&self.err),
             None => grasp_error_of(&self.truth, &self.data),
         }
     }
 
-    /// `A q̇` (6(k−1), eq. 38) at the state of the last evaluation (as
-    /// [`Simulator::grasp_error_of_last_evaluation`]): with the truth's Ψ of eq. (13), the rate
-    /// of the grasp error, `[v; ω]` of the object as carried by arm j+1 minus as carried by arm 1.
-    pub fn constraint_rate_of_last_evaluation(&self) -> &[f64] {
-        self.stage.a_qdot()
-    }
-
-    /// `E − E(0) − ∫τᵀq̇` from the state of the last [`Simulator::evaluate`] (no extra dynamics
-    /// evaluation), and `E` itself, J.
-    pub fn energy_balance_of_last_evaluation(&self) -> (f64, f64) {
-        let e = mechanical_energy_from_mass_matrices(&self.truth, &self.data, self.evaluated_qd.as_slice());
-        (e - self.energy0 - self.work, e)
-    }
-
-    /// Updates every arm's frame poses (`data().arms[i].frame_poses`) from the last evaluation.
+    /// Updates every arm's frame poses (`evaluation().arms()[i].frame_poses`) from the
+    /// kinematics of the last evaluation.
     pub fn update_frame_poses(&mut self) {
         for (arm, ad) in self.truth.arms().iter().zip(self.data.arms.iter_mut()) {
             crate::arm::kinematics::update_frame_poses(arm, ad);
@@ -583,7 +555,7 @@ impl Simulator {
     /// The grasp error of the current state within the limits, from `data` (which holds an
     /// evaluation at the current state: the stabilisation's error vector when it is on).
     fn check_grasp(&self) -> Result<(), SimError> {
-        let e = self.grasp_error_of_last_evaluation();
+        let e = self.grasp_error_of_last_stage();
         if e.translation > self.options.max_grasp_error_m || e.rotation > self.options.max_grasp_error_rad {
             let reason = format!("grasp error {:.3e} m / {:.3e} rad exceeds the limit", e.translation, e.rotation);
             return Err(SimError::Diverged { step: self.steps, time: self.time, reason });
@@ -605,42 +577,7 @@ fn prepare_projection(
     scratch.copy_from(&data.c);
     *scratch += &data.hm_qdot;
     *scratch += &data.hv;
-    solve_after_model(model, data, scratch.as_slice())
-}
-
-/// `e_j = [p_obj(j+1) − p_obj(1); log(R_obj(j+1) R_obj(1)ᵀ)]` stacked (6(k−1)), after
-/// [`joint_space_model`].
-pub fn grasp_error_vector(model: &ClosedChainModel, data: &ClosedChainData, out: &mut DVector<f64>) {
-    // The object pose implied by arm 1 is the model's object pose.
-    let x1 = data.object_pose;
-    for j in 1..model.k() {
-        let xj = data.arms[j].o_m_tool.compose(&model.grasps()[j].x_tool_object);
-        let e = x1.error_to(&xj);
-        out.fixed_rows_mut::<6>(6 * (j - 1)).copy_from(&e);
-    }
-}
-
-/// The largest translation and rotation of a stacked grasp error (of [`grasp_error_vector`]).
-fn grasp_error_from_vector(e: &DVector<f64>) -> GraspError {
-    let mut g = GraspError::default();
-    for ej in e.as_slice().chunks_exact(6) {
-        g.translation = g.translation.max((ej[0] * ej[0] + ej[1] * ej[1] + ej[2] * ej[2]).sqrt());
-        g.rotation = g.rotation.max((ej[3] * ej[3] + ej[4] * ej[4] + ej[5] * ej[5]).sqrt());
-    }
-    g
-}
-
-/// The largest grasp error over the arms, after [`joint_space_model`].
-pub fn grasp_error_of(model: &ClosedChainModel, data: &ClosedChainData) -> GraspError {
-    let x1 = data.arms[0].o_m_tool.compose(&model.grasps()[0].x_tool_object);
-    let mut g = GraspError::default();
-    for j in 1..model.k() {
-        let xj = data.arms[j].o_m_tool.compose(&model.grasps()[j].x_tool_object);
-        let e = x1.error_to(&xj);
-        g.translation = g.translation.max(e.fixed_rows::<3>(0).norm());
-        g.rotation = g.rotation.max(e.fixed_rows::<3>(3).norm());
-    }
-    g
+    solve_after_model(model, data, scratch.as_slice()).map(|_| ())
 }
 
 /// `T + V` of the arms and the object, after [`joint_space_model`] (which leaves body
@@ -693,9 +630,9 @@ mod tests {
     use crate::control::{Controller, InternalForceReference};
     use crate::io::scenario::Scenario;
 
-    /// The energy of the last evaluation (from `D_i` and `q̇`) equals [`Simulator::energy`]
-    /// (sums over the bodies at the current state), after evaluations and after RK4 steps
-    /// (whose last stage the per-arm terms then belong to), along a controlled run.
+    /// The energy of an evaluation (from `D_i` and `q̇`) equals [`Simulator::energy`] (sums over
+    /// the bodies at the current state) along a controlled run; after a step there is no
+    /// evaluation until the next one (its per-arm terms are then the last RK4 stage's).
     #[test]
     fn the_energy_of_the_last_evaluation_is_the_mechanical_energy() {
         let sc = Scenario::default_scenario().unwrap();
@@ -708,17 +645,12 @@ mod tests {
             let reference = sc.trajectory.sample(sim.time());
             let eps = InternalForceReference::Eps(&eps_d);
             let tau = ctrl.step_with(q.as_slice(), qd.as_slice(), &reference, eps, None, sc.sim.dt).unwrap().clone();
-            sim.evaluate(tau.as_slice()).unwrap();
-            let (_, e) = sim.energy_balance_of_last_evaluation();
+            let (_, e) = sim.evaluate(tau.as_slice()).unwrap().energy_balance();
             let want = sim.clone().energy();
             assert!((e - want).abs() <= 1e-12 * want.abs().max(1.0), "step {step}: {e} vs {want}");
+            assert!(sim.evaluation().is_some());
             sim.step(tau.as_slice()).unwrap();
-            // After the step the per-arm terms are the last RK4 stage's, at (q_tmp, v_tmp).
-            let (_, e) = sim.energy_balance_of_last_evaluation();
-            let mut at_stage = sim.clone();
-            at_stage.reset(sim.q_tmp.as_slice(), sim.v_tmp.as_slice()).unwrap();
-            let want = at_stage.energy();
-            assert!((e - want).abs() <= 1e-12 * want.abs().max(1.0), "after step {step}: {e} vs {want}");
+            assert!(sim.evaluation().is_none(), "after step {step}: no evaluation of the new state yet");
         }
     }
 
@@ -740,21 +672,24 @@ mod tests {
             let reference = sc.trajectory.sample(t);
             let eps = InternalForceReference::Eps(&eps_d);
             let tau = ctrl.step_with(q.as_slice(), qd.as_slice(), &reference, eps, None, sc.sim.dt).unwrap().clone();
-            own.evaluate(tau.as_slice()).unwrap();
-            shared.evaluate_sharing(tau.as_slice(), Some(ctrl.arms_mut())).unwrap();
-            let (a, b) = (own.data(), shared.data());
+            let a = own.evaluate(tau.as_slice()).unwrap();
+            let b = shared.evaluate_sharing(tau.as_slice(), Some(ctrl.arms_mut())).unwrap();
             for (what, x, y) in [
-                ("qdd", &a.qdd, &b.qdd),
-                ("wrenches", &a.wrenches, &b.wrenches),
-                ("motion_wrenches", &a.motion_wrenches, &b.motion_wrenches),
-                ("eps", &a.eps, &b.eps),
-                ("internal_wrenches", &a.internal_wrenches, &b.internal_wrenches),
+                ("qdd", a.qdd(), b.qdd()),
+                ("wrenches", a.wrenches(), b.wrenches()),
+                ("motion_wrenches", a.motion_wrenches(), b.motion_wrenches()),
+                ("eps", a.eps(), b.eps()),
+                ("internal_wrenches", a.internal_wrenches(), b.internal_wrenches()),
             ] {
                 assert_eq!(x.as_slice(), y.as_slice(), "{what} at step {step}");
             }
-            assert_eq!(a.y, b.y, "Y at step {step}");
-            assert_eq!(a.chol_schur.as_slice(), b.chol_schur.as_slice(), "factor of AD⁻¹Aᵀ at step {step}");
-            assert_eq!(own.constraint_rate_of_last_evaluation(), shared.constraint_rate_of_last_evaluation());
+            assert_eq!(a.y(), b.y(), "Y at step {step}");
+            assert_eq!(a.constraint_rate(), b.constraint_rate());
+            assert_eq!(
+                own.data.chol_schur.as_slice(),
+                shared.data.chol_schur.as_slice(),
+                "factor of AD⁻¹Aᵀ at step {step}"
+            );
             own.step(tau.as_slice()).unwrap();
             shared.step(tau.as_slice()).unwrap();
             assert_eq!(own.q().as_slice(), shared.q().as_slice(), "q after step {step}");

@@ -79,12 +79,12 @@ impl Snapshot {
         self.qd.copy_from_slice(s.qd);
         self.tau_commanded.copy_from_slice(s.tau_commanded);
         self.tau_applied.copy_from_slice(s.tau_applied);
-        for ((poses, point), arm) in self.body_poses.iter_mut().zip(&mut self.tool_points).zip(&s.truth.arms) {
+        for ((poses, point), arm) in self.body_poses.iter_mut().zip(&mut self.tool_points).zip(s.truth.arms) {
             poses.copy_from_slice(&arm.o_m_i);
             *point = arm.o_m_tool.translation;
         }
-        self.object_pose = s.truth.object_pose;
-        self.object_twist = s.truth.dist.object_twist;
+        self.object_pose = *s.truth.object_pose;
+        self.object_twist = *s.truth.object_twist;
         self.wrenches.copy_from(&s.truth.wrenches);
         self.motion_wrenches.copy_from(&s.truth.motion_wrenches);
         self.internal_wrenches.copy_from(&s.truth.internal_wrenches);

@@ -1,7 +1,9 @@
-//! `q̈`, `ε` and the wrenches of eq. (48) for the simulator's truth, arm by arm: every
-//! evaluation of the simulator ([`super::Simulator::evaluate`] and the integration stages).
+//! The forward dynamics of eq. (48) arm by arm: the strategy [`crate::chain::forward_dynamics`]
+//! takes when the model's structure allows it
+//! ([`BlockStructure::solves_per_arm`](crate::chain::BlockStructure::solves_per_arm)), and every
+//! evaluation of the simulator's truth, which is built with that structure.
 //!
-//! The truth uses Example 1's `Φ = [L_1⁻¹; 0; …; 0]` (eq. 24) and Ψ of eq. (13). With
+//! The model uses Example 1's `Φ = [L_1⁻¹; 0; …; 0]` (eq. 24) and Ψ of eq. (13). With
 //! `U_i = L_i⁻ᵀ J_iw` (6×N_i, eq. 8: the twist of the object's CoM point carried by tool i per
 //! joint rate) and `b_i = τ_i − C_i` (minus `H_m q̇ + H_v` on arm 1):
 //!
@@ -14,25 +16,33 @@
 //!   `r_j = (A D⁻¹ b + Ȧq̇)_j = −Y_1ᵀy_1 + Y_{j+1}ᵀy_{j+1} + (w_{j+1} − w_1)` (eq. 47, 50);
 //! - `ε = (AD⁻¹Aᵀ)⁻¹ r`, `q̈_1 = L_1⁻ᵀ(y_1 + Y_1 Σ_j ε_j)`, `q̈_{j+1} = L_{j+1}⁻ᵀ(y_{j+1} − Y_{j+1} ε_j)`.
 //!
-//! These are the numbers of [`crate::chain::forward_dynamics`] on the truth (to
-//! rounding), without forming the N×N `D` and the 6(k−1)×N `A` or copying them: each arm's
-//! blocks are small and contiguous, with sizes the kernels know at compile time.
+//! These are the numbers of the assembled solve (`forward_dynamics.rs`) to rounding, without
+//! forming the N×N `D` and the 6(k−1)×N `A` or copying them: each arm's blocks are small and
+//! contiguous, with sizes the kernels know at compile time. A test asserts both routes agree
+//! (`tests/tests/block_structure.rs`).
+//!
+//! Baumgarte stabilisation (the simulator's) replaces eq. (47) by
+//! `A q̈ + Ȧ q̇ = −2ζω₀ A q̇ − ω₀² e` with `e` the grasp error vector
+//! ([`crate::chain::grasp_error_vector`]), whose rate `A q̇` is with Ψ of eq. (13).
 
 use nalgebra::DVector;
 
+use crate::chain::forward_dynamics::{eq13_internal_wrenches, shares_motion_wrenches};
 use crate::chain::grasp::GraspLever;
-use crate::chain::{ClosedChainData, ClosedChainModel, arm_terms, eq13_internal_wrenches, shares_motion_wrenches};
+use crate::chain::grasp_error::grasp_error_vector;
+use crate::chain::joint_space::{ClosedChainData, arm_terms};
+use crate::chain::model::ClosedChainModel;
+use crate::chain::results::Current;
 use crate::error::{DynamicsError, check_vector};
 use crate::math::linalg::{
     PIVOT_TOLERANCE, back_substitute, cholesky_condition_estimate, cholesky_slice, cholesky_slice_with_threshold,
     cholesky_solve_many, cholesky_solve_slice, dot6, gram,
 };
 
-use super::grasp_error_vector;
-
-/// Per-arm and Schur buffers of the stage dynamics, sized once for the truth.
+/// Per-arm and Schur buffers of the arm-by-arm solve, sized once for a model whose structure
+/// [`solves_per_arm`](crate::chain::BlockStructure::solves_per_arm).
 #[derive(Debug, Clone)]
-pub(crate) struct StageDynamics {
+pub(crate) struct PerArmSolve {
     /// Per arm: `D_1 + U_1ᵀΛU_1`, then `D_i`, overwritten by its Cholesky factor (N_i×N_i,
     /// column-major).
     factor: Vec<Vec<f64>>,
@@ -55,9 +65,8 @@ pub(crate) struct StageDynamics {
     bias: Vec<[f64; 6]>,
 }
 
-impl StageDynamics {
-    /// Buffers for `truth` (Example 1's Φ with Ψ of eq. 13, as [`super::Simulator::new`]
-    /// builds it).
+impl PerArmSolve {
+    /// Buffers for `truth` (Example 1's Φ with Ψ of eq. 13).
     pub(crate) fn new(truth: &ClosedChainModel) -> Self {
         let (k, m) = (truth.k(), truth.constraint_dim());
         let dofs: Vec<usize> = truth.arms().iter().map(|a| a.dof()).collect();
@@ -91,14 +100,17 @@ impl StageDynamics {
         let (q, qd) = state;
         check_vector("q", q, truth.dof())?;
         check_vector("qd", qd, truth.dof())?;
+        data.current = Current::default();
         for (i, arm) in truth.arms().iter().enumerate() {
             let (off, n) = (truth.offset(i), arm.dof());
             arm_terms(arm, &mut data.arms[i], &q[off..off + n], &qd[off..off + n]);
         }
+        data.current.arms = true;
         self.accelerations_after_arms(truth, data, tau, baumgarte, err)
     }
 
-    /// [`StageDynamics::accelerations`] with the per-arm terms already in `data.arms`.
+    /// [`PerArmSolve::accelerations`] with the per-arm terms already in `data.arms` (at the
+    /// state the caller means).
     pub(crate) fn accelerations_after_arms(
         &mut self,
         truth: &ClosedChainModel,
@@ -107,6 +119,7 @@ impl StageDynamics {
         baumgarte: Option<(f64, f64)>,
         err: &mut DVector<f64>,
     ) -> Result<(), DynamicsError> {
+        data.current = Current { arms: true, ..Current::default() };
         self.assemble(truth, data, tau);
         for (j, a) in self.a_qdot.chunks_exact_mut(6).enumerate() {
             for (x, v) in a.iter_mut().enumerate() {
@@ -126,13 +139,13 @@ impl StageDynamics {
         self.solve(truth, data)
     }
 
-    /// `A q̇` (6(k−1)) of the last [`StageDynamics::accelerations`]: with Ψ of eq. (13), the rate
+    /// `A q̇` (6(k−1)) of the last [`PerArmSolve::accelerations`]: with Ψ of eq. (13), the rate
     /// of the grasp error.
     pub(crate) fn a_qdot(&self) -> &[f64] {
         &self.a_qdot
     }
 
-    /// After [`StageDynamics::accelerations`]: the object acceleration `U_1q̈_1 + w_1`,
+    /// After [`PerArmSolve::accelerations`]: the object acceleration `U_1q̈_1 + w_1`,
     /// `Y = Λ ν̇ + [−m_c g; Ω_c K_c ω_c]` (eq. 5, [`crate::chain::object::RigidObject::y`]), the true wrenches `f = ΦY + Ψε` (eq. 14) with their parts by
     /// the truth's Φ and Ψ (`L_1⁻¹Y` on arm 1; `−L_1⁻¹Σε_j` on arm 1 and `L_{j+1}⁻¹ε_j`), the
     /// Cholesky factor of `AD⁻¹Aᵀ` (`chol_schur`) and its condition estimate.
@@ -155,6 +168,7 @@ impl StageDynamics {
         data.wrenches += &data.internal_wrenches;
         data.chol_schur.as_mut_slice().copy_from_slice(&self.schur);
         data.schur_condition_estimate = cholesky_condition_estimate(&data.chol_schur);
+        data.current.solution = true;
     }
 
     /// The per-arm blocks `D_1 + U_1ᵀΛU_1`, `D_i`, `[U_iᵀ, b_i]`, and `r ← Ȧq̇`.
