@@ -46,6 +46,51 @@ pub enum InputError {
     },
 }
 
+/// Why a body's mass or rotational inertia about its CoM is not that of a real body
+/// ([`crate::arm::model::validate_inertia`]). Principal moments ascending, kg·m².
+#[derive(Debug, Error, Clone, Copy, PartialEq)]
+pub enum InertiaError {
+    /// The mass is negative or not finite.
+    #[error("mass {mass} must be finite and ≥ 0")]
+    Mass {
+        /// The mass, kg.
+        mass: f64,
+    },
+    /// An entry of the inertia is NaN or infinite.
+    #[error("inertia has a non-finite entry")]
+    NonFinite,
+    /// The inertia matrix is not symmetric.
+    #[error("inertia is not symmetric")]
+    NotSymmetric,
+    /// A principal moment is negative.
+    #[error(
+        "inertia is not positive semi-definite (principal moments {:.6e}, {:.6e}, {:.6e})",
+        .moments[0], .moments[1], .moments[2]
+    )]
+    NotPositive {
+        /// The principal moments.
+        moments: [f64; 3],
+    },
+    /// The principal moments violate `I₁ + I₂ ≥ I₃`: no mass distribution has them.
+    #[error(
+        "inertia violates the triangle inequality (principal moments {:.6e}, {:.6e}, {:.6e}): no real body has it",
+        .moments[0], .moments[1], .moments[2]
+    )]
+    Triangle {
+        /// The principal moments.
+        moments: [f64; 3],
+    },
+}
+
+impl InertiaError {
+    /// Whether an inertia policy (warn, fix: [`crate::arm::InertiaPolicy`]) may accept or
+    /// repair it: an unphysical but finite inertia may be; a bad mass or a non-finite entry
+    /// never is.
+    pub fn policy_applies(&self) -> bool {
+        matches!(self, Self::NotSymmetric | Self::NotPositive { .. } | Self::Triangle { .. })
+    }
+}
+
 /// A model that cannot be built: a malformed or unsupported URDF, or inconsistent parts.
 ///
 /// The message names the file (when there is one), the line (when the element has one), the

@@ -75,7 +75,7 @@ pub use chain::{
     ClosedChainData, ClosedChainModel, Grasp, GraspLever, RigidObject, forward_dynamics, joint_space_model,
 };
 pub use control::Controller;
-pub use error::{DynamicsError, InputError, ModelError};
+pub use error::{DynamicsError, InertiaError, InputError, ModelError};
 pub use reduced::{ObjectTwist, Pseudovelocity, ReducedData};
 pub use sim::Simulator;
 pub use spatial::{Force, Inertia, Motion, Se3, SpatialInertia};

@@ -10,7 +10,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use crate::arm::physical::{InertiaPolicy, MAX_INERTIA, MAX_LENGTH, MAX_MASS, nearest_physical_inertia};
-use crate::error::ModelError;
+use crate::error::{InertiaError, ModelError};
 use crate::spatial::{Inertia, Se3, unit};
 
 /// The type of a movable joint.
@@ -279,7 +279,7 @@ impl ArmModel {
             }
             if let Err(r) = validate_inertia(b.mass, &b.inertia_com) {
                 // Mass and finiteness are never a matter of policy.
-                let physical_only = b.mass.is_finite() && b.mass >= 0.0 && b.inertia_com.iter().all(|x| x.is_finite());
+                let physical_only = r.policy_applies();
                 match inertia {
                     InertiaPolicy::Warn if physical_only => {
                         warnings.push(format!("{}: {r}; accepted as it is (inertia policy 'warn')", what()))
@@ -288,7 +288,7 @@ impl ArmModel {
                         b.inertia_com = nearest_physical_inertia(&b.inertia_com);
                         warnings.push(format!("{}: {r}; replaced by the nearest physical inertia", what()));
                     }
-                    _ => return Err(ModelError::new(what(), r)),
+                    _ => return Err(ModelError::new(what(), r.to_string())),
                 }
             }
         }
@@ -467,32 +467,29 @@ pub const INERTIA_NOISE: f64 = 1e-12;
 /// symmetric, positive semi-definite, and its principal moments satisfy the triangle
 /// inequality (`I₁ + I₂ ≥ I₃`), the condition for a real mass distribution — each to within
 /// 1e-9 of the largest entry or [`INERTIA_NOISE`], whichever is larger.
-pub fn validate_inertia(mass: f64, i: &Matrix3<f64>) -> Result<(), String> {
+pub fn validate_inertia(mass: f64, i: &Matrix3<f64>) -> Result<(), InertiaError> {
     if !mass.is_finite() || mass < 0.0 {
-        return Err(format!("mass {mass} must be finite and ≥ 0"));
+        return Err(InertiaError::Mass { mass });
     }
     if !i.iter().all(|x| x.is_finite()) {
-        return Err("inertia has a non-finite entry".into());
+        return Err(InertiaError::NonFinite);
     }
     let scale = i.amax().max(1e-300);
     if (i - i.transpose()).amax() > 1e-12 * scale {
-        return Err("inertia is not symmetric".into());
+        return Err(InertiaError::NotSymmetric);
     }
     let ev = SymmetricEigen::new(*i).eigenvalues;
     // Relative to the body's own scale, and never below 1e-12 kg·m²: a numerically zero inertia
     // written with rounding noise (iCub's −5e-20) is zero, not an unphysical body.
     let tol = (1e-9 * scale).max(INERTIA_NOISE);
+    let mut moments = [ev[0], ev[1], ev[2]];
+    moments.sort_by(f64::total_cmp);
+    let [a, b, c] = moments;
     if ev.iter().any(|&e| e < -tol) {
-        return Err(format!(
-            "inertia is not positive semi-definite (principal moments {:.6e}, {:.6e}, {:.6e})",
-            ev[0], ev[1], ev[2]
-        ));
+        return Err(InertiaError::NotPositive { moments: [a, b, c] });
     }
-    let (a, b, c) = (ev[0], ev[1], ev[2]);
     if a + b < c - tol || a + c < b - tol || b + c < a - tol {
-        return Err(format!(
-            "inertia violates the triangle inequality (principal moments {a:.6e}, {b:.6e}, {c:.6e}): no real body has it"
-        ));
+        return Err(InertiaError::Triangle { moments: [a, b, c] });
     }
     Ok(())
 }

@@ -116,14 +116,21 @@ pub fn nearest_physical_inertia(i: &Matrix3<f64>) -> Matrix3<f64> {
 mod tests {
     use super::*;
     use crate::arm::model::validate_inertia;
+    use crate::error::InertiaError;
     use crate::spatial::rotation_from_rpy;
+
+    fn good_inertia() -> Matrix3<f64> {
+        Matrix3::from_diagonal(&Vector3::new(0.2, 0.3, 0.4))
+    }
 
     #[test]
     fn nearest_physical_inertia_fixes_the_triangle_and_keeps_good_ones() {
         let r = rotation_from_rpy([0.3, -0.2, 1.1]);
         // Principal moments (1, 1, 3): 1 + 1 < 3.
         let bad = r * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 3.0)) * r.transpose();
-        assert!(validate_inertia(1.0, &bad).is_err());
+        let err = validate_inertia(1.0, &bad).unwrap_err();
+        assert!(matches!(err, InertiaError::Triangle { moments } if (moments[2] - 3.0).abs() < 1e-12), "{err:?}");
+        assert!(err.policy_applies() && err.to_string().contains("triangle inequality"), "{err}");
         let fixed = nearest_physical_inertia(&bad);
         assert!(validate_inertia(1.0, &fixed).is_ok(), "{fixed}");
         // The projection of (1, 1, 3) onto the plane λ₁ + λ₂ = λ₃ is (4/3, 4/3, 8/3), same axes.
@@ -131,7 +138,15 @@ mod tests {
         assert!((fixed - expect).amax() < 1e-12, "{fixed} vs {expect}");
         // A negative moment (not PSD) is fixed too.
         let neg = Matrix3::from_diagonal(&Vector3::new(-0.5, 2.0, 2.0));
+        assert!(matches!(validate_inertia(1.0, &neg), Err(InertiaError::NotPositive { .. })));
         assert!(validate_inertia(1.0, &nearest_physical_inertia(&neg)).is_ok());
+        // A bad mass or a non-finite entry is never a matter of policy.
+        let mass = validate_inertia(-1.0, &good_inertia()).unwrap_err();
+        assert_eq!(mass, InertiaError::Mass { mass: -1.0 });
+        assert!(!mass.policy_applies());
+        let mut nan = good_inertia();
+        nan[(0, 1)] = f64::NAN;
+        assert!(!validate_inertia(1.0, &nan).unwrap_err().policy_applies());
         // A physical inertia is its own nearest.
         let good = r * Matrix3::from_diagonal(&Vector3::new(0.2, 0.3, 0.4)) * r.transpose();
         assert!((nearest_physical_inertia(&good) - good).amax() < 1e-15);

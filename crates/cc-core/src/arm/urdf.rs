@@ -430,6 +430,7 @@ fn build(xml: &str, tip_link: &str, options: &UrdfOptions, label: &str) -> Resul
         let Err(reason) = validate_inertia(body.mass, &body.inertia_com) else { continue };
         let (element, line) = body_place(&robot, &joints[k], joint_lines[k], &body_links[k]);
         match options.inertia {
+            _ if !reason.policy_applies() => return Err(ModelError::new(element, reason.to_string()).at_line(line)),
             InertiaPolicy::Refuse => {
                 return Err(ModelError::new(
                     element,

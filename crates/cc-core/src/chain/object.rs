@@ -26,7 +26,7 @@ impl RigidObject {
         if !(mass > 0.0) || !mass.is_finite() {
             return Err(ModelError::new("object mass", format!("{mass} must be finite and > 0")));
         }
-        validate_inertia(mass, &inertia).map_err(|r| ModelError::new("object inertia", r))?;
+        validate_inertia(mass, &inertia).map_err(|r| ModelError::new("object inertia", r.to_string()))?;
         Ok(Self { mass, inertia, box_size: None })
     }
 
