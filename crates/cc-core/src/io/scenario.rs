@@ -74,12 +74,12 @@ pub const MAX_SCENARIO_BYTES: u64 = 4 << 20;
 
 /// The embedded default scenario: the shipped UR5 and Panda carrying a 3 kg box along a path
 /// while squeezing it with 20 N.
-pub const DEFAULT_SCENARIO: &str = include_str!("../../../../scenarios/default.toml");
+pub const DEFAULT_SCENARIO: &str = include_str!("../../embedded/default.toml");
 
 /// The URDFs the embedded default refers to, by file name.
 pub const EMBEDDED_URDFS: [(&str, &str); 2] = [
-    ("ur5.urdf", include_str!("../../../../models/ur5.urdf")),
-    ("panda.urdf", include_str!("../../../../models/panda.urdf")),
+    ("ur5.urdf", include_str!("../../embedded/ur5.urdf")),
+    ("panda.urdf", include_str!("../../embedded/panda.urdf")),
 ];
 
 #[derive(Debug, Deserialize)]

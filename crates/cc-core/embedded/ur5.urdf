@@ -1,0 +1,1 @@
+../../../models/ur5.urdf
