@@ -36,6 +36,7 @@
 //! workspace reuses the factorisation's ordering and the equilibration, not the previous answer.
 
 mod error;
+mod friction_margin;
 mod problem;
 mod program;
 mod relaxed;
@@ -43,6 +44,8 @@ mod result;
 mod solve;
 
 pub use error::OptimalError;
+pub use friction_margin::FrictionMargins;
+pub(crate) use problem::validate_contact;
 pub use problem::{Contact, Cost, GraspModel, OptimalProblem, parallel_jaw_pads};
 pub use program::Constraint;
 pub use result::{OptimalResult, OptimalStatus};

@@ -219,7 +219,7 @@ impl OptimalProblem {
     }
 }
 
-fn validate_contact(ct: &Contact) -> Result<(), (&'static str, String)> {
+pub(crate) fn validate_contact(ct: &Contact) -> Result<(), (&'static str, String)> {
     if !ct.point.iter().all(|v| v.is_finite()) {
         return Err(("point", format!("{:?} must be finite", ct.point.as_slice())));
     }

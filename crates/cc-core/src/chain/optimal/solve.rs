@@ -33,6 +33,25 @@ pub struct OptimalDistribution {
     result: OptimalResult,
 }
 
+/// A copy of the workspace without its solver: the copy builds its own clarabel solver at its
+/// first solve (a controller that is cloned carries its optimal reference along).
+impl Clone for OptimalDistribution {
+    fn clone(&self) -> Self {
+        Self {
+            program: self.program.clone(),
+            chain: self.chain.clone(),
+            h: self.h.clone(),
+            tau_a: self.tau_a.clone(),
+            phi_y: self.phi_y.clone(),
+            jt_phi_y: self.jt_phi_y.clone(),
+            r_tool: self.r_tool.clone(),
+            settings: self.settings.clone(),
+            solver: None,
+            result: self.result.clone(),
+        }
+    }
+}
+
 impl std::fmt::Debug for OptimalDistribution {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("OptimalDistribution")
