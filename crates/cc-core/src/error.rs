@@ -158,6 +158,10 @@ pub enum DynamicsError {
         /// First failing pivot.
         pivot: usize,
     },
+    /// A control step asked for the optimal internal-force reference of a controller that has
+    /// no optimal problem (`Controller::set_optimal`).
+    #[error("the optimal internal-force reference needs an optimal problem: call Controller::set_optimal first")]
+    NoOptimalProblem,
 }
 
 /// `text` safe to print on a terminal: every control character but newline and tab is escaped

@@ -10,11 +10,13 @@
 //! Nᵀ(q_posture − q)`; `τ_fˢ = ε_d + K_f,p (ε_d − ε_m) + K_f,i ∫(ε_d − ε_m) dt` with `ε_m = M f_m` the
 //! internal-force coordinates of the measured wrist wrenches (the PI terms are optional).
 
+mod optimal_reference;
 pub mod trajectory;
 
 use nalgebra::{DVector, DVectorView, Vector6};
 
 use crate::arm::data::ArmData;
+use crate::chain::optimal::{OptimalDistribution, OptimalError, OptimalProblem, OptimalResult};
 use crate::chain::{
     ClosedChainData, ClosedChainModel, add_mass_matrix_times, joint_space_model, joint_space_model_for_control,
 };
@@ -87,6 +89,10 @@ pub enum InternalForceReference<'a> {
     /// A desired internal wrench set (6k, e.g. from [`crate::chain::internal::squeeze_wrenches`]);
     /// the controller commands `ε_d = M f_d` at the current state.
     Wrenches(&'a [f64]),
+    /// `ε_d` chosen by the controller's optimal load distribution ([`Controller::set_optimal`])
+    /// at this step's state and commanded motion `q̈_d = Γτ_pˢ − (ΥȦ + ΓḂ)q̇` (issue 14; the
+    /// previous `ε_d` when the program is infeasible): see the `optimal_reference` module docs.
+    Optimal,
 }
 
 /// What the last step did.
@@ -98,6 +104,9 @@ pub struct ControlReport {
     pub limit_violations: usize,
     /// Largest `|τ_i| / effort_i`.
     pub max_effort_ratio: f64,
+    /// The step's internal-force reference was [`InternalForceReference::Optimal`] and its
+    /// program was infeasible (or unsolved): `ε_d` is the previous step's.
+    pub optimal_infeasible: bool,
 }
 
 /// The decoupled controller with its own (possibly imperfect) model, for the pseudovelocities
@@ -121,6 +130,8 @@ pub struct Controller<P: Pseudovelocity = ObjectTwist> {
     tau_unsaturated: DVector<f64>,
     effort: Vec<f64>,
     report: ControlReport,
+    optimal: Option<OptimalDistribution>,
+    optimal_infeasible_steps: usize,
 }
 
 impl Controller {
@@ -155,6 +166,8 @@ impl<P: Pseudovelocity> Controller<P> {
             tau_unsaturated: DVector::zeros(n),
             effort,
             report: ControlReport::default(),
+            optimal: None,
+            optimal_infeasible_steps: 0,
             model,
             options,
         })
@@ -168,10 +181,43 @@ impl<P: Pseudovelocity> Controller<P> {
     pub fn options(&self) -> &ControllerOptions {
         &self.options
     }
-    /// Clears the integral and the null-space basis (for a new run).
+    /// Clears the integral, the null-space basis, `ε_d` and the count of optimal fallbacks (for
+    /// a new run).
     pub fn reset(&mut self) {
         self.integral.fill(0.0);
+        self.eps_desired.fill(0.0);
+        self.optimal_infeasible_steps = 0;
         self.pv.reset();
+    }
+
+    /// Sets the optimal-distribution problem that [`InternalForceReference::Optimal`] solves at
+    /// every step (on this controller's model); validated here, the error names the entry.
+    pub fn set_optimal(&mut self, problem: OptimalProblem) -> Result<(), OptimalError> {
+        self.optimal = Some(OptimalDistribution::new(&self.model, problem)?);
+        Ok(())
+    }
+
+    /// The optimal problem set by [`Controller::set_optimal`], if any.
+    pub fn optimal_problem(&self) -> Option<&OptimalProblem> {
+        self.optimal.as_ref().map(OptimalDistribution::problem)
+    }
+
+    /// The optimal distribution's answer at the last [`InternalForceReference::Optimal`] step
+    /// (None before one).
+    pub fn optimal_result(&self) -> Option<&OptimalResult> {
+        self.optimal.as_ref().filter(|o| o.result().cost.is_finite()).map(OptimalDistribution::result)
+    }
+
+    /// Steps of [`InternalForceReference::Optimal`] whose program was infeasible (or unsolved)
+    /// and which kept the previous `ε_d`, since the controller was built or reset.
+    pub fn optimal_infeasible_steps(&self) -> usize {
+        self.optimal_infeasible_steps
+    }
+
+    /// `q̈_d = Γτ_pˢ − (ΥȦ + ΓḂ)q̇` of the last step (N): the joint acceleration the law
+    /// commands, at which [`InternalForceReference::Optimal`] solves.
+    pub fn qdd_desired(&self) -> &DVector<f64> {
+        &self.w
     }
     /// The joint-space model at the last step (C, H_m q̇, H_v, A, Ȧq̇, ΦᵀJ, L, the per-arm
     /// terms, …). The law applies `D` as `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms.
@@ -251,6 +297,10 @@ impl<P: Pseudovelocity> Controller<P> {
         match internal {
             InternalForceReference::Eps(e) => check_vector("eps_d", e, c)?,
             InternalForceReference::Wrenches(f) => check_vector("internal wrenches", f, 6 * self.model.k())?,
+            InternalForceReference::Optimal if self.optimal.is_none() => {
+                return Err(DynamicsError::NoOptimalProblem);
+            }
+            InternalForceReference::Optimal => {}
         }
         if let Some(f) = measured_wrenches {
             check_vector("measured_wrenches", f, 6 * self.model.k())?;
@@ -280,11 +330,23 @@ impl<P: Pseudovelocity> Controller<P> {
             }
             self.tau_p[r] = -g.k_null * self.red.nu[r] + g.k_posture * posture;
         }
+        // q̈_d = Γτ_p − (ΥȦ + ΓḂ)q̇, the joint acceleration of eq. (68)'s closed loop.
+        self.pv.control_products(&self.model, &self.chain, &mut self.red, &self.tau_p, &mut self.w);
         // Internal-force servo: ε_d, plus optional PI on ε_m = M f_m.
+        self.report.optimal_infeasible = false;
         match internal {
             InternalForceReference::Eps(e) => self.eps_desired.copy_from_slice(e),
             InternalForceReference::Wrenches(f) => {
                 self.eps_desired.gemv(1.0, &self.red.m, &DVectorView::from_slice(f, f.len()), 0.0);
+            }
+            InternalForceReference::Optimal => {
+                if let Some(opt) = self.optimal.as_mut() {
+                    let (model, w) = (&self.model, self.w.as_slice());
+                    if !optimal_reference::optimal_eps(opt, model, q, qd, w, &mut self.eps_desired) {
+                        self.optimal_infeasible_steps += 1;
+                        self.report.optimal_infeasible = true;
+                    }
+                }
             }
         }
         self.eps_measured.fill(0.0);
@@ -302,7 +364,6 @@ impl<P: Pseudovelocity> Controller<P> {
             self.tau_f[r] = cmd;
         }
         // τ = C + H_v + H_m q̇ + D(Γτ_p − (ΥȦ + ΓḂ)q̇) + Aᵀτ_f   (eq. 66–67)
-        self.pv.control_products(&self.model, &self.chain, &mut self.red, &self.tau_p, &mut self.w);
         self.tau.copy_from(&self.chain.c);
         self.tau += &self.chain.hv;
         self.tau += &self.chain.hm_qdot;
