@@ -58,6 +58,7 @@ _DIAGNOSTICS = (
     "energy",
     "schur_condition",
     "control_step_ns",
+    "torque_ratio",
 )
 
 
@@ -243,6 +244,9 @@ def _summary(r: Dict[str, np.ndarray], name: str, scenario: Optional[Scenario], 
         "work": work,
         "torque_peaks": peaks,
         "steps_over_limit": int(np.count_nonzero(r["torque_limit_violations"])),
+        "torque_ratio_max": mx(r["torque_ratio"]),
+        "friction_margin_min": float(np.min(r["friction_margins"])) if r["friction_margins"].size else None,
+        "optimal_infeasible_steps": int(r["optimal_infeasible_steps"][-1]) if t.size else 0,
         "control_step_ns_mean": float(np.mean(r["control_step_ns"])) if t.size else 0.0,
         "control_step_ns_max": mx(r["control_step_ns"]),
         "stopped": stopped,
@@ -332,9 +336,13 @@ def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenari
     r["internal_wrenches"] = _stack([m["internal"] for m in wr], w).reshape(n, k, 6)
     r["eps"] = _stack([m["eps"] for m in wr], c)
     r["eps_desired"] = _stack([m["eps_desired"] for m in wr], c)
+    m_contacts = len(dg[0].get("friction_margins", []))
+    r["friction_margins"] = _stack([m.get("friction_margins", []) for m in dg], m_contacts)
     for name in _DIAGNOSTICS:
-        r[name] = np.array([m[name] for m in dg], dtype=np.float64)
+        # A log written before a signal existed lacks it: NaN (torque_ratio).
+        r[name] = np.array([m.get(name, math.nan) for m in dg], dtype=np.float64)
     r["torque_limit_violations"] = np.array([m["torque_limit_violations"] for m in dg], dtype=np.int64)
+    r["optimal_infeasible_steps"] = np.array([m.get("optimal_infeasible_steps", 0) for m in dg], dtype=np.int64)
     for a in r.values():
         a.setflags(write=False)
 

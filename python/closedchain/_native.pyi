@@ -1162,7 +1162,9 @@ class Scenario:
         """The object path."""
     @property
     def internal_force(self) -> Dict[str, Any]:
-        """``{"eps": (6(k−1),)}`` or ``{"squeeze": N, "between": (i, j)}`` (1-based grasps)."""
+        """``{"eps": (6(k−1),)}``, ``{"squeeze": N, "between": (i, j)}`` (1-based grasps) or
+        ``{"optimal": cost, "torque_limits": (N,) or None}`` (ε_d chosen at every control step by
+        the optimal load distribution, ``[internal_force] kind = "optimal"``)."""
     @property
     def gains(self) -> Gains:
         """The servo gains."""

@@ -42,6 +42,7 @@ SIGNALS = (
     "internal_wrenches",
     "eps",
     "eps_desired",
+    "friction_margins",
     "grasp_error_m",
     "grasp_error_rad",
     "a_qdot_norm",
@@ -50,6 +51,8 @@ SIGNALS = (
     "schur_condition",
     "control_step_ns",
     "torque_limit_violations",
+    "torque_ratio",
+    "optimal_infeasible_steps",
 )
 
 
@@ -62,7 +65,7 @@ class SimulationResult:
     """Every signal of one run, sampled at the scenario's log rate (the instants the MCAP log
     holds: sample i is message i of every topic). T = number of samples, N = joints, k = arms;
     world axes; 6-vectors linear first (twist ``[v; ω]``, wrench ``[f; n]``). Arrays are
-    read-only float64 (``torque_limit_violations`` int64).
+    read-only float64 (``torque_limit_violations`` and ``optimal_infeasible_steps`` int64).
 
     Attributes:
         t: (T,) simulated time of each sample, s.
@@ -82,6 +85,9 @@ class SimulationResult:
             (Ψε, for any Ψ: f − ΦY) parts, by the scenario's load distribution Φ.
         eps: (T, 6(k−1)) ε = M f of the true wrenches in the controller's coordinates (eq. 9).
         eps_desired: (T, 6(k−1)) ε_d.
+        friction_margins: (T, m) for the m point contacts the scenario's grasps declare (grasp
+            then contact order; m = 0 without): ``μ f_n − ‖f_t‖`` (N) of each contact force of
+            the minimum-norm split of the true grasp wrench; negative: that contact would slip.
         grasp_error_m, grasp_error_rad: (T,) largest grasp drift, m and rad.
         a_qdot_norm: (T,) ‖A q̇‖, eq. (38).
         energy_balance: (T,) E(t) − E(0) − ∫τᵀq̇ dt, J.
@@ -89,12 +95,18 @@ class SimulationResult:
         schur_condition: (T,) a lower bound of cond(A D⁻¹ Aᵀ), eq. (50).
         control_step_ns: (T,) wall time of that control step, ns.
         torque_limit_violations: (T,) joints over their effort limit at that step.
+        torque_ratio: (T,) largest ``|τ_j| / limit_j`` of the applied torques (1 = at a limit).
+        optimal_infeasible_steps: (T,) control steps so far whose ``optimal`` internal-force
+            program was infeasible (they kept the previous ε_d); 0 for the other kinds.
         summary: every field of the run summary (``name``, ``steps``, ``sim_time``,
             ``wall_time``, ``real_time_factor``, ``position_error_rms`` / ``_max`` (m),
             ``rotation_error_rms`` / ``_max`` (rad), ``eps_error_rms`` / ``_max``,
             ``grasp_drift_m``, ``grasp_drift_rad``, ``energy_balance_final``,
             ``energy_balance_max``, ``work`` (J), ``torque_peaks`` (per arm: (N·m, fraction of
-            the limit)), ``steps_over_limit``, ``control_step_ns_mean`` / ``_max``, ``stopped``).
+            the limit)), ``steps_over_limit``, ``torque_ratio_max`` (largest ``|τ_j| / limit_j``),
+            ``friction_margin_min`` (N, smallest over the contacts and the instants; None
+            without contacts), ``optimal_infeasible_steps``, ``control_step_ns_mean`` /
+            ``_max``, ``stopped``).
         summary_text: the summary table the command-line program prints.
         joint_names: ``arm{i}/<joint>`` for the N joints (as in ``/joint_states``).
         log: the MCAP file written (or read, for :func:`read_log`), or None.
@@ -123,6 +135,7 @@ class SimulationResult:
     internal_wrenches: _Array = _array()
     eps: _Array = _array()
     eps_desired: _Array = _array()
+    friction_margins: _Array = _array()
     grasp_error_m: _Array = _array()
     grasp_error_rad: _Array = _array()
     a_qdot_norm: _Array = _array()
@@ -131,6 +144,8 @@ class SimulationResult:
     schur_condition: _Array = _array()
     control_step_ns: _Array = _array()
     torque_limit_violations: _Array = _array()
+    torque_ratio: _Array = _array()
+    optimal_infeasible_steps: _Array = _array()
     summary: Dict[str, Any] = field(default_factory=dict, repr=False)
     summary_text: str = field(default="", repr=False)
     joint_names: List[str] = field(default_factory=list, repr=False)
@@ -165,10 +180,11 @@ class SimulationResult:
             desired.twist.{v,omega}.{x,y,z}  desired.acceleration.{v,omega}.{x,y,z}
             pose_error.p.{x,y,z}  pose_error.r.{x,y,z}
             wrench.grasp{i}.{f,n}.{x,y,z}  motion_wrench.grasp{i}…  internal_wrench.grasp{i}…
-            eps[0] … eps[c−1]  eps_desired[0] …
+            eps[0] … eps[c−1]  eps_desired[0] …  friction_margin[0] … friction_margin[m−1]
             diagnostics.grasp_error_m  diagnostics.grasp_error_rad  diagnostics.a_qdot_norm
             diagnostics.energy_balance  diagnostics.energy  diagnostics.schur_condition
             diagnostics.control_step_ns  diagnostics.torque_limit_violations
+            diagnostics.torque_ratio  diagnostics.optimal_infeasible_steps
 
         Raises:
             ImportError: pandas is not installed (``pip install 'closedchain[pandas]'``).
@@ -213,10 +229,10 @@ class SimulationResult:
         ):
             for i in range(w.shape[1]):
                 twist(f"{prefix}.grasp{i + 1}", w[:, i, :], "f", "n")
-        for sig in ("eps", "eps_desired"):
+        for sig, col in (("eps", "eps"), ("eps_desired", "eps_desired"), ("friction_margins", "friction_margin")):
             a = getattr(self, sig)
             for j in range(a.shape[1]):
-                cols[f"{sig}[{j}]"] = a[:, j]
+                cols[f"{col}[{j}]"] = a[:, j]
         for sig in SIGNALS[SIGNALS.index("grasp_error_m") :]:
             cols[f"diagnostics.{sig}"] = getattr(self, sig)
         index = pd.Index(np.asarray(self.t), name="t")
@@ -261,6 +277,13 @@ def summary_table(summary: Dict[str, Any]) -> str:
     ]
     for i, (peak, ratio) in enumerate(summary.get("torque_peaks") or []):
         rows.append((f"torque peak, arm {i + 1}", f"{peak:.2f} N·m ({100.0 * ratio:.0f} % of its limit)"))
+    if summary.get("torque_ratio_max") is not None:
+        rows.append(("worst torque ratio", f"{100.0 * summary['torque_ratio_max']:.0f} % of a limit"))
+    margin = summary.get("friction_margin_min")
+    if margin is not None:
+        rows.append(("smallest friction margin", f"{margin:.2f} N ({'would slip' if margin < 0 else 'holds'})"))
+    if summary.get("optimal_infeasible_steps"):
+        rows.append(("optimal ε infeasible", f"{summary['optimal_infeasible_steps']} steps (kept the previous ε_d)"))
     if summary.get("source"):
         rows.append(("summary", str(summary["source"])))
     if summary.get("stopped"):

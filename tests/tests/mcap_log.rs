@@ -39,6 +39,7 @@ struct Instant {
     reference: ObjectReference,
     eps_desired: Vec<f64>,
     diagnostics: Diagnostics,
+    friction_margins: Vec<f64>,
 }
 
 impl Instant {
@@ -55,6 +56,7 @@ impl Instant {
             eps: self.truth.eps.as_slice(),
             eps_desired: &self.eps_desired,
             diagnostics: self.diagnostics,
+            friction_margins: &self.friction_margins,
         }
     }
 }
@@ -91,8 +93,21 @@ fn fixture() -> &'static (ClosedChainModel, Vec<Instant>) {
                     schur_condition: truth.schur_condition_estimate,
                     control_step_ns: 3100.0,
                     torque_limit_violations: n % 3,
+                    torque_ratio: 0.25 + 0.01 * n as f64,
+                    optimal_infeasible_steps: n / 4,
                 };
-                Instant { time: n as f64 * DT, q, qd, tau, truth, reference, eps_desired: vec![1.5; m], diagnostics }
+                let friction_margins = vec![0.5 - 0.1 * n as f64, 2.0, -1.25];
+                Instant {
+                    time: n as f64 * DT,
+                    q,
+                    qd,
+                    tau,
+                    truth,
+                    reference,
+                    eps_desired: vec![1.5; m],
+                    diagnostics,
+                    friction_margins,
+                }
             })
             .collect();
         (model, instants)
@@ -400,6 +415,10 @@ fn wrench_scalars_and_scene_arrows_follow_the_sample() {
         assert!((o["error_position_m"].as_f64().unwrap() - e.fixed_rows::<3>(0).norm()).abs() < 1e-15);
         let d = get("/diagnostics", n);
         assert_eq!(d["torque_limit_violations"].as_u64(), Some(inst.diagnostics.torque_limit_violations as u64));
+        assert_eq!(d["torque_ratio"].as_f64(), Some(inst.diagnostics.torque_ratio));
+        assert_eq!(d["optimal_infeasible_steps"].as_u64(), Some(inst.diagnostics.optimal_infeasible_steps as u64));
+        let margins: Vec<f64> = d["friction_margins"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+        assert_eq!(margins, inst.friction_margins);
         let j = get("/joint_states", n);
         assert_eq!(j["name"].as_array().unwrap().len(), model.dof());
         assert!(j["name"][0].as_str().unwrap().starts_with("arm1/"));

@@ -195,6 +195,7 @@ fn recording_into_the_mcap_log_allocates_nothing() {
             eps: &eps,
             eps_desired: &eps,
             diagnostics: Diagnostics::default(),
+            friction_margins: &[0.5, -0.25, 1.0, 2.0],
         };
         ACTIVE.with(|a| a.set(true));
         log.record(&sc.truth, &sample).unwrap();

@@ -12,6 +12,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use cc_core::chain::distribution::{LoadDistribution, NullBasis};
+use cc_core::chain::optimal::Cost;
 use cc_core::io::scenario::{InternalForce, Scenario};
 use cc_core::sim::{Integrator, grasp_error_of};
 use cc_core::{ArmModel, ClosedChainData, ClosedChainModel, Se3};
@@ -207,6 +208,16 @@ fn internal_force(sc: &Scenario) -> String {
         }
         InternalForce::Eps(e) if e.iter().all(|x| *x == 0.0) => "ε_d = 0".to_string(),
         InternalForce::Eps(e) => format!("ε_d = {}", list(e, 6)),
+        InternalForce::Optimal(p) => {
+            let cost = match &p.cost {
+                Cost::Torque { .. } => "torque",
+                Cost::Wrench { .. } => "wrench",
+                Cost::Internal { .. } => "internal",
+            };
+            let limits = if p.torque_limits.is_some() { "with torque limits" } else { "without torque limits" };
+            let contacts: usize = sc.contacts.iter().map(Vec::len).sum();
+            format!("optimal ε_d at each step ({cost} cost, {limits}, {contacts} point contacts)")
+        }
     }
 }
 

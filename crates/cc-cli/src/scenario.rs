@@ -37,6 +37,8 @@ pub enum Internal {
     Eps(Vec<f64>),
     /// A desired internal wrench set (6k): the squeeze along the desired grasp line.
     Wrenches(Vec<f64>),
+    /// `ε_d` chosen by the controller's optimal load distribution at each step.
+    Optimal,
 }
 
 impl Internal {
@@ -48,6 +50,7 @@ impl Internal {
         Ok(match scenario.internal_force.reference_at(&reference.rotation, &points, &mut f) {
             InternalForceReference::Eps(e) => Internal::Eps(e.to_vec()),
             InternalForceReference::Wrenches(w) => Internal::Wrenches(w.to_vec()),
+            InternalForceReference::Optimal => Internal::Optimal,
         })
     }
 
@@ -56,6 +59,7 @@ impl Internal {
         match self {
             Internal::Eps(e) => InternalForceReference::Eps(e),
             Internal::Wrenches(f) => InternalForceReference::Wrenches(f),
+            Internal::Optimal => InternalForceReference::Optimal,
         }
     }
 }
@@ -85,7 +89,7 @@ impl Initial {
         let qd0 = vec![0.0; n];
         let reference = scenario.trajectory.sample(0.0);
         let internal = Internal::at(scenario, &reference.pose)?;
-        let mut controller = Controller::new(scenario.controller_model.clone(), scenario.controller.clone())?;
+        let mut controller = scenario.new_controller()?;
         let tau_hold = controller
             .step_with(&scenario.q0, &qd0, &reference, internal.as_reference(), None, scenario.sim.dt)
             .map_err(|e| Failure(format!("the controller fails at the initial state: {e}")))?

@@ -68,19 +68,25 @@ struct Buffers {
     schur_condition: Vec<f64>,
     control_step_ns: Vec<f64>,
     torque_limit_violations: Vec<i64>,
+    torque_ratio: Vec<f64>,
+    friction_margins: Vec<f64>,
+    optimal_infeasible_steps: Vec<i64>,
 }
 
 /// A [`SampleSink`] that keeps every sample in memory and tees it into an MCAP log.
 pub struct Recorder {
     n: usize,
     k: usize,
+    /// Declared contacts (the width of `friction_margins`).
+    contacts: usize,
     b: Buffers,
     log: Option<McapLog>,
 }
 
 impl Recorder {
-    /// A recorder for `model` (N joints, k arms) expecting about `capacity` samples.
-    pub fn new(model: &ClosedChainModel, capacity: usize, log: Option<McapLog>) -> Self {
+    /// A recorder for `model` (N joints, k arms) and `contacts` declared point contacts,
+    /// expecting about `capacity` samples.
+    pub fn new(model: &ClosedChainModel, contacts: usize, capacity: usize, log: Option<McapLog>) -> Self {
         let (n, k) = (model.dof(), model.k());
         let mut b = Buffers::default();
         // Reserve for the expected run, up to 10⁴ samples (a long run grows as it goes).
@@ -104,10 +110,12 @@ impl Recorder {
             (&mut b.internal_wrenches, 6 * k),
             (&mut b.eps, 6 * (k - 1)),
             (&mut b.eps_desired, 6 * (k - 1)),
+            (&mut b.torque_ratio, 1),
+            (&mut b.friction_margins, contacts),
         ] {
             v.reserve(c * w);
         }
-        Self { n, k, b, log }
+        Self { n, k, contacts, b, log }
     }
 
     /// The number of samples recorded.
@@ -116,9 +124,9 @@ impl Recorder {
     }
 
     /// Every signal as a numpy array (read-only), by name: (T,), (T, N), (T, 3), (T, 4), (T, 6),
-    /// (T, k, 6) or (T, 6(k−1)).
+    /// (T, k, 6), (T, 6(k−1)) or (T, m) for the m declared contacts.
     fn into_arrays<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (t, n, k) = (self.len(), self.n, self.k);
+        let (t, n, k, m) = (self.len(), self.n, self.k, self.contacts);
         let b = self.b;
         let d = PyDict::new(py);
         let put = |name: &str, data: Vec<f64>, shape: &[usize]| -> PyResult<()> {
@@ -155,11 +163,18 @@ impl Recorder {
         put("energy", b.energy, &[t])?;
         put("schur_condition", b.schur_condition, &[t])?;
         put("control_step_ns", b.control_step_ns, &[t])?;
-        let v = PyArray1::from_vec(py, b.torque_limit_violations);
-        if let Ok(rw) = v.try_readwrite() {
-            rw.make_nonwriteable();
+        put("torque_ratio", b.torque_ratio, &[t])?;
+        put("friction_margins", b.friction_margins, &[t, m])?;
+        for (name, data) in [
+            ("torque_limit_violations", b.torque_limit_violations),
+            ("optimal_infeasible_steps", b.optimal_infeasible_steps),
+        ] {
+            let v = PyArray1::from_vec(py, data);
+            if let Ok(rw) = v.try_readwrite() {
+                rw.make_nonwriteable();
+            }
+            d.set_item(name, v)?;
         }
-        d.set_item("torque_limit_violations", v)?;
         Ok(d)
     }
 }
@@ -200,6 +215,9 @@ impl SampleSink for Recorder {
         b.schur_condition.push(g.schur_condition);
         b.control_step_ns.push(g.control_step_ns);
         b.torque_limit_violations.push(i64::try_from(g.torque_limit_violations).unwrap_or(i64::MAX));
+        b.torque_ratio.push(g.torque_ratio);
+        b.friction_margins.extend_from_slice(s.friction_margins);
+        b.optimal_infeasible_steps.push(i64::try_from(g.optimal_infeasible_steps).unwrap_or(i64::MAX));
         Ok(())
     }
 
@@ -232,6 +250,9 @@ fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict
     d.set_item("work", s.work)?;
     d.set_item("torque_peaks", PyList::new(py, s.torque_peaks.iter().copied())?)?;
     d.set_item("steps_over_limit", s.steps_over_limit)?;
+    d.set_item("torque_ratio_max", s.torque_ratio_max)?;
+    d.set_item("friction_margin_min", s.friction_margin_min)?;
+    d.set_item("optimal_infeasible_steps", s.optimal_infeasible_steps)?;
     d.set_item("control_step_ns_mean", s.control_step_ns_mean)?;
     d.set_item("control_step_ns_max", s.control_step_ns_max)?;
     d.set_item("stopped", s.stopped.as_ref().map(ToString::to_string))?;
@@ -279,7 +300,7 @@ pub(crate) fn record_run(
     let steps = (d / sc.sim.dt).round().max(1.0);
     let log_every = ((1.0 / sc.log_rate) / sc.sim.dt).round().max(1.0);
     let capacity = (steps / log_every).ceil() as usize + 1;
-    let mut recorder = Recorder::new(&sc.truth, capacity, log);
+    let mut recorder = Recorder::new(&sc.truth, sc.contacts.iter().map(Vec::len).sum(), capacity, log);
     let summary = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         run(sc, duration, Some(&mut recorder), stop, progress)
     }))

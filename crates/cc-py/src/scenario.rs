@@ -12,6 +12,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
+use cc_core::chain::optimal::Cost;
 use cc_core::control::ControllerOptions;
 use cc_core::io::scenario::{self as core, EMBEDDED_URDFS, InternalForce};
 
@@ -193,7 +194,9 @@ impl Scenario {
     }
 
     /// The internal-force reference: `{"eps": (6(k−1),)}` (constant ε_d in the controller's
-    /// coordinates) or `{"squeeze": N, "between": (i, j)}` (1-based grasps; negative: tension).
+    /// coordinates), `{"squeeze": N, "between": (i, j)}` (1-based grasps; negative: tension) or
+    /// `{"optimal": cost, "torque_limits": (N,) or None}` (ε_d chosen at every step by the optimal
+    /// load distribution).
     #[getter]
     fn internal_force<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -202,6 +205,15 @@ impl Scenario {
             InternalForce::Squeeze { newtons, i, j } => {
                 d.set_item("squeeze", *newtons)?;
                 d.set_item("between", (i + 1, j + 1))?;
+            }
+            InternalForce::Optimal(p) => {
+                let cost = match &p.cost {
+                    Cost::Torque { .. } => "torque",
+                    Cost::Wrench { .. } => "wrench",
+                    Cost::Internal { .. } => "internal",
+                };
+                d.set_item("optimal", cost)?;
+                d.set_item("torque_limits", p.torque_limits.as_ref().map(|l| to_py_vector(py, l)))?;
             }
         }
         Ok(d)

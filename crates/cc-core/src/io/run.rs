@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use nalgebra::DVector;
 
-use crate::control::Controller;
+use crate::chain::optimal::FrictionMargins;
 use crate::error::{DynamicsError, ModelError};
 use crate::io::log_error::LogError;
 use crate::io::sample::{Diagnostics, Sample, SampleSink};
@@ -54,6 +54,18 @@ pub struct Summary {
     pub torque_peaks: Vec<(f64, f64)>,
     /// Control steps in which some joint exceeded its effort limit.
     pub steps_over_limit: usize,
+    /// Largest `|τ_j| / limit_j` of the applied torques over every joint with an effort limit
+    /// and every instant (1 = at the limit).
+    pub torque_ratio_max: f64,
+    /// The smallest friction margin (N) over every declared contact and every instant at the
+    /// log rate (None
+    /// when no grasp declares contacts): negative means that, with the truth's rigid grasps
+    /// realised by these contacts, some contact would have slipped
+    /// ([`crate::chain::optimal::FrictionMargins`]).
+    pub friction_margin_min: Option<f64>,
+    /// Control steps of the `optimal` internal-force reference whose program was infeasible
+    /// (or unsolved) and which kept the previous `ε_d`.
+    pub optimal_infeasible_steps: usize,
     /// Mean and max wall time of a control step, ns.
     pub control_step_ns_mean: f64,
     /// Max control step time, ns.
@@ -209,6 +221,14 @@ impl std::fmt::Display for Summary {
             )?;
         }
         row(f, "steps over a torque limit", format!("{}", self.steps_over_limit))?;
+        row(f, "worst torque ratio", format!("{:.0} % of a limit", 100.0 * self.torque_ratio_max))?;
+        if let Some(m) = self.friction_margin_min {
+            let verdict = if m < 0.0 { "would slip" } else { "holds" };
+            row(f, "smallest friction margin", format!("{m:.2} N ({verdict})"))?;
+        }
+        if self.optimal_infeasible_steps > 0 {
+            row(f, "optimal ε infeasible", format!("{} steps (kept the previous ε_d)", self.optimal_infeasible_steps))?;
+        }
         row(
             f,
             "control step",
@@ -289,8 +309,9 @@ fn run_inner(
     let c = truth.constraint_dim();
     let qd0 = vec![0.0; n];
     let mut sim = Simulator::new(truth, &sc.q0, &qd0, sc.sim).map_err(RunStop::Refused)?;
-    let mut ctrl = Controller::new(sc.controller_model.clone(), sc.controller.clone())
-        .map_err(|e| RunStop::Refused(ModelError::new("controller", e.to_string())))?;
+    let mut ctrl = sc.new_controller().map_err(RunStop::Refused)?;
+    let mut friction = FrictionMargins::new(&sc.contacts)
+        .map_err(|e| RunStop::Refused(ModelError::new("grasps.contacts", e.to_string())))?;
     // With equal arm models (the model error is in the payload and the grasps), the truth's
     // evaluation at the controller's state reuses the controller's per-arm terms.
     let share_arms = sim.truth().arms() == ctrl.model().arms();
@@ -363,6 +384,17 @@ fn run_inner(
         if ctrl.report().limit_violations > 0 {
             out.steps_over_limit += 1;
         }
+        // Friction margins at the log rate (a small SOCP per grasp with contacts), with a sink
+        // or without: the summary is the same either way.
+        let sampled = step % log_every == 0 || last;
+        if sampled && !friction.is_empty() {
+            let margins = friction.update(sim.data().wrenches.as_slice(), |i| sim.data().arms[i].o_m_tool.rotation);
+            if let Some(m) = margins.iter().copied().reduce(f64::min) {
+                out.friction_margin_min = Some(out.friction_margin_min.map_or(m, |x| x.min(m)));
+            }
+        }
+        out.optimal_infeasible_steps = ctrl.optimal_infeasible_steps();
+        let mut torque_ratio = 0.0f64;
         for (i, arm) in truth.arms().iter().enumerate() {
             let off = truth.offset(i);
             for j in 0..arm.dof() {
@@ -371,11 +403,13 @@ fn run_inner(
                 peak.0 = peak.0.max(t_abs);
                 if effort[off + j].is_finite() && effort[off + j] > 0.0 {
                     peak.1 = peak.1.max(t_abs / effort[off + j]);
+                    torque_ratio = torque_ratio.max(t_abs / effort[off + j]);
                 }
             }
         }
+        out.torque_ratio_max = out.torque_ratio_max.max(torque_ratio);
         if let Some(s) = sink.as_mut()
-            && (step % log_every == 0 || last)
+            && sampled
         {
             let a_qdot = sim.constraint_rate_of_last_evaluation().iter().map(|v| v * v).sum::<f64>().sqrt();
             let sample = Sample {
@@ -398,7 +432,10 @@ fn run_inner(
                     schur_condition: sim.data().schur_condition_estimate,
                     control_step_ns: step_ns,
                     torque_limit_violations: ctrl.report().limit_violations,
+                    torque_ratio,
+                    optimal_infeasible_steps: ctrl.optimal_infeasible_steps(),
                 },
+                friction_margins: friction.margins(),
             };
             s.record(truth, &sample).map_err(|source| RunStop::Log { step, time: t, source })?;
         }

@@ -26,6 +26,12 @@ pub struct Diagnostics {
     pub control_step_ns: f64,
     /// Joints whose commanded torque exceeded the effort limit.
     pub torque_limit_violations: usize,
+    /// Largest `|τ_j| / limit_j` of the applied torques over the joints with an effort limit
+    /// (1 = at the limit; 0 without limits).
+    pub torque_ratio: f64,
+    /// Control steps so far whose optimal internal-force program was infeasible and kept the
+    /// previous `ε_d` (0 for the other kinds).
+    pub optimal_infeasible_steps: usize,
 }
 
 /// One instant of a run.
@@ -55,6 +61,10 @@ pub struct Sample<'a> {
     pub eps_desired: &'a [f64],
     /// Scalar diagnostics.
     pub diagnostics: Diagnostics,
+    /// The friction margin of every declared contact under the true wrenches, N, grasp then
+    /// contact order (empty when no grasp declares contacts; see
+    /// [`crate::chain::optimal::FrictionMargins`]): negative would slip.
+    pub friction_margins: &'a [f64],
 }
 
 /// Something that records samples. `finish` is called once, on every exit path (normal end,

@@ -62,8 +62,9 @@ use crate::chain::ClosedChainModel;
 use crate::chain::distribution::{DistributionSpec, centroid_shares};
 use crate::chain::grasp::Grasp;
 use crate::chain::object::RigidObject;
+use crate::chain::optimal::{Contact, Cost, GraspModel, OptimalProblem, validate_contact};
 use crate::control::trajectory::MinimumJerk;
-use crate::control::{ControllerOptions, Gains};
+use crate::control::{Controller, ControllerOptions, Gains};
 use crate::error::ModelError;
 use crate::sim::{Integrator, SimOptions};
 use crate::spatial::Se3;
@@ -89,7 +90,7 @@ struct File {
     gravity: Option<[f64; 3]>,
     arms: Vec<ArmSpec>,
     object: ObjectSpec,
-    grasps: Vec<PoseSpec>,
+    grasps: Vec<GraspSpec>,
     distribution: Option<DistSpec>,
     controller: Option<ControllerSpec>,
     internal_force: Option<InternalSpec>,
@@ -114,6 +115,30 @@ impl PoseSpec {
         }
         Ok(Se3::from_xyz_rpy(self.xyz, self.rpy))
     }
+}
+
+/// One `[[grasps]]` table: the tool frame's pose in the object frame and, optionally, the
+/// point contacts of its pads.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GraspSpec {
+    #[serde(default)]
+    xyz: [f64; 3],
+    #[serde(default)]
+    rpy: [f64; 3],
+    contacts: Option<Vec<ContactSpec>>,
+}
+
+/// One point contact of a grasp (tool frame), as [`Contact`].
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ContactSpec {
+    point: [f64; 3],
+    normal: [f64; 3],
+    mu: f64,
+    #[serde(default)]
+    min_normal: f64,
+    max_normal: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -175,9 +200,32 @@ struct ModelErrorSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct InternalSpec {
+    /// `"squeeze"`, `"eps"` or `"optimal"`; absent: `squeeze` or `eps` by which key is given.
+    kind: Option<String>,
     squeeze: Option<f64>,
     eps: Option<Vec<f64>>,
     between: Option<[usize; 2]>,
+    /// Optimal kind: `"torque"` (default), `"wrench"` or `"internal"`.
+    cost: Option<String>,
+    /// Optimal kind: `"urdf"` or one limit per joint (N·m or N); absent: no limits.
+    torque_limits: Option<LimitsSpec>,
+    /// Optimal kind, torque cost: one weight per joint.
+    torque_weights: Option<Vec<f64>>,
+    /// Optimal kind, wrench cost: the length ℓ (m).
+    length: Option<f64>,
+    /// Optimal kind, internal cost: `ε_ref` (6(k−1)); absent: zero.
+    eps_ref: Option<Vec<f64>>,
+    /// Optimal kind: the program plans with `μ × friction_safety` (0 < s ≤ 1, default 1), so
+    /// that the true contacts keep a share of their friction in reserve.
+    friction_safety: Option<f64>,
+}
+
+/// `torque_limits = "urdf"` or `torque_limits = [..]`.
+#[derive(Debug, Deserialize)]
+#[serde(untagged)]
+enum LimitsSpec {
+    Named(String),
+    Values(Vec<f64>),
 }
 
 #[derive(Debug, Deserialize)]
@@ -240,6 +288,10 @@ pub enum InternalForce {
         /// Second grasp.
         j: usize,
     },
+    /// `ε_d` chosen at every control step by the optimal load distribution (issue 14) at the
+    /// commanded motion, under this problem (its grasps rigid or the scenario's contacts):
+    /// see [`crate::control::InternalForceReference::Optimal`].
+    Optimal(OptimalProblem),
 }
 
 impl InternalForce {
@@ -268,6 +320,15 @@ impl InternalForce {
                 }
                 InternalForceReference::Wrenches(wrenches)
             }
+            Self::Optimal(_) => InternalForceReference::Optimal,
+        }
+    }
+
+    /// The optimal problem of the `optimal` kind (None for the others).
+    pub fn optimal_problem(&self) -> Option<&OptimalProblem> {
+        match self {
+            Self::Optimal(p) => Some(p),
+            _ => None,
         }
     }
 }
@@ -287,6 +348,10 @@ pub struct Scenario {
     pub controller: ControllerOptions,
     /// Internal-force reference.
     pub internal_force: InternalForce,
+    /// Per grasp, its declared point contacts (`[[grasps]] contacts`; empty: none). The truth
+    /// keeps rigid grasps; a run reports the friction margins of these contacts under the true
+    /// wrenches ([`crate::chain::optimal::FrictionMargins`]).
+    pub contacts: Vec<Vec<Contact>>,
     /// The object path (starts at the initial object pose).
     pub trajectory: MinimumJerk,
     /// Initial object pose.
@@ -390,6 +455,18 @@ impl Scenario {
     /// run would take more than `simulation.max_steps` integration steps.
     pub fn run_length(&self, duration: Option<f64>) -> Result<RunLength, ModelError> {
         run_length(duration.unwrap_or(self.duration), &self.sim, self.max_steps)
+    }
+
+    /// The scenario's controller: its model and settings, and for `[internal_force] kind =
+    /// "optimal"` the optimal load distribution's workspace ([`Controller::set_optimal`]). The
+    /// run, `closedchain check` and `bench`, and the bindings build it here.
+    pub fn new_controller(&self) -> Result<Controller, ModelError> {
+        let mut ctrl = Controller::new(self.controller_model.clone(), self.controller.clone())
+            .map_err(|e| key_err("controller", e.to_string()))?;
+        if let Some(p) = self.internal_force.optimal_problem() {
+            ctrl.set_optimal(p.clone()).map_err(|e| key_err("internal_force", e.to_string()))?;
+        }
+        Ok(ctrl)
     }
 
     /// Parses scenario `text` (`label` names it in errors); `resolve` maps a `urdf = "…"` entry to
@@ -520,9 +597,11 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         ));
     }
     let mut grasps = Vec::new();
+    let mut contacts = Vec::with_capacity(file.grasps.len());
     for (i, g) in file.grasps.iter().enumerate() {
-        let x_obj_tool = g.se3(&format!("grasps[{i}]"))?;
+        let x_obj_tool = PoseSpec { xyz: g.xyz, rpy: g.rpy }.se3(&format!("grasps[{i}]"))?;
         grasps.push(Grasp::new(x_obj_tool.inverse()).map_err(|e| key_err(format!("grasps[{i}]"), e.reason))?);
+        contacts.push(grasp_contacts(g, i)?);
     }
     let k = arms.len();
     let distribution = match &file.distribution {
@@ -607,8 +686,19 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
     }
     let controller_model = ClosedChainModel::new(arms, believed, believed_grasps, gravity, distribution)?;
 
+    let optimal_kind = match file.internal_force.as_ref().and_then(|f| f.kind.as_deref()) {
+        None | Some("squeeze") | Some("eps") => false,
+        Some("optimal") => true,
+        Some(other) => {
+            return Err(key_err("internal_force.kind", format!("'{other}' is not one of squeeze, eps, optimal")));
+        }
+    };
+    if let Some(f) = &file.internal_force {
+        check_internal_keys(f, optimal_kind)?;
+    }
     let internal_force = match &file.internal_force {
         None => InternalForce::Eps(vec![0.0; 6 * (k - 1)]),
+        Some(f) if optimal_kind => InternalForce::Optimal(optimal_problem(f, &controller_model, &contacts)?),
         Some(f) => match (f.squeeze, &f.eps) {
             (Some(_), Some(_)) => return Err(key_err("internal_force", "give either `squeeze` or `eps`, not both")),
             (Some(s), None) => {
@@ -704,6 +794,7 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         controller_model,
         controller,
         internal_force,
+        contacts,
         trajectory,
         start_pose,
         q0,
@@ -715,3 +806,135 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         max_steps,
     })
 }
+
+/// The contacts of `[[grasps]]` table `i`, each checked (the error names
+/// `grasps[i].contacts[j].<key>`).
+fn grasp_contacts(g: &GraspSpec, i: usize) -> Result<Vec<Contact>, ModelError> {
+    let Some(specs) = &g.contacts else { return Ok(Vec::new()) };
+    if specs.is_empty() {
+        return Err(key_err(
+            format!("grasps[{i}].contacts"),
+            "is empty; give at least one contact or leave the key out",
+        ));
+    }
+    let mut out = Vec::with_capacity(specs.len());
+    for (j, c) in specs.iter().enumerate() {
+        let contact = Contact {
+            point: Vector3::from(c.point),
+            normal: Vector3::from(c.normal),
+            mu: c.mu,
+            min_normal: c.min_normal,
+            max_normal: c.max_normal.unwrap_or(f64::INFINITY),
+        };
+        validate_contact(&contact)
+            .map_err(|(what, reason)| key_err(format!("grasps[{i}].contacts[{j}].{what}"), reason))?;
+        out.push(contact);
+    }
+    Ok(out)
+}
+
+/// Refuses keys of `[internal_force]` that the chosen kind does not read.
+fn check_internal_keys(f: &InternalSpec, optimal: bool) -> Result<(), ModelError> {
+    let optimal_keys = [
+        ("cost", f.cost.is_some()),
+        ("torque_limits", f.torque_limits.is_some()),
+        ("torque_weights", f.torque_weights.is_some()),
+        ("length", f.length.is_some()),
+        ("eps_ref", f.eps_ref.is_some()),
+        ("friction_safety", f.friction_safety.is_some()),
+    ];
+    let fixed_keys = [("squeeze", f.squeeze.is_some()), ("eps", f.eps.is_some()), ("between", f.between.is_some())];
+    let (wrong, kind) = if optimal { (&fixed_keys[..], "optimal") } else { (&optimal_keys[..], "squeeze or eps") };
+    match wrong.iter().find(|(_, given)| *given) {
+        Some((key, _)) => Err(key_err(
+            format!("internal_force.{key}"),
+            format!("is not read by kind = \"{kind}\"{}", if optimal { "" } else { " (set kind = \"optimal\")" }),
+        )),
+        None => Ok(()),
+    }
+}
+
+/// The problem of `[internal_force] kind = "optimal"` for the controller's model; the grasps
+/// with contacts are point-contact grasps, the others rigid.
+fn optimal_problem(
+    f: &InternalSpec,
+    model: &ClosedChainModel,
+    contacts: &[Vec<Contact>],
+) -> Result<OptimalProblem, ModelError> {
+    let (n, c) = (model.dof(), model.constraint_dim());
+    let finite_list = |key: &str, v: &[f64], len: usize, ok: &dyn Fn(f64) -> bool, reason: &str| {
+        if v.len() != len {
+            return Err(key_err(format!("internal_force.{key}"), format!("needs {len} numbers, got {}", v.len())));
+        }
+        match v.iter().position(|&x| !ok(x)) {
+            Some(i) => Err(key_err(format!("internal_force.{key}[{i}]"), format!("is {}; {reason}", v[i]))),
+            None => Ok(()),
+        }
+    };
+    let cost = match f.cost.as_deref() {
+        None | Some("torque") => {
+            if let Some(w) = &f.torque_weights {
+                finite_list("torque_weights", w, n, &|x| x.is_finite() && x >= 0.0, "must be finite and ≥ 0")?;
+            }
+            Cost::Torque { weights: f.torque_weights.clone() }
+        }
+        Some("wrench") => {
+            let length = f.length.unwrap_or(DEFAULT_WRENCH_LENGTH);
+            if !(length.is_finite() && length > 0.0) {
+                return Err(key_err("internal_force.length", format!("is {length}; must be finite and > 0 (m)")));
+            }
+            Cost::Wrench { length }
+        }
+        Some("internal") => {
+            let eps_ref = f.eps_ref.clone().unwrap_or_else(|| vec![0.0; c]);
+            finite_list("eps_ref", &eps_ref, c, &|x| x.is_finite(), "must be finite")?;
+            Cost::Internal { eps_ref }
+        }
+        Some(other) => {
+            return Err(key_err("internal_force.cost", format!("'{other}' is not one of torque, wrench, internal")));
+        }
+    };
+    for (key, given, wanted) in [
+        ("torque_weights", f.torque_weights.is_some(), matches!(cost, Cost::Torque { .. })),
+        ("length", f.length.is_some(), matches!(cost, Cost::Wrench { .. })),
+        ("eps_ref", f.eps_ref.is_some(), matches!(cost, Cost::Internal { .. })),
+    ] {
+        if given && !wanted {
+            return Err(key_err(format!("internal_force.{key}"), "is not read by this cost"));
+        }
+    }
+    let torque_limits = match &f.torque_limits {
+        None => None,
+        Some(LimitsSpec::Named(name)) if name == "urdf" => Some(OptimalProblem::urdf_torque_limits(model)),
+        Some(LimitsSpec::Named(other)) => {
+            return Err(key_err(
+                "internal_force.torque_limits",
+                format!("'{other}' is not \"urdf\" or a list of {n} limits"),
+            ));
+        }
+        Some(LimitsSpec::Values(v)) => {
+            finite_list("torque_limits", v, n, &|x| x >= 0.0, "must be ≥ 0 (or inf for none)")?;
+            Some(v.clone())
+        }
+    };
+    let safety = f.friction_safety.unwrap_or(1.0);
+    if !(safety.is_finite() && safety > 0.0 && safety <= 1.0) {
+        return Err(key_err("internal_force.friction_safety", format!("is {safety}; must be in (0, 1]")));
+    }
+    let grasps = contacts
+        .iter()
+        .map(|cs| {
+            if cs.is_empty() {
+                GraspModel::rigid()
+            } else {
+                GraspModel::Contacts(cs.iter().map(|c| Contact { mu: c.mu * safety, ..c.clone() }).collect())
+            }
+        })
+        .collect();
+    let problem = OptimalProblem { cost, torque_limits, grasps, eps_lower: None, eps_upper: None };
+    problem.validate(model).map_err(|e| key_err("internal_force", e.to_string()))?;
+    Ok(problem)
+}
+
+/// The default length ℓ of the `"wrench"` cost, m (a gripper's size).
+pub const DEFAULT_WRENCH_LENGTH: f64 = 0.1;

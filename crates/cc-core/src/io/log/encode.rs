@@ -200,6 +200,9 @@ fn encode_diagnostics(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> 
     j.field_f64("schur_condition", d.schur_condition)?;
     j.field_f64("control_step_ns", d.control_step_ns)?;
     j.field_u64("torque_limit_violations", d.torque_limit_violations as u64);
+    j.field_f64("torque_ratio", d.torque_ratio)?;
+    j.field_f64s("friction_margins", &s.friction_margins)?;
+    j.field_u64("optimal_infeasible_steps", d.optimal_infeasible_steps as u64);
     Ok(())
 }
 

@@ -83,6 +83,9 @@
 //! | | | `schur_condition` | `number` | lower bound of cond(A D⁻¹ Aᵀ) |
 //! | | | `control_step_ns` | `number` | wall time of the last control step, ns |
 //! | | | `torque_limit_violations` | `integer` | joints whose commanded torque exceeded the effort limit |
+//! | | | `torque_ratio` | `number` | largest `|τ_j| / limit_j` of the applied torques |
+//! | | | `friction_margins` | `number[m]` | per declared contact (grasp, then contact order): `μ f_n − ‖f_t‖` of the minimum-norm split of the true wrench, N (`chain::optimal::FrictionMargins`); `[]` without contacts |
+//! | | | `optimal_infeasible_steps` | `integer` | control steps so far whose `optimal` internal-force program was infeasible |
 //! | `/joints` | `foxglove.JointStates` | `timestamp` | `time` | the instant |
 //! | | | `joints[]` | `JointState` | `{name: arm{i}/<joint>, position: q, velocity: q̇, effort: τ applied}`, arms in order, base to tip |
 //! | `/robot_description/arm{i}` | `foxglove.RobotDescription` | `url`, `format`, `data` | `string` | once, at log time 0: `""`, `"urdf"`, the arm's URDF (base64) with its link and joint names prefixed `arm{i}/`; for each arm whose URDF is among the attachments |

@@ -459,6 +459,18 @@ pub(super) fn diagnostics() -> Value {
             ("schur_condition", number("Lower bound of cond(A D⁻¹ Aᵀ)")),
             ("control_step_ns", number("Wall time of the last control step, ns")),
             ("torque_limit_violations", integer("Joints whose commanded torque exceeded the effort limit")),
+            ("torque_ratio", number("Largest |τ_j| / limit_j of the applied torques (1 = at a limit)")),
+            (
+                "friction_margins",
+                array(
+                    json!({ "type": "number" }),
+                    "Per declared contact (grasp then contact order): μ f_n − ‖f_t‖ of the minimum-norm split of the true grasp wrench, N; negative would slip",
+                ),
+            ),
+            (
+                "optimal_infeasible_steps",
+                integer("Control steps so far whose optimal internal-force program was infeasible (previous ε_d kept)"),
+            ),
         ],
     )
 }

@@ -42,7 +42,14 @@ pub(super) struct Snapshot {
     pub eps: Vec<f64>,
     pub eps_desired: Vec<f64>,
     pub diagnostics: Diagnostics,
+    /// The friction margins of the declared contacts (their number is the scenario's, not the
+    /// model's: reserved for [`RESERVED_CONTACTS`], grown once beyond).
+    pub friction_margins: Vec<f64>,
 }
+
+/// Contacts a snapshot has room for without allocating (eight pad corners per grasp of four
+/// arms).
+const RESERVED_CONTACTS: usize = 32;
 
 impl Snapshot {
     /// A snapshot sized for `layout`, zeroed.
@@ -68,6 +75,7 @@ impl Snapshot {
             eps: vec![0.0; 6 * (k - 1)],
             eps_desired: vec![0.0; 6 * (k - 1)],
             diagnostics: Diagnostics::default(),
+            friction_margins: Vec::with_capacity(RESERVED_CONTACTS),
         }
     }
 
@@ -93,6 +101,8 @@ impl Snapshot {
         self.eps.copy_from_slice(s.eps);
         self.eps_desired.copy_from_slice(s.eps_desired);
         self.diagnostics = s.diagnostics;
+        self.friction_margins.clear();
+        self.friction_margins.extend_from_slice(s.friction_margins);
     }
 
     /// The frame poses from the body poses: `X_W_body · placement` (`X_W_base` for frames on
@@ -120,8 +130,9 @@ impl Snapshot {
             d.energy,
             d.schur_condition,
             d.control_step_ns,
+            d.torque_ratio,
         ];
-        let vectors: [&[f64]; 14] = [
+        let vectors: [&[f64]; 15] = [
             &self.q,
             &self.qd,
             &self.tau_commanded,
@@ -136,6 +147,7 @@ impl Snapshot {
             &self.eps_desired,
             &scalars,
             &[self.time],
+            &self.friction_margins,
         ];
         vectors.iter().all(|v| v.iter().all(|x| x.is_finite()))
             && self.tool_points.iter().all(|p| p.iter().all(|x| x.is_finite()))
