@@ -285,3 +285,26 @@ fn allocations_per_solve_after_warm_up() {
     assert!(statuses.iter().all(|s| *s == OptimalStatus::Optimal));
     assert!(count <= 100, "{count} allocations in 100 solves (at most one per solve expected)");
 }
+
+/// What a control step of the optimal internal-force reference allocates once warmed up (the
+/// `control::optimal_reference` docs cite this test): its only allocations are those of the
+/// optimal solve inside it, one per feasible solve (clarabel's `solve()`, see
+/// `allocations_per_solve_after_warm_up`); the rest of the step allocates nothing, as for the
+/// other kinds.
+#[test]
+fn an_optimal_control_step_allocates_only_the_solves_one() {
+    use cc_core::control::InternalForceReference;
+    use cc_core::io::scenario::Scenario;
+    let sc = Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml")).unwrap();
+    let mut ctrl = sc.new_controller().unwrap();
+    let qd = vec![0.0; sc.truth.dof()];
+    let reference = sc.trajectory.sample(0.5);
+    let f = vec![1.0; 12];
+    let mut infeasible = 0;
+    let count = allocations_during(|| {
+        ctrl.step_with(&sc.q0, &qd, &reference, InternalForceReference::Optimal, Some(&f), 1e-3).unwrap();
+        infeasible += usize::from(ctrl.report().optimal_infeasible);
+    });
+    assert_eq!(infeasible, 0);
+    assert!(count <= 100, "{count} allocations in 100 optimal control steps (at most one per step expected)");
+}
