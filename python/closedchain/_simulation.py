@@ -86,8 +86,9 @@ class SimulationResult:
         eps: (T, 6(k−1)) ε = M f of the true wrenches in the controller's coordinates (eq. 9).
         eps_desired: (T, 6(k−1)) ε_d.
         friction_margins: (T, m) for the m point contacts the scenario's grasps declare (grasp
-            then contact order; m = 0 without): ``μ f_n − ‖f_t‖`` (N) of each contact force of
-            the minimum-norm split of the true grasp wrench; negative: that contact would slip.
+            then contact order; m = 0 without), at the log rate: ``μ f_n − ‖f_t‖`` (N) of each
+            contact force of the most favourable split of the true grasp wrench (the smallest
+            margin is as large as any split allows); negative: the pad would slip.
         grasp_error_m, grasp_error_rad: (T,) largest grasp drift, m and rad.
         a_qdot_norm: (T,) ‖A q̇‖, eq. (38).
         energy_balance: (T,) E(t) − E(0) − ∫τᵀq̇ dt, J.

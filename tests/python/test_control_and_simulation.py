@@ -543,14 +543,16 @@ def test_simulate_returns_every_signal_with_consistent_shapes(logged_run, scenar
         "internal_wrenches": (t, k, 6),
         "eps": (t, 6 * (k - 1)),
         "eps_desired": (t, 6 * (k - 1)),
+        "friction_margins": (t, 0),  # the default scenario declares no contacts
     }
     signals = r.signals()
-    assert list(signals)[0] == "t" and len(signals) == 26
+    assert list(signals)[0] == "t" and len(signals) == 29
     for name, a in signals.items():
         assert a.shape == shapes.get(name, (t,)), name
         assert not a.flags.writeable, name
         assert np.all(np.isfinite(a)), name
     assert r.torque_limit_violations.dtype == np.int64
+    assert r.optimal_infeasible_steps.dtype == np.int64
     assert len(r.joint_names) == n and r.joint_names[0].startswith("arm1/") and r.joint_names[-1].startswith("arm2/")
     # Quaternions are unit with w ≥ 0; wrenches split into their parts.
     assert np.allclose(np.linalg.norm(r.object_orientation, axis=1), 1.0)
@@ -575,12 +577,15 @@ def test_simulate_tracks_the_path_and_summarises_the_run(logged_run):
         "name", "steps", "sim_time", "wall_time", "real_time_factor", "position_error_rms",
         "position_error_max", "rotation_error_rms", "rotation_error_max", "eps_error_rms",
         "eps_error_max", "grasp_drift_m", "grasp_drift_rad", "energy_balance_final",
-        "energy_balance_max", "work", "torque_peaks", "steps_over_limit", "control_step_ns_mean",
+        "energy_balance_max", "work", "torque_peaks", "steps_over_limit", "torque_ratio_max",
+        "friction_margin_min", "optimal_infeasible_steps", "control_step_ns_mean",
         "control_step_ns_max", "stopped",
     }  # fmt: skip
     assert s["steps"] == 500 and s["sim_time"] == pytest.approx(1.0)
     assert s["position_error_max"] >= np.max(np.linalg.norm(r.pose_error[:, :3], axis=1)) - 1e-12
     assert len(s["torque_peaks"]) == 2
+    assert s["torque_ratio_max"] == pytest.approx(max(ratio for _, ratio in s["torque_peaks"]), rel=1e-12)
+    assert s["friction_margin_min"] is None and s["optimal_infeasible_steps"] == 0
     assert str(r) == r.summary_text and "tracking error, position" in r.summary_text
     assert "SimulationResult(name='default carry" in repr(r)
 
@@ -628,6 +633,9 @@ def test_logged_signals_equal_the_returned_arrays(logged_run):
         assert m["schur_condition"] == pytest.approx(r.schur_condition[i], rel=1e-12)
         assert m["control_step_ns"] == pytest.approx(r.control_step_ns[i])
         assert m["torque_limit_violations"] == r.torque_limit_violations[i]
+        assert m["torque_ratio"] == pytest.approx(r.torque_ratio[i], rel=1e-12)
+        assert m["friction_margins"] == [] and r.friction_margins.shape[1] == 0
+        assert m["optimal_infeasible_steps"] == r.optimal_infeasible_steps[i] == 0
 
 
 def test_logged_tf_is_the_forward_kinematics_of_the_logged_q(logged_run, scenario):

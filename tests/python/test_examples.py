@@ -22,8 +22,17 @@ EXPECT = {
     "default_carry.py": (["tracking error, position", "wrote"], ["carry.png", "carry_frame.png", "carry.mcap"]),
     "model_mismatch.py": (["with the ε PI", "without (feedforward only)"], ["model_mismatch.png"]),
     "lqr_carry.py": (["analytic linearize", "speed-up", "closed loop"], []),
+    "optimal_distribution.py": (
+        ["Example 2, 20 N squeeze", "non-squeezing", "optimal", "would slip", "holds", "min margin"],
+        ["optimal_distribution.png"],
+    ),
 }
-NEEDS = {"single_arm_vs_pinocchio.py": ["pinocchio"], "default_carry.py": ["matplotlib"], "model_mismatch.py": ["matplotlib"]}
+NEEDS = {
+    "single_arm_vs_pinocchio.py": ["pinocchio"],
+    "default_carry.py": ["matplotlib"],
+    "model_mismatch.py": ["matplotlib"],
+    "optimal_distribution.py": ["matplotlib"],
+}
 
 
 def examples():

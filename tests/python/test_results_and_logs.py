@@ -161,8 +161,9 @@ def test_to_dataframe_has_a_time_index_and_one_named_column_per_scalar(logged):
     np.testing.assert_array_equal(df.index.to_numpy(), r.t)
     n, k, c = r.q.shape[1], r.wrenches.shape[1], r.eps.shape[1]
     # 4 joint signals; object + desired (3 + 4 + 6 each), desired acceleration, pose error;
-    # 3 wrench sets; eps and eps_desired; 8 diagnostics.
-    assert df.shape == (r.samples, 4 * n + 2 * 13 + 6 + 6 + 3 * 6 * k + 2 * c + 8)
+    # 3 wrench sets; eps and eps_desired; m friction margins (none here); 10 diagnostics.
+    m = r.friction_margins.shape[1]
+    assert df.shape == (r.samples, 4 * n + 2 * 13 + 6 + 6 + 3 * 6 * k + 2 * c + m + 10)
     assert not df.columns.duplicated().any()
     np.testing.assert_array_equal(df["q[arm1/shoulder_pan_joint]"], r.q[:, 0])
     np.testing.assert_array_equal(df["tau_applied[arm2/panda_joint7]"], r.tau_applied[:, -1])
@@ -180,6 +181,8 @@ def test_to_dataframe_has_a_time_index_and_one_named_column_per_scalar(logged):
     np.testing.assert_array_equal(df["diagnostics.grasp_error_m"], r.grasp_error_m)
     np.testing.assert_array_equal(df["diagnostics.torque_limit_violations"], r.torque_limit_violations)
     assert df["diagnostics.torque_limit_violations"].dtype == np.int64
+    np.testing.assert_array_equal(df["diagnostics.torque_ratio"], r.torque_ratio)
+    assert df["diagnostics.optimal_infeasible_steps"].dtype == np.int64
 
 
 def test_to_dataframe_without_pandas_says_what_to_install(logged, monkeypatch):

@@ -17,6 +17,9 @@
 //! [[grasps]]                     # one per arm: the TOOL frame's pose in the OBJECT frame
 //! xyz = [-0.15, 0, 0]
 //! rpy = [3.14159265, -0.78539816, 0]
+//! contacts = [                   # optional: the pad's point contacts (tool frame), see below
+//!   { point = [0.02, 0.03, 0], normal = [0, 0, 1], mu = 0.5, min_normal = 2.0, max_normal = 200.0 },
+//! ]
 //! [distribution]                 # example1 | example2 (shares) | example3 | non_squeezing (shares?)
 //! kind = "example2"
 //! shares = [0.5, 0.5]
@@ -27,7 +30,7 @@
 //! inertia_scale = 1.0            # extra inertia scale
 //! grasp_offset = [[0.003, 0, 0], [0, 0, 0]]   # per grasp, tool point offset (m, object frame)
 //! [internal_force]               # squeeze (N, between grasps 1 and 2) or eps = [...]
-//! squeeze = 20.0
+//! squeeze = 20.0                 # or: kind = "optimal" (below)
 //! [trajectory]                   # minimum-jerk through absolute world poses
 //! waypoints = [ { xyz = [0.05, 0, 0.55], rpy = [0, 0, 0.3], duration = 2.0 } ]
 //! [simulation]
@@ -40,6 +43,20 @@
 //! [log]
 //! rate = 100.0                   # Hz
 //! ```
+//!
+//! **Contacts and the optimal internal force** (issue 14). A grasp may declare the point
+//! contacts of its pad ([`Contact`]: `point` and unit push direction `normal` in the tool frame,
+//! `mu ≥ 0`, optional `min_normal ≥ 0` and `max_normal ≥ min_normal`, N). The simulated grasps
+//! stay rigid; a run reports each contact's friction margin under the true wrenches
+//! ([`crate::chain::optimal::FrictionMargins`]). `[internal_force] kind = "optimal"` chooses
+//! `ε_d` at every control step by the optimal load distribution
+//! ([`crate::control::InternalForceReference::Optimal`]) on the controller's model, with
+//! `cost = "torque"` (default; `torque_weights = [..]` optional), `"wrench"` (`length`, m,
+//! default [`DEFAULT_WRENCH_LENGTH`]) or `"internal"` (`eps_ref`, default 0), `torque_limits =
+//! "urdf"` or one limit per joint (absent: none), `friction_safety` (the program plans with
+//! `μ × friction_safety`, 0 < s ≤ 1, default 1), and the declared contacts as point-contact
+//! grasps (the others rigid). `kind = "squeeze"` / `"eps"` (or no `kind`) read `squeeze` /
+//! `eps` as before; a key the chosen kind does not read is refused.
 //!
 //! **Run length.** A run takes `round(duration / dt)` control steps of `substeps` integration
 //! steps each. `dt` larger than the duration is refused (the run would be less than one step),

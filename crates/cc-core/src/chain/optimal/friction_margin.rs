@@ -41,6 +41,9 @@ use crate::chain::optimal::problem::{Contact, validate_contact};
 /// Relative size below which a singular value of `G̃` is treated as zero.
 const RANK_TOLERANCE: f64 = 1e-9;
 
+/// Iteration bound of the SVD of `G̃` (a 6 × 3m matrix converges in a few dozen).
+const SVD_ITERATIONS: usize = 1000;
+
 /// One grasp's contacts, its tool-frame contact map and its margin program.
 #[derive(Debug, Clone)]
 struct GraspSplit {
@@ -250,10 +253,16 @@ fn grasp_split(cs: &[Contact], first: usize) -> Result<GraspSplit, String> {
             }
         }
     }
-    let svd = g.clone().svd(true, true);
+    let svd = g
+        .clone()
+        .try_svd(true, true, f64::EPSILON, SVD_ITERATIONS)
+        .ok_or_else(|| "the contact map's SVD did not converge (are the points far too large?)".to_string())?;
     let tol = RANK_TOLERANCE * svd.singular_values.max().max(f64::MIN_POSITIVE);
     let g_pinv = svd.pseudo_inverse(tol).map_err(|e| e.to_string())?;
     let projection = &g * &g_pinv;
+    if !g_pinv.iter().chain(projection.iter()).all(|v| v.is_finite()) {
+        return Err("the contact map is not finite (are the points far too large?)".to_string());
+    }
 
     // z = [x (3m); t]; minimise −t.
     let nz = 3 * m + 1;

@@ -32,6 +32,11 @@
 //! the no-allocation rule of the control step by that one allocation. An infeasible solve builds
 //! two fresh solvers for the relaxed programs and allocates freely.
 //!
+//! The controller's `optimal` internal-force reference solves this program at every step
+//! ([`crate::control::InternalForceReference::Optimal`]); a run reports the friction margins of
+//! declared contacts under the true wrenches ([`FrictionMargins`], the most favourable split of
+//! a grasp wrench into its contact forces).
+//!
 //! Warm start: none. An interior-point method starts from its own central point; the
 //! workspace reuses the factorisation's ordering and the equilibration, not the previous answer.
 

@@ -84,7 +84,7 @@
 //! | | | `control_step_ns` | `number` | wall time of the last control step, ns |
 //! | | | `torque_limit_violations` | `integer` | joints whose commanded torque exceeded the effort limit |
 //! | | | `torque_ratio` | `number` | largest `|τ_j| / limit_j` of the applied torques |
-//! | | | `friction_margins` | `number[m]` | per declared contact (grasp, then contact order): `μ f_n − ‖f_t‖` of the minimum-norm split of the true wrench, N (`chain::optimal::FrictionMargins`); `[]` without contacts |
+//! | | | `friction_margins` | `number[m]` | per declared contact (grasp, then contact order): `μ f_n − ‖f_t‖` of the most favourable split of the true wrench, N (`chain::optimal::FrictionMargins`); `[]` without contacts |
 //! | | | `optimal_infeasible_steps` | `integer` | control steps so far whose `optimal` internal-force program was infeasible |
 //! | `/joints` | `foxglove.JointStates` | `timestamp` | `time` | the instant |
 //! | | | `joints[]` | `JointState` | `{name: arm{i}/<joint>, position: q, velocity: q̇, effort: τ applied}`, arms in order, base to tip |

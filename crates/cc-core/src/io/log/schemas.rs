@@ -464,7 +464,7 @@ pub(super) fn diagnostics() -> Value {
                 "friction_margins",
                 array(
                     json!({ "type": "number" }),
-                    "Per declared contact (grasp then contact order): μ f_n − ‖f_t‖ of the minimum-norm split of the true grasp wrench, N; negative would slip",
+                    "Per declared contact (grasp then contact order): μ f_n − ‖f_t‖ of the most favourable split of the true grasp wrench, N; negative would slip",
                 ),
             ),
             (
