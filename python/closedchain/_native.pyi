@@ -921,6 +921,7 @@ class Controller:
         internal_wrenches: Optional[_ArrayLike] = None,
         measured_wrenches: Optional[_ArrayLike] = None,
         dt: float = 0.001,
+        optimal: bool = False,
     ) -> _Vector:
         """One control step; returns τ, (N,).
 
@@ -936,10 +937,16 @@ class Controller:
             measured_wrenches: the wrist-sensor wrenches f_m, (k, 6) (on the object, at the
                 tool points), for the force PI; None: open loop (τ_fˢ = ε_d).
             dt: the control period, s, > 0 (for the integral).
+            optimal: ε_d from the controller's optimal problem (a :meth:`Scenario.controller`
+                of ``[internal_force] kind = "optimal"``), solved at the state and the joint
+                acceleration the law commands, q̈_d = Γτ_pˢ − (ΥȦ + ΓḂ)q̇; an infeasible step
+                keeps the previous ε_d (``optimal_infeasible_steps``). Not with ``eps_d`` or
+                ``internal_wrenches``.
 
         Raises:
             ValueError: a wrong length or shape, a NaN/inf, a non-rigid pose.
-            DynamicsError: the controller's model is singular at q.
+            DynamicsError: the controller's model is singular at q, or ``optimal=True`` on a
+                controller without an optimal problem.
         """
     def reset(self) -> None:
         """Clears the integral of the force servo and the null-space basis (a new run)."""
@@ -950,6 +957,10 @@ class Controller:
     @property
     def tau_f(self) -> _Vector:
         """τ_fˢ of the last step, (6(k−1),): the internal-force command of eq. (69)."""
+    @property
+    def optimal_infeasible_steps(self) -> int:
+        """Steps with ``optimal=True`` whose program was infeasible (previous ε_d kept), since
+        the controller was built or reset."""
     @property
     def eps_desired(self) -> _Vector:
         """ε_d of the last step, (6(k−1),)."""
@@ -1193,7 +1204,8 @@ class Scenario:
     def urdfs(self) -> Dict[str, str]:
         """The URDFs used, file name → text (the log's attachments)."""
     def controller(self) -> Controller:
-        """A controller set up as the scenario's (model, gains, saturation, posture q0)."""
+        """A controller set up as the scenario's (model, gains, saturation, posture q0, and the
+        optimal problem of ``[internal_force] kind = "optimal"`` for ``step(..., optimal=True)``)."""
     def simulator(self) -> Simulator:
         """A simulator of the truth at (q0, 0) with the scenario's settings."""
     def __reduce__(self) -> Tuple[Any, Tuple[str, Optional[str], str]]: ...

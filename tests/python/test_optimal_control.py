@@ -83,3 +83,18 @@ def test_bad_contacts_and_optimal_keys_raise_model_error_naming_the_key(pads):
     bad_limits = pads.text.replace('torque_limits = "urdf"', "torque_limits = [1.0]")
     with pytest.raises(cc.ModelError, match=r"internal_force\.torque_limits: needs 13 numbers, got 1"):
         cc.load_scenario_string(bad_limits, base_dir=PADS.parent)
+
+
+def test_the_scenarios_python_controller_steps_with_the_optimal_reference(pads):
+    ctrl = pads.controller()
+    zero = np.zeros(pads.truth.dof)
+    tau = ctrl.step(pads.q0, zero, pads.start_pose, optimal=True, dt=pads.dt)
+    assert tau.shape == (pads.truth.dof,) and np.all(np.isfinite(tau))
+    # The squeeze that holds 6 kg on μ = 0.4 (planned) pads: ≈ 100 N along the grasp line.
+    assert np.linalg.norm(ctrl.eps_desired) > 50.0
+    assert ctrl.optimal_infeasible_steps == 0
+    with pytest.raises(ValueError, match="not both"):
+        ctrl.step(pads.q0, zero, pads.start_pose, optimal=True, eps_d=np.zeros(6))
+    plain = cc.Controller(pads.controller_chain)
+    with pytest.raises(cc.DynamicsError, match="optimal problem"):
+        plain.step(pads.q0, zero, pads.start_pose, optimal=True)

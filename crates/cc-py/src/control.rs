@@ -210,6 +210,12 @@ impl Controller {
         Ok(Self { dof, k, inner: Mutex::new(inner) })
     }
 
+    /// Wraps a core controller (e.g. a scenario's, with its optimal problem).
+    pub(crate) fn from_core(inner: core::Controller) -> Self {
+        let (dof, k) = (inner.model().dof(), inner.model().k());
+        Self { dof, k, inner: Mutex::new(inner) }
+    }
+
     fn inner(&self) -> MutexGuard<'_, core::Controller> {
         self.inner.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
@@ -246,10 +252,12 @@ impl Controller {
     /// One control step at the state (q, q̇), each (N,), toward the object reference `pose`
     /// (4×4 X_W_obj), `twist` and `acceleration` ([v; ω] and [v̇; ω̇] of the CoM, (6,), world
     /// axes; default zero), with the internal-force reference `eps_d` (6(k−1),) or
-    /// `internal_wrenches` ((k, 6), commanded as ε_d = M f_d; default ε_d = 0) and, for the
-    /// force PI, the `measured_wrenches` (k, 6) over the control period `dt` (s). Returns τ, (N,).
+    /// `internal_wrenches` ((k, 6), commanded as ε_d = M f_d; default ε_d = 0) or `optimal`
+    /// (ε_d from the controller's optimal problem, as `[internal_force] kind = "optimal"`) and,
+    /// for the force PI, the `measured_wrenches` (k, 6) over the control period `dt` (s).
+    /// Returns τ, (N,).
     #[pyo3(signature = (q, qd, pose, twist=None, acceleration=None, *, eps_d=None, internal_wrenches=None,
-                        measured_wrenches=None, dt=0.001))]
+                        measured_wrenches=None, dt=0.001, optimal=false))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &self,
@@ -263,7 +271,11 @@ impl Controller {
         internal_wrenches: Option<&Bound<'py, PyAny>>,
         measured_wrenches: Option<&Bound<'py, PyAny>>,
         dt: f64,
+        optimal: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if optimal && (eps_d.is_some() || internal_wrenches.is_some()) {
+            return Err(Error::value("give optimal=True or eps_d / internal_wrenches, not both").into());
+        }
         let (q, qd) = (vector("q", q, self.dof)?, vector("qd", qd, self.dof)?);
         let reference = ObjectReference {
             pose: rigid_pose("pose", pose)?,
@@ -287,7 +299,9 @@ impl Controller {
         }
         let tau = run(py, || {
             let mut ctrl = self.inner();
-            let r = if wrenches {
+            let r = if optimal {
+                InternalForceReference::Optimal
+            } else if wrenches {
                 InternalForceReference::Wrenches(&internal)
             } else {
                 InternalForceReference::Eps(&internal)
@@ -318,6 +332,13 @@ impl Controller {
     #[getter]
     fn tau_f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.vector_of(py, |c| c.tau_f().as_slice().to_vec())
+    }
+
+    /// Steps with `optimal=True` whose program was infeasible (they kept the previous ε_d),
+    /// since the controller was built or reset.
+    #[getter]
+    fn optimal_infeasible_steps(&self) -> usize {
+        self.inner().optimal_infeasible_steps()
     }
 
     /// ε_d of the last step, (6(k−1),), in the controller's coordinates (ε = M f, eq. 9).

@@ -13,7 +13,6 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
 
 use cc_core::chain::optimal::Cost;
-use cc_core::control::ControllerOptions;
 use cc_core::io::scenario::{self as core, EMBEDDED_URDFS, InternalForce};
 
 use crate::arm::{Arm, ArmSource};
@@ -116,11 +115,6 @@ impl Scenario {
             Ok(r?)
         })?;
         Self::wrap(py, sc, base_dir, label)
-    }
-
-    /// The scenario's controller options.
-    pub(crate) fn controller_options(&self) -> ControllerOptions {
-        self.scenario.controller.clone()
     }
 }
 
@@ -277,9 +271,11 @@ impl Scenario {
         Ok(d)
     }
 
-    /// A controller set up as the scenario's: its model, gains, saturation, posture q0.
+    /// A controller set up as the scenario's: its model, gains, saturation, posture q0, and for
+    /// `[internal_force] kind = "optimal"` its optimal problem (`step(..., optimal=True)`).
     fn controller(&self) -> PyResult<Controller> {
-        Controller::from_parts(self.scenario.controller_model.clone(), self.controller_options())
+        let inner = crate::errors::guard(|| Ok(self.scenario.new_controller()?))?;
+        Ok(Controller::from_core(inner))
     }
 
     /// A simulator of the truth at (q0, 0) with the scenario's simulation settings.
