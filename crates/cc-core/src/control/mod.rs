@@ -112,7 +112,8 @@ pub struct ControlReport {
 /// The decoupled controller with its own (possibly imperfect) model, for the pseudovelocities
 /// `P` (the built-in [`ObjectTwist`] by default; any [`Pseudovelocity`] whose first six rows of
 /// `B` are `ΦᵀJ`). Steps allocate nothing with the built-in `P` (a user's `P` allocates what its
-/// own methods allocate).
+/// own methods allocate), except a step of [`InternalForceReference::Optimal`]: one allocation
+/// per feasible solve (clarabel's), freely when infeasible (`optimal_reference` module docs).
 #[derive(Debug, Clone)]
 pub struct Controller<P: Pseudovelocity = ObjectTwist> {
     model: ClosedChainModel,
