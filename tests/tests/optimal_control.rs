@@ -182,10 +182,13 @@ fn bad_optimal_keys_name_the_key_and_the_reason() {
             with_internal("kind = \"optimal\"\nsqueeze = 20.0"),
             "internal_force.squeeze: is not read by kind = \"optimal\"",
         ),
+        (with_internal("squeeze = 20.0\ncost = \"torque\""), "internal_force.cost: is read only by kind = \"optimal\""),
         (
-            with_internal("squeeze = 20.0\ncost = \"torque\""),
-            "internal_force.cost: is not read by kind = \"squeeze or eps\"",
+            with_internal("kind = \"squeeze\"\neps = [0, 0, 0, 0, 0, 0]"),
+            "internal_force.eps: is not read by kind = \"squeeze\"",
         ),
+        (with_internal("kind = \"eps\"\nsqueeze = 20.0"), "internal_force.squeeze: is not read by kind = \"eps\""),
+        (with_internal("kind = \"squeeze\""), "internal_force.squeeze: is missing"),
     ];
     for (text, needle) in cases {
         let err = from_text(&text).expect_err(needle);

@@ -711,7 +711,7 @@ fn build(text: &str, resolve: &dyn Fn(&str) -> Result<(String, String), String>)
         }
     };
     if let Some(f) = &file.internal_force {
-        check_internal_keys(f, optimal_kind)?;
+        check_internal_keys(f, f.kind.as_deref())?;
     }
     let internal_force = match &file.internal_force {
         None => InternalForce::Eps(vec![0.0; 6 * (k - 1)]),
@@ -850,8 +850,9 @@ fn grasp_contacts(g: &GraspSpec, i: usize) -> Result<Vec<Contact>, ModelError> {
     Ok(out)
 }
 
-/// Refuses keys of `[internal_force]` that the chosen kind does not read.
-fn check_internal_keys(f: &InternalSpec, optimal: bool) -> Result<(), ModelError> {
+/// Refuses keys of `[internal_force]` that the chosen kind (`None`: squeeze or eps, by key)
+/// does not read.
+fn check_internal_keys(f: &InternalSpec, kind: Option<&str>) -> Result<(), ModelError> {
     let optimal_keys = [
         ("cost", f.cost.is_some()),
         ("torque_limits", f.torque_limits.is_some()),
@@ -860,13 +861,28 @@ fn check_internal_keys(f: &InternalSpec, optimal: bool) -> Result<(), ModelError
         ("eps_ref", f.eps_ref.is_some()),
         ("friction_safety", f.friction_safety.is_some()),
     ];
-    let fixed_keys = [("squeeze", f.squeeze.is_some()), ("eps", f.eps.is_some()), ("between", f.between.is_some())];
-    let (wrong, kind) = if optimal { (&fixed_keys[..], "optimal") } else { (&optimal_keys[..], "squeeze or eps") };
-    match wrong.iter().find(|(_, given)| *given) {
+    let squeeze_keys = [("squeeze", f.squeeze.is_some()), ("between", f.between.is_some())];
+    let eps_keys = [("eps", f.eps.is_some())];
+    let unread: Vec<&(&str, bool)> = match kind {
+        Some("optimal") => squeeze_keys.iter().chain(&eps_keys).collect(),
+        Some("squeeze") => optimal_keys.iter().chain(&eps_keys).collect(),
+        Some("eps") => optimal_keys.iter().chain(&squeeze_keys).collect(),
+        _ => optimal_keys.iter().collect(),
+    };
+    match unread.iter().find(|(_, given)| *given) {
+        Some((key, _)) if kind.is_none() && optimal_keys.iter().any(|(k, _)| k == key) => {
+            Err(key_err(format!("internal_force.{key}"), "is read only by kind = \"optimal\""))
+        }
         Some((key, _)) => Err(key_err(
             format!("internal_force.{key}"),
-            format!("is not read by kind = \"{kind}\"{}", if optimal { "" } else { " (set kind = \"optimal\")" }),
+            format!("is not read by kind = \"{}\"", kind.unwrap_or_default()),
         )),
+        None if kind == Some("squeeze") && f.squeeze.is_none() => {
+            Err(key_err("internal_force.squeeze", "is missing: kind = \"squeeze\" needs it (N)"))
+        }
+        None if kind == Some("eps") && f.eps.is_none() => {
+            Err(key_err("internal_force.eps", "is missing: kind = \"eps\" needs it"))
+        }
         None => Ok(()),
     }
 }
