@@ -59,6 +59,10 @@ fn main() {
         let ex2 = model.with_distribution(DistributionSpec::example2(vec![0.5, 0.5])).expect("valid spec");
         let mut ex2_data = ClosedChainData::new(&ex2);
         let mut fdd = ForwardDynamicsDerivatives::new(&ex2).expect("load shares are supported");
+        // And with Moore–Penrose (Example 3, the default of the Python `ClosedChain`).
+        let ex3 = model.with_distribution(DistributionSpec::example3()).expect("valid spec");
+        let mut ex3_data = ClosedChainData::new(&ex3);
+        let mut fdd3 = ForwardDynamicsDerivatives::new(&ex3).expect("Moore–Penrose is supported");
         let mut run = |k: usize| {
             let i = k % pair::POOL;
             let ok = match what {
@@ -68,6 +72,9 @@ fn main() {
                 "control_step" => controller.step(&p.q[i], &p.qd[i], &reference, &eps_d, None, 1e-3).is_ok(),
                 "forward_dynamics_derivatives" => {
                     forward_dynamics_derivatives(&ex2, &mut ex2_data, &mut fdd, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
+                }
+                "forward_dynamics_derivatives_example3" => {
+                    forward_dynamics_derivatives(&ex3, &mut ex3_data, &mut fdd3, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
                 }
                 other => {
                     eprintln!("unknown closed-chain call '{other}'");
