@@ -2,7 +2,7 @@
 //! step, error O(h⁴)) of the library's own forward dynamics (eq. 48): `∂q̈`, `∂ε`, `∂f` with
 //! respect to `q`, `q̇` and `τ`, on 2- and 3-arm chains, for load shares with Ψ of eq. (13)
 //! (Example 2), eq. (21) (Example 1), a post-multiplied Ψ and a block-diagonal `D`, Moore–Penrose
-//! (Example 3) and the β family, at random
+//! (Example 3) and the β family (also with a post-multiplied Ψ), at random
 //! assembled states and off the grasp manifold (q perturbed, q̇ not in null(A)).
 
 use cc_core::chain::{
@@ -131,6 +131,22 @@ fn moore_penrose_and_beta_equal_finite_differences() {
     spec.psi = NullBasis::Eq21;
     check(&chain_of(&["panda", "ur5"], spec), "panda+ur5 beta eq21", 7, 2);
     check(&chain_of(&["ur5", "panda", "panda"], DistributionSpec::example3()), "3 arms ex3", 8, 1);
+}
+
+/// The β family with a post-multiplied Ψ (its `Ψ_lin(·)β` terms go through `Qβ`), on 2 and 3
+/// arms and both bases.
+#[test]
+fn beta_with_post_multiplied_psi_equal_finite_differences() {
+    for (names, basis, seed) in
+        [(vec!["ur5", "panda"], NullBasis::Eq13, 12), (vec!["panda", "ur5", "ur5"], NullBasis::Eq21, 13)]
+    {
+        let m = 6 * (names.len() - 1);
+        let mut rng = Rng::new(seed);
+        let beta = DMatrix::from_fn(m, 6, |_, _| rng.uniform(-0.3, 0.3));
+        let post = DMatrix::from_fn(m, m, |r, c| if r == c { 1.5 } else { 0.0 } + rng.uniform(-0.2, 0.2));
+        let spec = DistributionSpec { phi: cc_core::LoadDistribution::Beta(beta), psi: basis, psi_post: Some(post) };
+        check(&chain_of(&names, spec), &format!("{} beta post {basis:?}", names.join("+")), seed, 1);
+    }
 }
 
 #[test]

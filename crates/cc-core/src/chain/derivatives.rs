@@ -34,7 +34,7 @@
 //! post-multiplier. The weighted (non-squeezing) distribution, whose weights turn with the
 //! object, is refused by [`ForwardDynamicsDerivatives::new`].
 //!
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3, Vector6};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::arm::data::ArmData;
 use crate::arm::rnea_derivatives::{
@@ -120,8 +120,10 @@ impl ForwardDynamicsDerivatives {
         let (k, m) = (model.k(), model.constraint_dim());
         let (shares, general) = match &model.distribution.phi {
             LoadDistribution::Shares(c) => (c.clone(), None),
-            LoadDistribution::MoorePenrose => (vec![0.0; k], Some(General::new(k, m, None))),
-            LoadDistribution::Beta(beta) => (vec![0.0; k], Some(General::new(k, m, Some(beta.clone())))),
+            LoadDistribution::MoorePenrose => (vec![0.0; k], Some(General::new(k, m, None, None))),
+            LoadDistribution::Beta(beta) => {
+                (vec![0.0; k], Some(General::new(k, m, Some(beta), model.distribution.psi_post.as_ref())))
+            }
             other => {
                 return Err(ModelError::new(
                     "forward_dynamics_derivatives",
@@ -333,7 +335,7 @@ fn derivatives_after_solve(
                     None => (db * c_i, ang(&ch.dt) * c_i),
                     Some(g) => {
                         let z = ang(&ch.dt).cross(&s_i.r) + ang(&s_i.t).cross(&ch.dr);
-                        g.phi_changes(out.basis, out.post.as_ref(), i, pass == 0, &ch.dr, &z);
+                        g.direction(data, out.basis, i, pass == 0, &ch.dr, &z);
                         g.object_changes(data, i, &ch)
                     }
                 };
@@ -353,9 +355,15 @@ fn derivatives_after_solve(
                 {
                     let mut df = out.df.column_mut(dcol);
                     if let Some(g) = &out.general {
-                        // Φ δY + δΦ Y as matrix products.
-                        df.gemv(1.0, &data.dist.phi, &six(dy_lin, dy_ang), 1.0);
-                        df.gemv(1.0, &g.dphi, &y, 1.0);
+                        g.add_wrench_change(
+                            data,
+                            out.basis,
+                            df.as_mut_slice(),
+                            i,
+                            pass == 0,
+                            &ch.dr,
+                            &six(dy_lin, dy_ang),
+                        );
                     }
                     for l in 0..k {
                         let lever = &data.grasp[l];
@@ -690,248 +698,300 @@ fn mat_mul_kernel<const R: usize>(
     }
 }
 
-/// The derivatives of Moore–Penrose's `Φ = L⁺ = Lᵀ P⁻¹`, `P = L Lᵀ` (eq. 29–31), and of the β
-/// family's `Φ = L⁺ − Ψβ` (eq. 20), along one direction. `L` is affine in the levers
-/// (`∂L_i/∂ʷr_i [x] = [[0, 0], [−[x]×, 0]] =: L_x`), so with `P_x = L_x Lᵀ + L L_xᵀ`
+/// Moore–Penrose's `Φ = L⁺ = Lᵀ P⁻¹`, `P = L Lᵀ` (eq. 29–31), and the β family's
+/// `Φ = L⁺ − Ψβ` (eq. 20): the changes of `Φ` and `Φ̇` (6k×6) along one direction, applied to
+/// the vectors the derivatives read — `δΦ Y`, `δΦᵀα`, `δΦᵀt`, `δΦ̇ᵀt` — without forming them.
+///
+/// `L` is affine in the levers, and a direction of arm i's coordinates changes arm i's lever
+/// only: `δʷr_i = y` changes block i of `L` by `L_y = [[0, 0], [−[y]×, 0]]` (eq. 8). With
+/// `P_y = L_y Lᵀ + L L_yᵀ` (6×6, from arm i alone), `Ṗ = P_ṙ` (every arm's `ṙ_l = ω_l × ʷr_l`),
+/// `P_ṙy = L_ṙ L_yᵀ + L_y L_ṙᵀ` and `DL⁺[y] = (L_yᵀ − L⁺P_y) P⁻¹`, `L̇⁺ = DL⁺[ṙ]`:
 ///
 /// ```text
-/// DL⁺[x] = L_xᵀ P⁻¹ − L⁺ P_x P⁻¹,   Φ̇ = DL⁺[ṙ]
-/// D_y(DL⁺[x]) = −DL⁺[x] P_y P⁻¹ − DL⁺[y] P_x P⁻¹ − L⁺ (L_x L_yᵀ + L_y L_xᵀ) P⁻¹
-/// δΦ = DL⁺[δr],   δΦ̇ = D_{δr}(DL⁺[ṙ]) + DL⁺[δṙ]   (− Ψ_lin(δr)β, − Ψ_lin(δṙ)β for β)
+/// δΦ Y   = DL⁺[y] Y  = L_yᵀ z − L⁺ P_y z,                       z = P⁻¹ Y
+/// δΦᵀ v  = DL⁺[y]ᵀ v = P⁻¹ (L_y v − P_y L⁺ᵀv),                  L⁺ᵀv = P⁻¹ L v   (v = α, t)
+/// δΦ̇ᵀ t = D_y(DL⁺[ṙ])ᵀ t + DL⁺[δṙ]ᵀ t
+///        = P⁻¹ (L_δṙ t − P_δṙ L⁺ᵀt − P_y L̇⁺ᵀt − Ṗ DL⁺[y]ᵀt − P_ṙy L⁺ᵀt),
+/// L̇⁺ᵀ t = P⁻¹ (L̇ t − Ṗ L⁺ᵀt)
 /// ```
 ///
-/// with `ṙ_i = ω_i × ʷr_i`, `δṙ_i = δω_i × ʷr_i + ω_i × δʷr_i`, and `Ψ_lin` the part of Ψ
-/// (eq. 13 or 21, post-multiplied) linear in the levers.
+/// (`y = δʷr_i = δθ_i × ʷr_i`, zero along `q̇`; `δṙ_i = δω_i × ʷr_i + ω_i × y`). In 3-vectors,
+/// for `w = [w_t; w_b]` and a stacked 6k `v`: `L_y v = [0; −y × v_i,t]`, `L_yᵀ w` is block i
+/// `[y × w_b; 0]`, `P_y w = [u; −ʷr_i × u − y × (w_t + ʷr_i × w_b)]` with `u = y × w_b`,
+/// `P_ṙy w = [0; −ṙ_i × (y × w_b) − y × (ṙ_i × w_b)]`; and in closed form
+/// `P = [[k I, [s]×], [−[s]×, k I + Σ (|ʷr_l|² I − ʷr_l ʷr_lᵀ)]]`, `s = Σ ʷr_l`,
+/// `Ṗ = [[0, [ṡ]×], [−[ṡ]×, −Σ ([ṙ_l]×[ʷr_l]× + [ʷr_l]×[ṙ_l]×)]]`. A direction costs a few cross
+/// products and three 6×6 products. For β, `δΦ = DL⁺[y] − Ψ_lin(y)β` and
+/// `δΦ̇ = … − Ψ_lin(δṙ)β`, with `Ψ_lin` the part of Ψ (eq. 13 or 21, post-multiplied by Q)
+/// linear in the levers, applied block by block ([`psi_lin_block`]).
 #[derive(Debug, Clone)]
 struct General {
-    beta: Option<DMatrix<f64>>,
-    l: DMatrix<f64>,
-    lx: DMatrix<f64>,
-    ly: DMatrix<f64>,
-    lz: DMatrix<f64>,
+    /// `Q β` (6(k−1)×6) for the β family, `None` for Moore–Penrose.
+    q_beta: Option<DMatrix<f64>>,
+    /// `P⁻¹`, `Ṗ` (6×6).
+    p_inv: Matrix6<f64>,
+    p_dot: Matrix6<f64>,
+    /// `L⁺` (6k×6): `Φ` for Moore–Penrose; for β (where `Φ = L⁺ − Ψβ`) filled by `prepare`.
     lplus: DMatrix<f64>,
-    dl_x: DMatrix<f64>,
-    dl_y: DMatrix<f64>,
-    dl_z: DMatrix<f64>,
-    p_inv: DMatrix<f64>,
-    p_x: DMatrix<f64>,
-    p_y: DMatrix<f64>,
-    p_xy: DMatrix<f64>,
-    m6: DMatrix<f64>,
-    t1: DMatrix<f64>,
-    psi_raw: DMatrix<f64>,
-    psi_lin: DMatrix<f64>,
-    /// `δΦ`, `δΦ̇` (6k×6) of the current direction.
-    dphi: DMatrix<f64>,
-    dphidot: DMatrix<f64>,
-    /// Stacked tool twists and classical accelerations (6k).
+    /// `P⁻¹Y`, `L⁺ᵀt`, `L⁺ᵀα`, `L̇⁺ᵀt` (6).
+    z_y: Vector6<f64>,
+    lp_t: Vector6<f64>,
+    lp_a: Vector6<f64>,
+    lpdot_t: Vector6<f64>,
+    /// β: `QβY` and a 6(k−1) scratch column.
+    qb_y: DVector<f64>,
+    scratch: DVector<f64>,
+    /// Stacked tool twists `t` and classical accelerations `α` (6k).
     twist: DVector<f64>,
     acc: DVector<f64>,
+    /// The current direction's `δΦᵀα + δΦ̇ᵀt` and `δΦᵀt` (6).
+    dacc: Vector6<f64>,
+    dnu: Vector6<f64>,
 }
 
+fn cross3(a: &Vector3<f64>, b: &[f64]) -> Vector3<f64> {
+    a.cross(&v3(b))
+}
+
+/// `P_y w = (L_y Lᵀ + L L_yᵀ) w` for a lever change `y` of the arm with lever `r`.
+#[inline]
+fn p_change(r: &Vector3<f64>, y: &Vector3<f64>, w: &Vector6<f64>) -> Vector6<f64> {
+    let (wt, wb) = (lin(w), ang(w));
+    let u = y.cross(&wb);
+    six(u, -r.cross(&u) - y.cross(&(wt + r.cross(&wb))))
+}
+
+/// `(L_x L_yᵀ + L_y L_xᵀ) w = [0; −x × (y × w_b) − y × (x × w_b)]` for two lever changes of one arm.
+#[inline]
+fn p_second(x: &Vector3<f64>, y: &Vector3<f64>, w: &Vector6<f64>) -> Vector6<f64> {
+    let wb = ang(w);
+    six(Vector3::zeros(), -x.cross(&y.cross(&wb)) - y.cross(&x.cross(&wb)))
+}
+
+/// Where `Ψ_lin(x)` (the part of Ψ before its post-multiplier that is linear in the levers)
+/// has its one nonzero 3×3 block `sign · [x]×` in column block `j` (rows `row + 3..row + 6`,
+/// columns `6j..6j + 3`) for a lever change `x` of arm `i`: eq. (13) `−[[0,0],[[x_1]×,0]]` on
+/// arm 1 and `[[0,0],[[x_a]×,0]]` on arm `a = j + 1`; eq. (21) `[[0,0],[−[x_1 − x_a]×,0]]` on
+/// arm 1.
+#[inline]
+fn psi_lin_block(basis: NullBasis, i: usize, j: usize) -> Option<(usize, f64)> {
+    let a = j + 1;
+    match (basis, i) {
+        (_, 0) => Some((0, -1.0)),
+        (NullBasis::Eq13, _) if i == a => Some((6 * a, 1.0)),
+        (NullBasis::Eq21, _) if i == a => Some((0, 1.0)),
+        _ => None,
+    }
+}
+
+/// `out += scale · Ψ_lin(x) w` (6k) for the raw (not post-multiplied) `Ψ_lin` of arm `i`.
+fn psi_lin_times(basis: NullBasis, i: usize, x: &Vector3<f64>, w: &[f64], out: &mut [f64], scale: f64) {
+    for j in 0..w.len() / 6 {
+        if let Some((row, sign)) = psi_lin_block(basis, i, j) {
+            let v = cross3(x, &w[6 * j..6 * j + 3]) * (scale * sign);
+            for (o, v) in out[row + 3..row + 6].iter_mut().zip(v.iter()) {
+                *o += v;
+            }
+        }
+    }
+}
+
+/// `out += Ψ_lin(x)ᵀ v` (6(k−1)) for the raw `Ψ_lin` of arm `i`: `[x]×ᵀ b = b × x`.
+fn psi_lin_t_times(basis: NullBasis, i: usize, x: &Vector3<f64>, v: &[f64], out: &mut [f64]) {
+    for j in 0..out.len() / 6 {
+        if let Some((row, sign)) = psi_lin_block(basis, i, j) {
+            let w = v3(&v[row + 3..row + 6]).cross(x) * sign;
+            for (o, w) in out[6 * j..6 * j + 3].iter_mut().zip(w.iter()) {
+                *o += w;
+            }
+        }
+    }
+}
+
+impl General {
+    fn new(k: usize, m: usize, beta: Option<&DMatrix<f64>>, post: Option<&DMatrix<f64>>) -> Self {
+        let q_beta = beta.map(|b| match post {
+            Some(q) => q * b,
+            None => b.clone(),
+        });
+        Self {
+            q_beta,
+            p_inv: Matrix6::zeros(),
+            p_dot: Matrix6::zeros(),
+            lplus: DMatrix::zeros(6 * k, 6),
+            z_y: Vector6::zeros(),
+            lp_t: Vector6::zeros(),
+            lp_a: Vector6::zeros(),
+            lpdot_t: Vector6::zeros(),
+            qb_y: DVector::zeros(m),
+            scratch: DVector::zeros(m),
+            twist: DVector::zeros(6 * k),
+            acc: DVector::zeros(6 * k),
+            dacc: Vector6::zeros(),
+            dnu: Vector6::zeros(),
+        }
+    }
+
+    /// Once per call: `P⁻¹`, `Ṗ`, `L⁺` (β), `P⁻¹Y`, `L⁺ᵀt`, `L⁺ᵀα`, `L̇⁺ᵀt`, `QβY` and the
+    /// stacked tool motion.
+    fn prepare(&mut self, data: &ClosedChainData, tool: &[ToolMotionDerivatives]) {
+        let k = data.grasp.len() as f64;
+        let (mut s, mut s_dot) = (Vector3::zeros(), Vector3::zeros());
+        let (mut p22, mut p22_dot) = (Matrix3::identity() * k, Matrix3::zeros());
+        let (mut l_t, mut l_a, mut ldot_t) = (Vector6::zeros(), Vector6::zeros(), Vector6::zeros());
+        for (i, g) in data.grasp.iter().enumerate() {
+            let (r, u) = (g.r_world, g.r_dot());
+            let (sr, su) = (skew(&r), skew(&u));
+            s += r;
+            s_dot += u;
+            p22 -= sr * sr;
+            p22_dot -= su * sr + sr * su;
+            let (t, a) = (&tool[i].twist, &tool[i].acc);
+            l_t += six(lin(t), ang(t) - r.cross(&lin(t)));
+            l_a += six(lin(a), ang(a) - r.cross(&lin(a)));
+            ldot_t += six(Vector3::zeros(), -u.cross(&lin(t)));
+            self.twist.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(t.as_slice());
+            self.acc.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(a.as_slice());
+        }
+        let (ss, sd) = (skew(&s), skew(&s_dot));
+        let mut p = Matrix6::zeros();
+        let mut p_dot = Matrix6::zeros();
+        for a in 0..3 {
+            p[(a, a)] = k;
+            for b in 0..3 {
+                p[(a, 3 + b)] = ss[(a, b)];
+                p[(3 + a, b)] = -ss[(a, b)];
+                p[(3 + a, 3 + b)] = p22[(a, b)];
+                p_dot[(a, 3 + b)] = sd[(a, b)];
+                p_dot[(3 + a, b)] = -sd[(a, b)];
+                p_dot[(3 + a, 3 + b)] = p22_dot[(a, b)];
+            }
+        }
+        // P = Σ L_i L_iᵀ is positive definite (each L_i has det 1).
+        self.p_inv = p.cholesky().map(|c| c.inverse()).unwrap_or_else(Matrix6::zeros);
+        self.p_dot = p_dot;
+        self.z_y = self.p_inv * data.y;
+        self.lp_t = self.p_inv * l_t;
+        self.lp_a = self.p_inv * l_a;
+        self.lpdot_t = self.p_inv * (ldot_t - self.p_dot * self.lp_t);
+        if let Some(qb) = &self.q_beta {
+            // L⁺ = Lᵀ P⁻¹: block l is L_lᵀ P⁻¹, column by column.
+            for (l, g) in data.grasp.iter().enumerate() {
+                for c in 0..6 {
+                    let col = g.l_t_times(self.p_inv.column(c).as_slice());
+                    self.lplus.column_mut(c).as_mut_slice()[6 * l..6 * l + 6].copy_from_slice(&col);
+                }
+            }
+            self.qb_y.gemv(1.0, qb, &data.y, 0.0);
+        }
+    }
+
+    /// `δΦᵀα + δΦ̇ᵀt` and `δΦᵀt` into `dacc`, `dnu` for a direction of arm `i` with lever
+    /// change `y` (zero unless `position`) and lever-rate change `z = δṙ_i`.
+    fn direction(
+        &mut self,
+        data: &ClosedChainData,
+        basis: NullBasis,
+        i: usize,
+        position: bool,
+        y: &Vector3<f64>,
+        z: &Vector3<f64>,
+    ) {
+        let g = &data.grasp[i];
+        let r = g.r_world;
+        let v_i = v3(&self.twist.as_slice()[6 * i..6 * i + 3]);
+        // DL⁺[δṙ]ᵀt before P⁻¹.
+        let mut rhs = six(Vector3::zeros(), -z.cross(&v_i)) - p_change(&r, z, &self.lp_t);
+        if position {
+            let a_i = v3(&self.acc.as_slice()[6 * i..6 * i + 3]);
+            let dphi_t = self.p_inv * (six(Vector3::zeros(), -y.cross(&v_i)) - p_change(&r, y, &self.lp_t));
+            let dphi_a = self.p_inv * (six(Vector3::zeros(), -y.cross(&a_i)) - p_change(&r, y, &self.lp_a));
+            rhs -= p_change(&r, y, &self.lpdot_t) + self.p_dot * dphi_t + p_second(&g.r_dot(), y, &self.lp_t);
+            self.dnu = dphi_t;
+            self.dacc = dphi_a + self.p_inv * rhs;
+        } else {
+            self.dnu = Vector6::zeros();
+            self.dacc = self.p_inv * rhs;
+        }
+        if let Some(qb) = &self.q_beta {
+            // − (Qβ)ᵀ Ψ_lin(·)ᵀ v: δΦᵀα + δΦ̇ᵀt with Ψ_lin(y)ᵀα + Ψ_lin(z)ᵀt, δΦᵀt with Ψ_lin(y)ᵀt.
+            let u = self.scratch.as_mut_slice();
+            u.fill(0.0);
+            if position {
+                psi_lin_t_times(basis, i, y, self.acc.as_slice(), u);
+            }
+            psi_lin_t_times(basis, i, z, self.twist.as_slice(), u);
+            for c in 0..6 {
+                self.dacc[c] -= dot(qb.column(c).as_slice(), u);
+            }
+            if position {
+                u.fill(0.0);
+                psi_lin_t_times(basis, i, y, self.twist.as_slice(), u);
+                for c in 0..6 {
+                    self.dnu[c] -= dot(qb.column(c).as_slice(), u);
+                }
+            }
+        }
+    }
+
+    /// `δν̇_c = Φ_iᵀδα_i + Φ̇_iᵀδt_i + δΦᵀα + δΦ̇ᵀt` and `δω_c` (angular part of
+    /// `Φ_iᵀδt_i + δΦᵀt`) for the direction of arm `i` last given to [`General::direction`].
+    fn object_changes(&self, data: &ClosedChainData, i: usize, ch: &ToolChange) -> (Vector6<f64>, Vector3<f64>) {
+        let phi_i = crate::math::linalg::get_block6(&data.dist.phi, 6 * i, 0);
+        let phidot_i = crate::math::linalg::get_block6(&data.dist.phi_dot, 6 * i, 0);
+        let dacc = phi_i.tr_mul(&ch.da) + phidot_i.tr_mul(&ch.dt) + self.dacc;
+        let dnu = phi_i.tr_mul(&ch.dt) + self.dnu;
+        (dacc, ang(&dnu))
+    }
+
+    /// `df += Φ δY + δΦ Y` (6k) for a direction of arm `i` with lever change `y` (zero unless
+    /// `position`).
+    #[allow(clippy::too_many_arguments)]
+    fn add_wrench_change(
+        &self,
+        data: &ClosedChainData,
+        basis: NullBasis,
+        df: &mut [f64],
+        i: usize,
+        position: bool,
+        y: &Vector3<f64>,
+        dy: &Vector6<f64>,
+    ) {
+        let phi = data.dist.phi.as_slice();
+        let rows = df.len();
+        let mut add = |mat: &[f64], x: &Vector6<f64>| {
+            for (c, &xc) in x.iter().enumerate() {
+                for (o, a) in df.iter_mut().zip(&mat[c * rows..c * rows + rows]) {
+                    *o += a * xc;
+                }
+            }
+        };
+        if !position {
+            add(phi, dy);
+            return;
+        }
+        let w = p_change(&data.grasp[i].r_world, y, &self.z_y);
+        match &self.q_beta {
+            // Φ = L⁺: Φ (δY − P_y z).
+            None => add(phi, &(dy - w)),
+            Some(_) => {
+                add(phi, dy);
+                add(self.lplus.as_slice(), &-w);
+            }
+        }
+        let top = y.cross(&ang(&self.z_y));
+        for (o, v) in df[6 * i..6 * i + 3].iter_mut().zip(top.iter()) {
+            *o += v;
+        }
+        if self.q_beta.is_some() {
+            psi_lin_times(basis, i, y, self.qb_y.as_slice(), df, -1.0);
+        }
+    }
+}
 /// `out = alpha · a · b[:, c0..c0 + out.ncols()] + beta · out`, column by column (gemv): nalgebra's
 /// `gemm` on dynamic matrices packs through a heap buffer, and these run in the hot path.
 fn gemm(out: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, c0: usize, beta: f64) {
     let (r, p, q) = (out.nrows(), a.ncols(), out.ncols());
     debug_assert!(a.nrows() == r && b.nrows() == p && c0 + q <= b.ncols());
     mat_mul(out.as_mut_slice(), a.as_slice(), &b.as_slice()[c0 * p..], r, p, q, alpha, beta);
-}
-
-/// `out = alpha · aᵀ b + beta · out`, column by column.
-fn gemm_tr(out: &mut DMatrix<f64>, alpha: f64, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
-    for c in 0..out.ncols() {
-        out.column_mut(c).gemv_tr(alpha, a, &b.column(c), beta);
-    }
-}
-
-/// `out = a bᵀ + beta · out` for `a`, `b` of equal shape (nalgebra's `gemm_tr` is `aᵀ b`).
-fn a_bt(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, beta: f64) {
-    let (rows, inner) = (a.nrows(), a.ncols());
-    for c in 0..b.nrows() {
-        for r in 0..rows {
-            let mut x = 0.0;
-            for j in 0..inner {
-                x += a[(r, j)] * b[(c, j)];
-            }
-            out[(r, c)] = beta * out[(r, c)] + x;
-        }
-    }
-}
-
-/// `out[:, 6i..6i+6] = [[0, 0], [−[x]×, 0]]` (the rate pattern of `L_i`, eq. 8).
-fn put_lever_rate(out: &mut DMatrix<f64>, i: usize, x: &Vector3<f64>) {
-    let sx = skew(x);
-    for a in 0..3 {
-        for b in 0..3 {
-            out[(3 + a, 6 * i + b)] = -sx[(a, b)];
-        }
-    }
-}
-
-impl General {
-    fn new(k: usize, m: usize, beta: Option<DMatrix<f64>>) -> Self {
-        let z6k = || DMatrix::zeros(6, 6 * k);
-        let zk6 = || DMatrix::zeros(6 * k, 6);
-        let z6 = || DMatrix::zeros(6, 6);
-        Self {
-            beta,
-            l: z6k(),
-            lx: z6k(),
-            ly: z6k(),
-            lz: z6k(),
-            lplus: zk6(),
-            dl_x: zk6(),
-            dl_y: zk6(),
-            dl_z: zk6(),
-            p_inv: z6(),
-            p_x: z6(),
-            p_y: z6(),
-            p_xy: z6(),
-            m6: z6(),
-            t1: zk6(),
-            psi_raw: DMatrix::zeros(6 * k, m),
-            psi_lin: DMatrix::zeros(6 * k, m),
-            dphi: zk6(),
-            dphidot: zk6(),
-            twist: DVector::zeros(6 * k),
-            acc: DVector::zeros(6 * k),
-        }
-    }
-
-    /// Once per call: `L`, `P⁻¹`, `L⁺`, `L_ṙ`, `P_ṙ`, `DL⁺[ṙ]` and the stacked tool motion.
-    fn prepare(&mut self, data: &ClosedChainData, tool: &[ToolMotionDerivatives]) {
-        self.l.copy_from(&data.dist.l);
-        self.lx.fill(0.0);
-        for (i, g) in data.grasp.iter().enumerate() {
-            put_lever_rate(&mut self.lx, i, &g.r_dot());
-            self.twist.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(tool[i].twist.as_slice());
-            self.acc.as_mut_slice()[6 * i..6 * i + 6].copy_from_slice(tool[i].acc.as_slice());
-        }
-        a_bt(&mut self.m6, &self.l, &self.l, 0.0);
-        let p = nalgebra::Matrix6::from_column_slice(self.m6.as_slice());
-        // P = Σ L_i L_iᵀ is positive definite (each L_i has det 1).
-        let p_inv = p.try_inverse().unwrap_or_else(nalgebra::Matrix6::zeros);
-        self.p_inv.copy_from_slice(p_inv.as_slice());
-        gemm_tr(&mut self.lplus, 1.0, &self.l, &self.p_inv, 0.0);
-        Self::sym_product(&mut self.p_x, &self.lx, &self.l);
-        Self::dlplus(&mut self.dl_x, &self.lx, &self.p_x, &self.lplus, &self.p_inv, &mut self.t1);
-    }
-
-    /// `out = a bᵀ + b aᵀ` (6×6).
-    fn sym_product(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
-        a_bt(out, a, b, 0.0);
-        for r in 0..6 {
-            for c in 0..r {
-                let s = out[(r, c)] + out[(c, r)];
-                out[(r, c)] = s;
-                out[(c, r)] = s;
-            }
-            out[(r, r)] *= 2.0;
-        }
-    }
-
-    /// `out = L_xᵀ P⁻¹ − L⁺ P_x P⁻¹`.
-    fn dlplus(
-        out: &mut DMatrix<f64>,
-        lx: &DMatrix<f64>,
-        p_x: &DMatrix<f64>,
-        lplus: &DMatrix<f64>,
-        p_inv: &DMatrix<f64>,
-        t1: &mut DMatrix<f64>,
-    ) {
-        gemm_tr(out, 1.0, lx, p_inv, 0.0);
-        gemm(t1, 1.0, lplus, p_x, 0, 0.0);
-        gemm(out, -1.0, t1, p_inv, 0, 1.0);
-    }
-
-    /// `Ψ_lin(x)` (post-multiplied) for a lever change `x` of arm `i` only, into `psi_lin`.
-    fn psi_linear(&mut self, basis: NullBasis, post: Option<&DMatrix<f64>>, i: usize, x: &Vector3<f64>) {
-        let raw = &mut self.psi_raw;
-        raw.fill(0.0);
-        let k = raw.nrows() / 6;
-        let sx = skew(x);
-        for j in 0..k - 1 {
-            let a = j + 1;
-            // Eq. (13): −[[0,0],[[x_1]×,0]] on arm 1, [[0,0],[[x_a]×,0]] on arm a.
-            // Eq. (21): [[0,0],[−[x_1 − x_a]×,0]] on arm 1.
-            let (row, sign) = match (basis, i) {
-                (NullBasis::Eq13, 0) => (0, -1.0),
-                (NullBasis::Eq13, _) if i == a => (6 * a, 1.0),
-                (NullBasis::Eq21, 0) => (0, -1.0),
-                (NullBasis::Eq21, _) if i == a => (0, 1.0),
-                _ => continue,
-            };
-            for r in 0..3 {
-                for c in 0..3 {
-                    raw[(row + 3 + r, 6 * j + c)] = sign * sx[(r, c)];
-                }
-            }
-        }
-        match post {
-            Some(q) => gemm(&mut self.psi_lin, 1.0, &self.psi_raw, q, 0, 0.0),
-            None => self.psi_lin.copy_from(&self.psi_raw),
-        }
-    }
-
-    /// `δΦ` and `δΦ̇` into `dphi`, `dphidot` for a direction of arm `i` with lever change `y`
-    /// (zero unless `position`) and lever-rate change `z`.
-    fn phi_changes(
-        &mut self,
-        basis: NullBasis,
-        post: Option<&DMatrix<f64>>,
-        i: usize,
-        position: bool,
-        y: &Vector3<f64>,
-        z: &Vector3<f64>,
-    ) {
-        self.lz.fill(0.0);
-        put_lever_rate(&mut self.lz, i, z);
-        Self::sym_product(&mut self.m6, &self.lz, &self.l);
-        Self::dlplus(&mut self.dl_z, &self.lz, &self.m6, &self.lplus, &self.p_inv, &mut self.t1);
-        self.dphidot.copy_from(&self.dl_z);
-        if position {
-            self.ly.fill(0.0);
-            put_lever_rate(&mut self.ly, i, y);
-            Self::sym_product(&mut self.p_y, &self.ly, &self.l);
-            Self::dlplus(&mut self.dl_y, &self.ly, &self.p_y, &self.lplus, &self.p_inv, &mut self.t1);
-            self.dphi.copy_from(&self.dl_y);
-            // − DL⁺[ṙ] P_y P⁻¹ − DL⁺[y] P_ṙ P⁻¹ − L⁺ P_ṙy P⁻¹.
-            gemm(&mut self.m6, 1.0, &self.p_y, &self.p_inv, 0, 0.0);
-            gemm(&mut self.dphidot, -1.0, &self.dl_x, &self.m6, 0, 1.0);
-            gemm(&mut self.m6, 1.0, &self.p_x, &self.p_inv, 0, 0.0);
-            gemm(&mut self.dphidot, -1.0, &self.dl_y, &self.m6, 0, 1.0);
-            a_bt(&mut self.p_xy, &self.lx, &self.ly, 0.0);
-            a_bt(&mut self.p_xy, &self.ly, &self.lx, 1.0);
-            gemm(&mut self.m6, 1.0, &self.p_xy, &self.p_inv, 0, 0.0);
-            gemm(&mut self.dphidot, -1.0, &self.lplus, &self.m6, 0, 1.0);
-        } else {
-            self.dphi.fill(0.0);
-        }
-        if self.beta.is_some() {
-            if position {
-                self.psi_linear(basis, post, i, y);
-                if let Some(beta) = &self.beta {
-                    gemm(&mut self.dphi, -1.0, &self.psi_lin, beta, 0, 1.0);
-                }
-            }
-            self.psi_linear(basis, post, i, z);
-            if let Some(beta) = &self.beta {
-                gemm(&mut self.dphidot, -1.0, &self.psi_lin, beta, 0, 1.0);
-            }
-        }
-    }
-
-    /// `δν̇_c = δΦᵀα + Φ_iᵀδα_i + δΦ̇ᵀt + Φ̇_iᵀδt_i` and `δω_c` (angular part of
-    /// `δΦᵀt + Φ_iᵀδt_i`) for a direction of arm `i`.
-    fn object_changes(&self, data: &ClosedChainData, i: usize, ch: &ToolChange) -> (Vector6<f64>, Vector3<f64>) {
-        let phi_i = crate::math::linalg::get_block6(&data.dist.phi, 6 * i, 0);
-        let phidot_i = crate::math::linalg::get_block6(&data.dist.phi_dot, 6 * i, 0);
-        let mut dacc = phi_i.tr_mul(&ch.da) + phidot_i.tr_mul(&ch.dt);
-        let mut dnu = phi_i.tr_mul(&ch.dt);
-        for c in 0..6 {
-            dacc[c] += self.dphi.column(c).dot(&self.acc) + self.dphidot.column(c).dot(&self.twist);
-            dnu[c] += self.dphi.column(c).dot(&self.twist);
-        }
-        (dacc, ang(&dnu))
-    }
 }
