@@ -6,7 +6,9 @@
 //!
 //! Calls: `ARM/{fk,rnea,crba,jacobian,jdot_qdot}` for `ur5`, `panda`, and
 //! `PAIR/{joint_space_model,forward_dynamics,solve,control_step}` for `ur5+ur5`, `panda+panda`
-//! (`solve`: [`solve_after_model`] alone, on joint-space models computed beforehand).
+//! (`solve`: [`solve_after_model`] alone, on joint-space models computed beforehand), and
+//! `PAIR/forward_dynamics{,_derivatives}_example{2,3}` with Example 2's equal shares and
+//! Moore–Penrose (`PAIR/forward_dynamics_derivatives` is Example 2's).
 //! With `--time` it prints the minimum and median ns per call over batches of 100 calls (the
 //! minimum is what a loaded machine disturbs least); `--json` prints them as
 //! `{"call": .., "min_ns": .., "median_ns": ..}` (benches/pinocchio/run.sh).
@@ -70,6 +72,12 @@ fn main() {
                 "forward_dynamics" => forward_dynamics(&model, &mut data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok(),
                 "solve" => solve_after_model(&model, &mut models[i], &p.tau[i]).is_ok(),
                 "control_step" => controller.step(&p.q[i], &p.qd[i], &reference, &eps_d, None, 1e-3).is_ok(),
+                "forward_dynamics_example2" => {
+                    forward_dynamics(&ex2, &mut ex2_data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
+                }
+                "forward_dynamics_example3" => {
+                    forward_dynamics(&ex3, &mut ex3_data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
+                }
                 "forward_dynamics_derivatives" => {
                     forward_dynamics_derivatives(&ex2, &mut ex2_data, &mut fdd, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
                 }

@@ -90,7 +90,7 @@ pub struct ForwardDynamicsDerivatives {
     de: DMatrix<f64>,
     /// `G = D⁻¹Aᵀ S⁻¹`, N×6(k−1).
     g: DMatrix<f64>,
-    /// `Λ ΦᵀJ`, 6×N.
+    /// `Λ ΦᵀJ`, 6×N (`P⁻¹ Λ ΦᵀJ` for Moore–Penrose, whose `Φ = LᵀP⁻¹`).
     lpj: DMatrix<f64>,
     /// `S⁻¹ = (A D⁻¹ Aᵀ)⁻¹`, 6(k−1)×6(k−1).
     s_inv: DMatrix<f64>,
@@ -335,8 +335,7 @@ fn derivatives_after_solve(
                     None => (db * c_i, ang(&ch.dt) * c_i),
                     Some(g) => {
                         let z = ang(&ch.dt).cross(&s_i.r) + ang(&s_i.t).cross(&ch.dr);
-                        g.direction(data, out.basis, i, pass == 0, &ch.dr, &z);
-                        g.object_changes(data, i, &ch)
+                        g.object_changes(data, out.basis, i, &ch, pass == 0, &ch.dr, &z)
                     }
                 };
                 let dk = if i == 0 && pass == 0 {
@@ -571,8 +570,16 @@ fn derivatives_after_solve(
         mat_mul(dqx, out.g.as_slice(), b2, n, m, nd, 1.0, 1.0);
     }
     // δf = ∂f/∂x + Φ Λ (ΦᵀJ δq̈) + Ψ δε.
-    // (Λ ΦᵀJ) δq̈, with Λ ΦᵀJ (6×N) formed once.
-    mat_mul(out.lpj.as_mut_slice(), data.lambda.as_slice(), data.phi_t_j.as_slice(), 6, 6, n, 1.0, 0.0);
+    // (Λ ΦᵀJ) δq̈, with Λ ΦᵀJ (6×N) formed once; for Moore–Penrose (P⁻¹Λ ΦᵀJ) δq̈, so that Φ
+    // applied to it below is Lᵀ alone.
+    let mp = out.general.as_ref().filter(|g| g.q_beta.is_none());
+    match mp {
+        Some(g) => {
+            let pl = g.p_inv * nalgebra::Matrix6::from_column_slice(data.lambda.as_slice());
+            mat_mul(out.lpj.as_mut_slice(), pl.as_slice(), data.phi_t_j.as_slice(), 6, 6, n, 1.0, 0.0);
+        }
+        None => mat_mul(out.lpj.as_mut_slice(), data.lambda.as_slice(), data.phi_t_j.as_slice(), 6, 6, n, 1.0, 0.0),
+    }
     mat_mul(out.obj.as_mut_slice(), out.lpj.as_slice(), out.dq.as_slice(), 6, n, 3 * n, 1.0, 0.0);
     // Column blocks of column-major matrices are contiguous: slice copies.
     let (dq, de) = (out.dq.as_slice(), out.de.as_slice());
@@ -589,27 +596,14 @@ fn derivatives_after_solve(
         } else {
             target.as_mut_slice().fill(0.0);
         }
-        match model.structure.shares_with_eq13() {
-            // Φ_l = c_l L_l⁻¹ (eq. 25–28) and Ψ of eq. (13): products with the levers.
-            Some(c) => {
-                let (obj, de) = (out.obj.as_slice(), out.de.as_slice());
+        let (obj, de) = (out.obj.as_slice(), out.de.as_slice());
+        // Φ (Λ ΦᵀJ δq̈): with the levers for load shares (Φ_l = c_l L_l⁻¹, eq. 25–28) and
+        // Moore–Penrose (Φ_l = L_lᵀP⁻¹, eq. 29, P⁻¹ already applied), as a matrix product
+        // otherwise.
+        match (model.structure.shares(), mp) {
+            (Some(c), _) => {
                 for (col, tc) in target.as_mut_slice().chunks_exact_mut(6 * k).enumerate() {
                     let y = &obj[6 * (start + col)..6 * (start + col) + 6];
-                    let e = &de[m * (start + col)..m * (start + col) + m];
-                    let mut sum = [0.0; 6];
-                    for (j, ej) in e.chunks_exact(6).enumerate() {
-                        for (s, v) in sum.iter_mut().zip(ej) {
-                            *s += v;
-                        }
-                        let w = data.grasp[j + 1].l_inv_times(ej, 1.0);
-                        for (x, v) in tc[6 * (j + 1)..6 * (j + 2)].iter_mut().zip(&w) {
-                            *x += v;
-                        }
-                    }
-                    let w = data.grasp[0].l_inv_times(&sum, -1.0);
-                    for (x, v) in tc[..6].iter_mut().zip(&w) {
-                        *x += v;
-                    }
                     for (l, &c_l) in c.iter().enumerate() {
                         if c_l != 0.0 {
                             let w = data.grasp[l].l_inv_times(y, c_l);
@@ -620,10 +614,35 @@ fn derivatives_after_solve(
                     }
                 }
             }
-            None => {
-                gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0);
-                gemm(target, 1.0, &data.dist.psi, &out.de, start, 1.0);
+            (None, Some(_)) => {
+                for (col, tc) in target.as_mut_slice().chunks_exact_mut(6 * k).enumerate() {
+                    let p = Vector6::from_column_slice(&obj[6 * (start + col)..6 * (start + col) + 6]);
+                    add_levers_t_times(data, tc, &p);
+                }
             }
+            (None, None) => gemm(target, 1.0, &data.dist.phi, &out.obj, start, 1.0),
+        }
+        // Ψ δε: for Ψ of eq. (13), f_1 −= L_1⁻¹ Σ δε_j, f_{j+1} += L_{j+1}⁻¹ δε_j.
+        if model.structure.psi_eq13() {
+            for (col, tc) in target.as_mut_slice().chunks_exact_mut(6 * k).enumerate() {
+                let e = &de[m * (start + col)..m * (start + col) + m];
+                let mut sum = [0.0; 6];
+                for (j, ej) in e.chunks_exact(6).enumerate() {
+                    for (s, v) in sum.iter_mut().zip(ej) {
+                        *s += v;
+                    }
+                    let w = data.grasp[j + 1].l_inv_times(ej, 1.0);
+                    for (x, v) in tc[6 * (j + 1)..6 * (j + 2)].iter_mut().zip(&w) {
+                        *x += v;
+                    }
+                }
+                let w = data.grasp[0].l_inv_times(&sum, -1.0);
+                for (x, v) in tc[..6].iter_mut().zip(&w) {
+                    *x += v;
+                }
+            }
+        } else {
+            gemm(target, 1.0, &data.dist.psi, &out.de, start, 1.0);
         }
     }
 }
@@ -720,33 +739,31 @@ fn mat_mul_kernel<const R: usize>(
 /// `[y × w_b; 0]`, `P_y w = [u; −ʷr_i × u − y × (w_t + ʷr_i × w_b)]` with `u = y × w_b`,
 /// `P_ṙy w = [0; −ṙ_i × (y × w_b) − y × (ṙ_i × w_b)]`; and in closed form
 /// `P = [[k I, [s]×], [−[s]×, k I + Σ (|ʷr_l|² I − ʷr_l ʷr_lᵀ)]]`, `s = Σ ʷr_l`,
-/// `Ṗ = [[0, [ṡ]×], [−[ṡ]×, −Σ ([ṙ_l]×[ʷr_l]× + [ʷr_l]×[ṙ_l]×)]]`. A direction costs a few cross
-/// products and three 6×6 products. For β, `δΦ = DL⁺[y] − Ψ_lin(y)β` and
-/// `δΦ̇ = … − Ψ_lin(δṙ)β`, with `Ψ_lin` the part of Ψ (eq. 13 or 21, post-multiplied by Q)
+/// `Ṗ = [[0, [ṡ]×], [−[ṡ]×, −Σ ([ṙ_l]×[ʷr_l]× + [ʷr_l]×[ṙ_l]×)]]`. For β, `δΦ = DL⁺[y] − Ψ_lin(y)β`
+/// and `δΦ̇ = … − Ψ_lin(δṙ)β`, with `Ψ_lin` the part of Ψ (eq. 13 or 21, post-multiplied by Q)
 /// linear in the levers, applied block by block ([`psi_lin_block`]).
+/// A direction costs a few cross products and three 6×6 products ([`General::object_changes`],
+/// [`General::add_wrench_change`]).
 #[derive(Debug, Clone)]
 struct General {
-    /// `Q β` (6(k−1)×6) for the β family, `None` for Moore–Penrose.
+    /// `β` and `Q β` (6(k−1)×6) for the β family, `None` for Moore–Penrose.
+    beta: Option<DMatrix<f64>>,
     q_beta: Option<DMatrix<f64>>,
     /// `P⁻¹`, `Ṗ` (6×6).
     p_inv: Matrix6<f64>,
     p_dot: Matrix6<f64>,
-    /// `L⁺` (6k×6): `Φ` for Moore–Penrose; for β (where `Φ = L⁺ − Ψβ`) filled by `prepare`.
-    lplus: DMatrix<f64>,
     /// `P⁻¹Y`, `L⁺ᵀt`, `L⁺ᵀα`, `L̇⁺ᵀt` (6).
     z_y: Vector6<f64>,
     lp_t: Vector6<f64>,
     lp_a: Vector6<f64>,
     lpdot_t: Vector6<f64>,
-    /// β: `QβY` and a 6(k−1) scratch column.
+    /// β: `QβY` and two 6(k−1) scratch columns.
     qb_y: DVector<f64>,
     scratch: DVector<f64>,
+    scratch2: DVector<f64>,
     /// Stacked tool twists `t` and classical accelerations `α` (6k).
     twist: DVector<f64>,
     acc: DVector<f64>,
-    /// The current direction's `δΦᵀα + δΦ̇ᵀt` and `δΦᵀt` (6).
-    dacc: Vector6<f64>,
-    dnu: Vector6<f64>,
 }
 
 fn cross3(a: &Vector3<f64>, b: &[f64]) -> Vector3<f64> {
@@ -759,6 +776,18 @@ fn p_change(r: &Vector3<f64>, y: &Vector3<f64>, w: &Vector6<f64>) -> Vector6<f64
     let (wt, wb) = (lin(w), ang(w));
     let u = y.cross(&wb);
     six(u, -r.cross(&u) - y.cross(&(wt + r.cross(&wb))))
+}
+
+/// `out += Lᵀ p` (6k): block l is `L_lᵀ p = [p_t + ʷr_l × p_b; p_b]` (eq. 8).
+#[inline]
+fn add_levers_t_times(data: &ClosedChainData, out: &mut [f64], p: &Vector6<f64>) {
+    let (pt, pb) = (lin(p), ang(p));
+    for (g, blk) in data.grasp.iter().zip(out.chunks_exact_mut(6)) {
+        let top = pt + g.r_world.cross(&pb);
+        for (o, v) in blk.iter_mut().zip(top.iter().chain(pb.iter())) {
+            *o += v;
+        }
+    }
 }
 
 /// `(L_x L_yᵀ + L_y L_xᵀ) w = [0; −x × (y × w_b) − y × (x × w_b)]` for two lever changes of one arm.
@@ -815,25 +844,24 @@ impl General {
             None => b.clone(),
         });
         Self {
+            beta: beta.cloned(),
             q_beta,
             p_inv: Matrix6::zeros(),
             p_dot: Matrix6::zeros(),
-            lplus: DMatrix::zeros(6 * k, 6),
             z_y: Vector6::zeros(),
             lp_t: Vector6::zeros(),
             lp_a: Vector6::zeros(),
             lpdot_t: Vector6::zeros(),
             qb_y: DVector::zeros(m),
             scratch: DVector::zeros(m),
+            scratch2: DVector::zeros(m),
             twist: DVector::zeros(6 * k),
             acc: DVector::zeros(6 * k),
-            dacc: Vector6::zeros(),
-            dnu: Vector6::zeros(),
         }
     }
 
-    /// Once per call: `P⁻¹`, `Ṗ`, `L⁺` (β), `P⁻¹Y`, `L⁺ᵀt`, `L⁺ᵀα`, `L̇⁺ᵀt`, `QβY` and the
-    /// stacked tool motion.
+    /// Once per call: `P⁻¹`, `Ṗ`, `P⁻¹Y`, `L⁺ᵀt`, `L⁺ᵀα`, `L̇⁺ᵀt`, `QβY` and the stacked tool
+    /// motion.
     fn prepare(&mut self, data: &ClosedChainData, tool: &[ToolMotionDerivatives]) {
         let k = data.grasp.len() as f64;
         let (mut s, mut s_dot) = (Vector3::zeros(), Vector3::zeros());
@@ -875,77 +903,91 @@ impl General {
         self.lp_a = self.p_inv * l_a;
         self.lpdot_t = self.p_inv * (ldot_t - self.p_dot * self.lp_t);
         if let Some(qb) = &self.q_beta {
-            // L⁺ = Lᵀ P⁻¹: block l is L_lᵀ P⁻¹, column by column.
-            for (l, g) in data.grasp.iter().enumerate() {
-                for c in 0..6 {
-                    let col = g.l_t_times(self.p_inv.column(c).as_slice());
-                    self.lplus.column_mut(c).as_mut_slice()[6 * l..6 * l + 6].copy_from_slice(&col);
-                }
-            }
             self.qb_y.gemv(1.0, qb, &data.y, 0.0);
         }
     }
 
-    /// `δΦᵀα + δΦ̇ᵀt` and `δΦᵀt` into `dacc`, `dnu` for a direction of arm `i` with lever
-    /// change `y` (zero unless `position`) and lever-rate change `z = δṙ_i`.
-    fn direction(
+    /// `δν̇_c = Φ_iᵀδα_i + Φ̇_iᵀδt_i + δΦᵀα + δΦ̇ᵀt` and `δω_c` (angular part of
+    /// `δν_c = Φ_iᵀδt_i + δΦᵀt`) for a direction `ch` of arm `i` with lever change `y` (zero
+    /// unless `position`) and lever-rate change `z = δṙ_i`. With `Φ_iᵀx = P⁻¹L_i x` and
+    /// `Φ̇_iᵀx = P⁻¹(L̇_i x − Ṗ Φ_iᵀx)` (Moore–Penrose) both collapse onto two products with
+    /// `P⁻¹` and one with `Ṗ`:
+    ///
+    /// ```text
+    /// δν_c = P⁻¹ (L_i δt_i + L_y t − P_y L⁺ᵀt)
+    /// δν̇_c = P⁻¹ (L_i δα_i + L̇_i δt_i + L_y α − P_y L⁺ᵀα + L_z t − P_z L⁺ᵀt − P_y L̇⁺ᵀt − P_ṙy L⁺ᵀt − Ṗ δν_c)
+    /// ```
+    ///
+    /// and for β, `Φ = L⁺ − Ψβ` adds `−βᵀ(Ψ_iᵀδα_i + Ψ̇_iᵀδt_i) − (Qβ)ᵀ(Ψ_lin(y)ᵀα + Ψ_lin(z)ᵀt)`
+    /// to `δν̇_c` and `−βᵀΨ_iᵀδt_i − (Qβ)ᵀΨ_lin(y)ᵀt` to `δν_c` (after the `Ṗ δν_c` above,
+    /// which is L⁺'s).
+    #[allow(clippy::too_many_arguments)]
+    fn object_changes(
         &mut self,
         data: &ClosedChainData,
         basis: NullBasis,
         i: usize,
+        ch: &ToolChange,
         position: bool,
         y: &Vector3<f64>,
         z: &Vector3<f64>,
-    ) {
+    ) -> (Vector6<f64>, Vector3<f64>) {
         let g = &data.grasp[i];
-        let r = g.r_world;
+        let (r, rd) = (g.r_world, g.r_dot());
+        let (dv, da) = (lin(&ch.dt), lin(&ch.da));
         let v_i = v3(&self.twist.as_slice()[6 * i..6 * i + 3]);
-        // DL⁺[δṙ]ᵀt before P⁻¹.
-        let mut rhs = six(Vector3::zeros(), -z.cross(&v_i)) - p_change(&r, z, &self.lp_t);
+        let mut nu_rhs = six(dv, ang(&ch.dt) - r.cross(&dv));
+        let mut acc_rhs =
+            six(da, ang(&ch.da) - r.cross(&da) - rd.cross(&dv) - z.cross(&v_i)) - p_change(&r, z, &self.lp_t);
         if position {
             let a_i = v3(&self.acc.as_slice()[6 * i..6 * i + 3]);
-            let dphi_t = self.p_inv * (six(Vector3::zeros(), -y.cross(&v_i)) - p_change(&r, y, &self.lp_t));
-            let dphi_a = self.p_inv * (six(Vector3::zeros(), -y.cross(&a_i)) - p_change(&r, y, &self.lp_a));
-            rhs -= p_change(&r, y, &self.lpdot_t) + self.p_dot * dphi_t + p_second(&g.r_dot(), y, &self.lp_t);
-            self.dnu = dphi_t;
-            self.dacc = dphi_a + self.p_inv * rhs;
-        } else {
-            self.dnu = Vector6::zeros();
-            self.dacc = self.p_inv * rhs;
+            nu_rhs += six(Vector3::zeros(), -y.cross(&v_i)) - p_change(&r, y, &self.lp_t);
+            acc_rhs += six(Vector3::zeros(), -y.cross(&a_i))
+                - p_change(&r, y, &(self.lp_a + self.lpdot_t))
+                - p_second(&rd, y, &self.lp_t);
         }
-        if let Some(qb) = &self.q_beta {
-            // − (Qβ)ᵀ Ψ_lin(·)ᵀ v: δΦᵀα + δΦ̇ᵀt with Ψ_lin(y)ᵀα + Ψ_lin(z)ᵀt, δΦᵀt with Ψ_lin(y)ᵀt.
-            let u = self.scratch.as_mut_slice();
+        let mut dnu = self.p_inv * nu_rhs;
+        let mut dacc = self.p_inv * (acc_rhs - self.p_dot * dnu);
+        if let (Some(beta), Some(qb)) = (&self.beta, &self.q_beta) {
+            let (psi, psi_dot) = (data.dist.psi.as_slice(), data.dist.psi_dot.as_slice());
+            let rows = 6 * data.grasp.len();
+            // Ψ_iᵀδα_i + Ψ̇_iᵀδt_i and Ψ_iᵀδt_i (Ψ post-multiplied), then the products with βᵀ.
+            for (c, (u, w)) in self.scratch.iter_mut().zip(self.scratch2.iter_mut()).enumerate() {
+                let at = c * rows + 6 * i;
+                let (pc, pdc) = (&psi[at..at + 6], &psi_dot[at..at + 6]);
+                *u = dot(pc, ch.da.as_slice()) + dot(pdc, ch.dt.as_slice());
+                *w = dot(pc, ch.dt.as_slice());
+            }
+            for c in 0..6 {
+                dacc[c] -= dot(beta.column(c).as_slice(), self.scratch.as_slice());
+                dnu[c] -= dot(beta.column(c).as_slice(), self.scratch2.as_slice());
+            }
+            // The raw Ψ_lin terms, then the products with (Qβ)ᵀ.
+            let (u, w) = (self.scratch.as_mut_slice(), self.scratch2.as_mut_slice());
             u.fill(0.0);
+            w.fill(0.0);
             if position {
                 psi_lin_t_times(basis, i, y, self.acc.as_slice(), u);
+                psi_lin_t_times(basis, i, y, self.twist.as_slice(), w);
             }
             psi_lin_t_times(basis, i, z, self.twist.as_slice(), u);
             for c in 0..6 {
-                self.dacc[c] -= dot(qb.column(c).as_slice(), u);
-            }
-            if position {
-                u.fill(0.0);
-                psi_lin_t_times(basis, i, y, self.twist.as_slice(), u);
-                for c in 0..6 {
-                    self.dnu[c] -= dot(qb.column(c).as_slice(), u);
-                }
+                dacc[c] -= dot(qb.column(c).as_slice(), u);
+                dnu[c] -= dot(qb.column(c).as_slice(), w);
             }
         }
-    }
-
-    /// `δν̇_c = Φ_iᵀδα_i + Φ̇_iᵀδt_i + δΦᵀα + δΦ̇ᵀt` and `δω_c` (angular part of
-    /// `Φ_iᵀδt_i + δΦᵀt`) for the direction of arm `i` last given to [`General::direction`].
-    fn object_changes(&self, data: &ClosedChainData, i: usize, ch: &ToolChange) -> (Vector6<f64>, Vector3<f64>) {
-        let phi_i = crate::math::linalg::get_block6(&data.dist.phi, 6 * i, 0);
-        let phidot_i = crate::math::linalg::get_block6(&data.dist.phi_dot, 6 * i, 0);
-        let dacc = phi_i.tr_mul(&ch.da) + phidot_i.tr_mul(&ch.dt) + self.dacc;
-        let dnu = phi_i.tr_mul(&ch.dt) + self.dnu;
         (dacc, ang(&dnu))
     }
 
+    /// `out += L⁺ x = Lᵀ P⁻¹ x` (6k).
+    #[inline]
+    fn add_lplus_times(&self, data: &ClosedChainData, out: &mut [f64], x: &Vector6<f64>) {
+        add_levers_t_times(data, out, &(self.p_inv * x));
+    }
+
     /// `df += Φ δY + δΦ Y` (6k) for a direction of arm `i` with lever change `y` (zero unless
-    /// `position`).
+    /// `position`): `δΦ Y = L_yᵀ z − L⁺ P_y z (− Ψ_lin(y) QβY)`, `z = P⁻¹Y`; for Moore–Penrose
+    /// `Φ δY − L⁺P_y z = L⁺(δY − P_y z)`.
     #[allow(clippy::too_many_arguments)]
     fn add_wrench_change(
         &self,
@@ -957,34 +999,27 @@ impl General {
         y: &Vector3<f64>,
         dy: &Vector6<f64>,
     ) {
-        let phi = data.dist.phi.as_slice();
-        let rows = df.len();
-        let mut add = |mat: &[f64], x: &Vector6<f64>| {
-            for (c, &xc) in x.iter().enumerate() {
-                for (o, a) in df.iter_mut().zip(&mat[c * rows..c * rows + rows]) {
+        let w = if position { p_change(&data.grasp[i].r_world, y, &self.z_y) } else { Vector6::zeros() };
+        if self.q_beta.is_none() {
+            self.add_lplus_times(data, df, &(dy - w));
+        } else {
+            // Φ = L⁺ − Ψβ, given as a matrix.
+            let (phi, rows) = (data.dist.phi.as_slice(), df.len());
+            for (c, &xc) in dy.iter().enumerate() {
+                for (o, a) in df.iter_mut().zip(&phi[c * rows..c * rows + rows]) {
                     *o += a * xc;
                 }
             }
-        };
-        if !position {
-            add(phi, dy);
-            return;
-        }
-        let w = p_change(&data.grasp[i].r_world, y, &self.z_y);
-        match &self.q_beta {
-            // Φ = L⁺: Φ (δY − P_y z).
-            None => add(phi, &(dy - w)),
-            Some(_) => {
-                add(phi, dy);
-                add(self.lplus.as_slice(), &-w);
+            if position {
+                self.add_lplus_times(data, df, &-w);
+                psi_lin_times(basis, i, y, self.qb_y.as_slice(), df, -1.0);
             }
         }
-        let top = y.cross(&ang(&self.z_y));
-        for (o, v) in df[6 * i..6 * i + 3].iter_mut().zip(top.iter()) {
-            *o += v;
-        }
-        if self.q_beta.is_some() {
-            psi_lin_times(basis, i, y, self.qb_y.as_slice(), df, -1.0);
+        if position {
+            let top = y.cross(&ang(&self.z_y));
+            for (o, v) in df[6 * i..6 * i + 3].iter_mut().zip(top.iter()) {
+                *o += v;
+            }
         }
     }
 }
