@@ -7,8 +7,9 @@
 //! non-squeezing load distribution (equal shares), the most expensive built-in one. Each
 //! iteration takes the next of a pool of consistent states (assembled by IK at random object
 //! poses near the nominal one, `q̇` in null(A)) with random torques from a fixed seed.
-//! `…/forward_dynamics_example2` is the same call with the default scenario's distribution, and
-//! `…/forward_dynamics_derivatives` its analytic derivatives (issue 15).
+//! `…/forward_dynamics_example2` is the same call with the default scenario's distribution,
+//! `…/forward_dynamics_derivatives` its analytic derivatives (issue 15) and
+//! `…/forward_dynamics_derivatives_example3` those with Moore–Penrose (Example 3).
 //! Pinocchio's `constraintDynamics` on the same pair is timed by `benches/pinocchio/`.
 
 use std::hint::black_box;
@@ -77,6 +78,25 @@ fn bench_pair(c: &mut Criterion, names: [&str; 2]) {
                 black_box(&p.tau[i]),
             );
             black_box((r.is_ok(), &fdd.dqdd_dq));
+        })
+    });
+    // The same with Moore–Penrose (Example 3, the Python `ClosedChain`'s default), whose Φ = L⁺
+    // turns with the levers.
+    let example3 = model.with_distribution(DistributionSpec::example3()).expect("valid spec");
+    let mut data3 = ClosedChainData::new(&example3);
+    let mut fdd3 = ForwardDynamicsDerivatives::new(&example3).expect("Moore–Penrose is supported");
+    group.bench_function("forward_dynamics_derivatives_example3", |b| {
+        b.iter(|| {
+            let i = next();
+            let r = forward_dynamics_derivatives(
+                &example3,
+                &mut data3,
+                &mut fdd3,
+                black_box(&p.q[i]),
+                black_box(&p.qd[i]),
+                black_box(&p.tau[i]),
+            );
+            black_box((r.is_ok(), &fdd3.dqdd_dq));
         })
     });
     group.bench_function("control_step", |b| {

@@ -131,6 +131,10 @@ fn moore_penrose_and_beta_equal_finite_differences() {
     spec.psi = NullBasis::Eq21;
     check(&chain_of(&["panda", "ur5"], spec), "panda+ur5 beta eq21", 7, 2);
     check(&chain_of(&["ur5", "panda", "panda"], DistributionSpec::example3()), "3 arms ex3", 8, 1);
+    // Moore–Penrose's Φ through the levers with a Ψ that is not eq. (13)'s (ε changes, f not).
+    let post = DMatrix::from_fn(6, 6, |r, c| if r == c { 1.5 } else { 0.0 } + rng.uniform(-0.2, 0.2));
+    let spec = DistributionSpec { psi: NullBasis::Eq21, psi_post: Some(post), ..DistributionSpec::example3() };
+    check(&chain_of(&["panda", "ur5"], spec), "panda+ur5 ex3 eq21 post", 9, 1);
 }
 
 /// The β family with a post-multiplied Ψ (its `Ψ_lin(·)β` terms go through `Qβ`), on 2 and 3
