@@ -18,7 +18,8 @@
 # example profile_calls) and Pinocchio's constraintDynamics on the same chain and states
 # (bench_pinocchio --closed-chain, which also checks its q̈ against ours), one JSON line each.
 # The derivatives (issue 15): our rnea_derivatives (closedchain bench) against
-# computeRNEADerivatives, and our forward_dynamics_derivatives (profile_calls) against
+# computeRNEADerivatives, and our forward_dynamics_derivatives (profile_calls; Example 2 and,
+# with _example3, Moore–Penrose) against
 # constraintDynamics + computeConstraintDynamicsDerivatives.
 set -euo pipefail
 
@@ -101,7 +102,7 @@ for pair in "panda panda" "ur5 ur5"; do
   set -- $pair
   file="$out/pair_$1_$2.txt"
   "$examples/closed_chain_pair" "$1" "$2" > "$file"
-  for call in forward_dynamics control_step forward_dynamics_derivatives; do
+  for call in forward_dynamics control_step forward_dynamics_derivatives forward_dynamics_derivatives_example3; do
     ours="$("$examples/profile_calls" "$1+$2/$call" "$((iterations / 2))" --json)"
     echo "{\"pair\": \"$1+$2\", \"impl\": \"closedchain\", \"timings\": $ours}"
   done

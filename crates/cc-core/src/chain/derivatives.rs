@@ -30,8 +30,10 @@
 //!
 //! Supported distributions: load shares (`Φ_i = c_i L_i⁻¹`, eq. 25–28: Examples 1 and 2) in
 //! closed form, Moore–Penrose (Example 3, eq. 29–31) and the β family (eq. 20) through the
-//! derivatives of `L⁺` (see `General`), each with Ψ of eq. (13) or (21) and any constant
-//! post-multiplier. The weighted (non-squeezing) distribution, whose weights turn with the
+//! derivatives of `L⁺ = LᵀP⁻¹` (see `General`): a direction of arm i changes only `L_i`, so
+//! `δP` comes from arm i's lever alone and `δL⁺`, `δL̇⁺` are applied to the few vectors the
+//! derivatives need (6-vectors and products with the 6×6 `P⁻¹`, `Ṗ`), never formed as 6k×6
+//! matrices; each with Ψ of eq. (13) or (21) and any constant post-multiplier. The weighted (non-squeezing) distribution, whose weights turn with the
 //! object, is refused by [`ForwardDynamicsDerivatives::new`].
 //!
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3, Vector6};
