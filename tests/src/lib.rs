@@ -109,6 +109,21 @@ pub fn shipped(name: &str) -> ArmModel {
     ArmModel::from_urdf_file(repo_root().join(file), tip, &UrdfOptions::default()).expect("shipped model loads")
 }
 
+/// A scenario from TOML `text` whose URDF paths resolve, by file name, to the embedded UR5 and
+/// Panda; the error as text.
+pub fn scenario_from_text(text: &str) -> Result<cc_core::io::scenario::Scenario, String> {
+    use cc_core::io::scenario::{EMBEDDED_URDFS, Scenario};
+    Scenario::from_str_with(text, "test.toml", &|p: &str| {
+        let file = std::path::Path::new(p).file_name().and_then(|f| f.to_str()).unwrap_or(p).to_string();
+        EMBEDDED_URDFS
+            .iter()
+            .find(|(n, _)| *n == file)
+            .map(|(n, t)| (n.to_string(), t.to_string()))
+            .ok_or_else(|| format!("no file '{p}'"))
+    })
+    .map_err(|e| e.to_string())
+}
+
 /// The Panda model's TCP link.
 pub const PANDA_TIP: &str = "panda_hand_tcp";
 

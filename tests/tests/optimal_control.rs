@@ -14,7 +14,7 @@ use cc_core::chain::optimal::{
 use cc_core::control::InternalForceReference;
 use cc_core::error::DynamicsError;
 use cc_core::io::run::run;
-use cc_core::io::scenario::{EMBEDDED_URDFS, InternalForce, Scenario};
+use cc_core::io::scenario::{InternalForce, Scenario};
 use cc_tests::{Rng, assert_close, repo_root};
 use nalgebra::{DVector, Matrix3, Vector3};
 
@@ -25,15 +25,7 @@ fn pads_text() -> String {
 }
 
 fn from_text(text: &str) -> Result<Scenario, String> {
-    Scenario::from_str_with(text, "test.toml", &|p: &str| {
-        let file = std::path::Path::new(p).file_name().and_then(|f| f.to_str()).unwrap_or(p).to_string();
-        EMBEDDED_URDFS
-            .iter()
-            .find(|(n, _)| *n == file)
-            .map(|(n, t)| (n.to_string(), t.to_string()))
-            .ok_or_else(|| format!("no file '{p}'"))
-    })
-    .map_err(|e| e.to_string())
+    cc_tests::scenario_from_text(text)
 }
 
 /// The pads scenario with `[internal_force]` replaced by `table` (its lines).

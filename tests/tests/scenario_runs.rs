@@ -6,18 +6,10 @@
 use std::sync::atomic::AtomicBool;
 
 use cc_core::io::run::run;
-use cc_core::io::scenario::{DEFAULT_SCENARIO, EMBEDDED_URDFS, InternalForce, Scenario};
+use cc_core::io::scenario::{DEFAULT_SCENARIO, InternalForce, Scenario};
 
 fn from_text(text: &str) -> Result<Scenario, String> {
-    Scenario::from_str_with(text, "test.toml", &|p: &str| {
-        let file = std::path::Path::new(p).file_name().and_then(|f| f.to_str()).unwrap_or(p).to_string();
-        EMBEDDED_URDFS
-            .iter()
-            .find(|(n, _)| *n == file)
-            .map(|(n, t)| (n.to_string(), t.to_string()))
-            .ok_or_else(|| format!("no file '{p}'"))
-    })
-    .map_err(|e| e.to_string())
+    cc_tests::scenario_from_text(text)
 }
 
 #[test]

@@ -58,22 +58,7 @@ pub fn forward_dynamics<'d>(
     check_vector("q", q, model.dof)?;
     check_vector("qd", qd, model.dof)?;
     check_vector("tau", tau, model.dof)?;
-    match data.per_arm.take() {
-        Some(mut per_arm) if model.structure.solves_per_arm() => {
-            let mut e = std::mem::take(&mut data.grasp_error);
-            let solved = per_arm.accelerations(model, data, (q, qd), tau, None, &mut e);
-            data.grasp_error = e;
-            if solved.is_ok() {
-                per_arm.wrenches(model, data);
-            }
-            data.per_arm = Some(per_arm);
-            solved?;
-        }
-        other => {
-            data.per_arm = other;
-            forward_dynamics_assembled(model, data, q, qd, tau)?;
-        }
-    }
+    solve_by_strategy(model, data, q, qd, tau, None)?;
     Ok(data.solution_view())
 }
 
@@ -109,25 +94,39 @@ pub fn forward_dynamics_stabilised<'d>(
             reason: "it needs Ψ of eq. (13) without a post-multiplier (its A q̇ is the grasp-error rate)",
         });
     }
-    let Baumgarte { omega0, zeta } = baumgarte;
+    solve_by_strategy(model, data, q, qd, tau, Some(baumgarte))?;
+    Ok(data.solution_view())
+}
+
+/// The one solve behind [`forward_dynamics`] and [`forward_dynamics_stabilised`]: arm by arm when
+/// the structure [`solves_per_arm`](crate::chain::BlockStructure::solves_per_arm) (and `data`
+/// was made for such a model), else assembled. Inputs checked by the caller.
+fn solve_by_strategy(
+    model: &ClosedChainModel,
+    data: &mut ClosedChainData,
+    q: &[f64],
+    qd: &[f64],
+    tau: &[f64],
+    baumgarte: Option<Baumgarte>,
+) -> Result<(), DynamicsError> {
     match data.per_arm.take() {
         Some(mut per_arm) if model.structure.solves_per_arm() => {
             let mut e = std::mem::take(&mut data.grasp_error);
-            let solved = per_arm.accelerations(model, data, (q, qd), tau, Some((omega0, zeta)), &mut e);
+            let stabilise = baumgarte.map(|b| (b.omega0, b.zeta));
+            let solved = per_arm.accelerations(model, data, (q, qd), tau, stabilise, &mut e);
             data.grasp_error = e;
             if solved.is_ok() {
                 per_arm.wrenches(model, data);
             }
             data.per_arm = Some(per_arm);
-            solved?;
+            solved
         }
         other => {
             data.per_arm = other;
             joint_space_model_unchecked(model, data, q, qd);
-            solve_assembled_stabilised(model, data, tau, Some((omega0, zeta, qd)))?;
+            solve_assembled_stabilised(model, data, tau, baumgarte.map(|b| (b.omega0, b.zeta, qd)))
         }
     }
-    Ok(data.solution_view())
 }
 
 /// [`forward_dynamics`] by the assembled route whatever the structure: the joint-space model
