@@ -10,7 +10,7 @@ use std::cell::Cell;
 use cc_core::ArmData;
 use cc_core::DistributionSpec;
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
-use cc_core::chain::optimal::{Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
+use cc_core::chain::optimal::{Backend, Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
 use cc_core::chain::{ClosedChainData, forward_dynamics};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_tests::chain::{chain_of, random_states};
@@ -252,11 +252,10 @@ fn derivatives_allocate_nothing_after_warm_up() {
     }
 }
 
-/// What one optimal-distribution solve allocates once the solver is built (the module docs
-/// cite this test): one heap allocation per solve. Reading clarabel 0.11.1 places it in its
-/// `solve()`'s timer bookkeeping (`timers.rs`: each solve resets the "solve" timer, dropping the
-/// nested timer maps it then rebuilds); the assembly, the in-place data update and the result
-/// are preallocated. The bound fails if a change adds any.
+/// What one feasible optimal-distribution solve allocates once the workspace is built (the
+/// module docs cite this test): nothing. The dense interior point answers it from buffers sized
+/// by `OptimalDistribution::new` (clarabel, which made one allocation per solve in its timer
+/// bookkeeping, only answers infeasible programs now). The bound fails if a change adds any.
 #[test]
 fn allocations_per_solve_after_warm_up() {
     let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
@@ -282,5 +281,6 @@ fn allocations_per_solve_after_warm_up() {
         statuses.push(r.status);
     });
     assert!(statuses.iter().all(|s| *s == OptimalStatus::Optimal));
-    assert!(count <= 100, "{count} allocations in 100 solves (at most one per solve expected)");
+    assert_eq!(solver.answered_by(), Backend::Dense);
+    assert_eq!(count, 0, "{count} allocations in 100 solves (none expected)");
 }

@@ -4,7 +4,7 @@
 //! answer, repeated solves in place equal fresh ones, and bad input is a typed error.
 
 use cc_core::chain::optimal::{
-    Constraint, Contact, Cost, GraspModel, OptimalDistribution, OptimalError, OptimalProblem, OptimalStatus,
+    Backend, Constraint, Contact, Cost, GraspModel, OptimalDistribution, OptimalError, OptimalProblem, OptimalStatus,
 };
 use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics};
 use cc_core::{DistributionSpec, rnea_with_tool_wrench};
@@ -260,4 +260,171 @@ fn bad_input_is_a_typed_error_naming_the_entry() {
     qdd[3] = f64::NAN;
     assert!(matches!(s.solve(model, &q, &qd, &qdd), Err(OptimalError::Input(_))));
     assert!(s.solve(model, &q, &qd, &qdd[..n - 1]).unwrap_err().to_string().contains("qdd: expected length"));
+}
+
+/// A random problem for `model`: cost, torque limits, grasp models and `ε` bounds drawn so that
+/// some are feasible with active limits and cones, some infeasible.
+fn random_problem(model: &ClosedChainModel, rng: &mut Rng, tau_free: &DVector<f64>) -> OptimalProblem {
+    let (n, c) = (model.dof(), model.constraint_dim());
+    let mut p = OptimalProblem::new(model);
+    p.cost = match rng.next_u64() % 4 {
+        0 => Cost::Torque { weights: None },
+        1 => Cost::Torque { weights: Some(rng.vector(n, 0.1, 2.0)) },
+        2 => Cost::Wrench { length: rng.uniform(0.05, 0.5) },
+        _ => Cost::Internal { eps_ref: rng.vector(c, -20.0, 20.0) },
+    };
+    p.torque_limits = match rng.next_u64() % 5 {
+        0 | 1 => None,
+        2 => Some(OptimalProblem::urdf_torque_limits(model)),
+        // Limits at a fraction of the free optimum's torques: binding, sometimes infeasible.
+        _ => {
+            let f = rng.uniform(0.5, 1.1);
+            Some(tau_free.iter().map(|t| (f * t.abs()).max(0.5) + rng.uniform(0.0, 2.0)).collect())
+        }
+    };
+    for g in p.grasps.iter_mut() {
+        *g = match rng.next_u64() % 4 {
+            0 => GraspModel::rigid(),
+            1 => GraspModel::Rigid { max_force: rng.uniform(5.0, 60.0), max_moment: rng.uniform(0.5, 8.0) },
+            _ => {
+                let mut cs = pads(rng.uniform(0.2, 0.9), rng.uniform(0.0, 4.0));
+                if rng.next_u64() % 2 == 0 {
+                    for ct in cs.iter_mut() {
+                        ct.max_normal = ct.min_normal + rng.uniform(5.0, 60.0);
+                    }
+                }
+                GraspModel::Contacts(cs)
+            }
+        };
+    }
+    if rng.next_u64() % 4 == 0 {
+        let lo = rng.vector(c, -40.0, -2.0);
+        p.eps_upper = Some(lo.iter().map(|l| l + rng.uniform(4.0, 60.0)).collect());
+        p.eps_lower = Some(lo);
+    }
+    p
+}
+
+/// The largest violation of `problem`'s constraints by `res` (N, N·m), relative to the bound.
+fn worst_violation(
+    problem: &OptimalProblem,
+    solver: &OptimalDistribution,
+    res: &cc_core::chain::optimal::OptimalResult,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    let mut viol = |v: f64, scale: f64| worst = worst.max(v / scale.abs().max(1.0));
+    if let Some(l) = &problem.torque_limits {
+        for (t, l) in res.tau.iter().zip(l) {
+            viol(t.abs() - l, *l);
+        }
+    }
+    for (i, g) in problem.grasps.iter().enumerate() {
+        let w = &res.wrenches.as_slice()[6 * i..6 * i + 6];
+        match g {
+            GraspModel::Rigid { max_force, max_moment } => {
+                viol((w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() - max_force, *max_force);
+                viol((w[3] * w[3] + w[4] * w[4] + w[5] * w[5]).sqrt() - max_moment, *max_moment);
+            }
+            GraspModel::Contacts(cs) => {
+                let rot = solver.chain_data().arms[i].o_m_tool.rotation;
+                for (ct, f) in cs.iter().zip(&res.contact_forces[i]) {
+                    let nw = rot * ct.normal;
+                    let fn_ = nw.dot(f);
+                    viol((f - nw * fn_).norm() - ct.mu * fn_, fn_);
+                    viol(ct.min_normal - fn_, ct.min_normal);
+                    viol(fn_ - ct.max_normal, ct.max_normal);
+                }
+            }
+        }
+    }
+    for (l, e) in res.eps.iter().enumerate() {
+        if let Some(u) = &problem.eps_upper {
+            viol(e - u[l], u[l]);
+        }
+        if let Some(lo) = &problem.eps_lower {
+            viol(lo[l] - e, lo[l]);
+        }
+    }
+    worst
+}
+
+/// Whether a second-order cone (friction, or a rigid force or moment bound) is active.
+fn cone_active(res: &cc_core::chain::optimal::OptimalResult) -> bool {
+    res.active
+        .iter()
+        .any(|c| matches!(c, Constraint::Friction { .. } | Constraint::MaxForce { .. } | Constraint::MaxMoment { .. }))
+}
+
+/// The dense interior point and clarabel (the two routes of `solve`) agree on random problems:
+/// feasible ones with active torque limits, friction cones, normal-force, wrench and `ε`
+/// bounds, and infeasible ones. Every feasible problem is answered by the dense solver, every
+/// infeasible one by clarabel (its certificate, then the least-violating answer); the status is
+/// the same, the objective agrees to 1e-9 relative (plus the solvers' absolute gap tolerance,
+/// 1e-10), the dense answer meets every constraint (1e-9 relative) and its objective is never
+/// above clarabel's. The torques agree to 1e-7 relative when no second-order cone is active;
+/// with one active, clarabel stops (at its 1e-10 gap) with torques up to ~7e-6 off the
+/// dense solver's tighter answer (which has the lower objective, feasible): there they are
+/// compared at 1e-5, and the count of those above 1e-7 is printed.
+#[test]
+fn dense_solver_and_clarabel_agree_on_random_problems() {
+    let mut rng = Rng::new(0xD15EA5E);
+    let (mut total, mut infeasible, mut dense, mut friction, mut cones, mut loose) = (0, 0, 0, 0, 0, 0);
+    let (mut above, mut worst_above) = (0, 0.0f64);
+    for model in chains() {
+        let mut free = OptimalDistribution::new(&model, OptimalProblem::new(&model)).unwrap();
+        for (q, qd, qdd) in states(&model, 50, 81) {
+            let tau_free = free.solve(&model, &q, &qd, &qdd).unwrap().tau.clone();
+            for _ in 0..3 {
+                let problem = random_problem(&model, &mut rng, &tau_free);
+                let mut auto = OptimalDistribution::new(&model, problem.clone()).unwrap();
+                let mut reference = OptimalDistribution::new(&model, problem.clone()).unwrap();
+                reference.use_clarabel_only(true);
+                let a = auto.solve(&model, &q, &qd, &qdd).unwrap().clone();
+                let b = reference.solve(&model, &q, &qd, &qdd).unwrap().clone();
+                assert_eq!(reference.answered_by(), Backend::Clarabel);
+                assert_eq!(a.status, b.status, "status (violation {} vs {})", a.violation, b.violation);
+                let tol = 1e-9 * b.cost.abs() + 1e-10;
+                let e = rel_err(a.tau.as_slice(), b.tau.as_slice());
+                total += 1;
+                match a.status {
+                    OptimalStatus::Optimal => {
+                        assert_eq!(auto.answered_by(), Backend::Dense, "a feasible problem left to clarabel");
+                        dense += 1;
+                        check_physics(&model, &auto, &q, &qd, &qdd);
+                        let v = worst_violation(&problem, &auto, &a);
+                        assert!(v <= 1e-9, "dense answer violates a constraint by {v:e}");
+                        // Equal to 1e-9, or clarabel stopped above the dense (feasible) optimum.
+                        assert!(a.cost <= b.cost + tol, "dense objective {} above clarabel's {}", a.cost, b.cost);
+                        if b.cost - a.cost > tol {
+                            above += 1;
+                            worst_above = worst_above.max((b.cost - a.cost) / b.cost.abs());
+                        }
+                        if a.active.iter().any(|c| matches!(c, Constraint::Friction { .. })) {
+                            friction += 1;
+                        }
+                        if cone_active(&a) || cone_active(&b) {
+                            cones += 1;
+                            loose += usize::from(e > 1e-7);
+                            assert!(e <= 1e-5, "τ {e:e} with a cone active: {} vs {}", a.tau, b.tau);
+                        } else {
+                            assert!(e <= 1e-7, "τ {e:e}: {} vs {}", a.tau, b.tau);
+                        }
+                    }
+                    OptimalStatus::Infeasible => {
+                        assert_eq!(auto.answered_by(), Backend::Clarabel);
+                        assert!((a.cost - b.cost).abs() <= tol, "cost {} vs {}", a.cost, b.cost);
+                        assert!(e <= 1e-7, "τ {e:e}: {} vs {}", a.tau, b.tau);
+                        infeasible += 1;
+                    }
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{total} problems: {dense} feasible, all by the dense solver ({friction} with a friction cone active, \
+         {cones} with a second-order cone active, {loose} of them with τ from clarabel > 1e-7 off; clarabel's \
+         objective above the dense one by more than 1e-9 in {above}, at most {worst_above:.1e} relative), \
+         {infeasible} infeasible"
+    );
+    assert!(infeasible >= 30 && dense >= 150 && friction >= 30, "{total} {dense} {friction} {infeasible}");
 }

@@ -16,25 +16,36 @@
 //!   each `f_j` in its exact second-order Coulomb cone `‖f_j − (n·f_j)n‖ ≤ μ n·f_j`, with
 //!   `min_normal ≤ n·f_j ≤ max_normal`; optional bounds on `ε`.
 //!
-//! A QP (rigid grasps) or an SOCP (contacts), solved by the interior-point solver of the
-//! `clarabel` crate. When no `ε` meets the constraints the status is
-//! [`OptimalStatus::Infeasible`] and the answer the least-violating one: phase 1 minimises the
-//! sum of the slacks that make every constraint hold (`aᵀz ≤ b + σ`, `‖s₁..‖ ≤ s₀ + σ`,
-//! `|aᵀz − b| ≤ σ⁺ + σ⁻` for the contact balance; N and N·m, unweighted), phase 2 the cost
-//! with that sum held (to 10⁻⁸ relative). Never a panic, never a NaN.
+//! A QP (rigid grasps) or an SOCP (contacts). Two interior points solve it, chosen per solve
+//! by [`OptimalDistribution::solve`] ([`Backend`] says which answered):
+//! - the **dense** one of this crate ([`dense`](self) module docs: Nesterov–Todd scaling,
+//!   Mehrotra predictor–corrector, the Newton system reduced to a block-diagonal `M = P + GᵀW⁻²G`
+//!   — one block for `ε`, one `3×3` per contact — factored by Householder QR of its square root
+//!   and a small Schur complement over the contact balance rows, refined against the full system
+//!   late in the iteration) answers every program it converges on, stopping at relative
+//!   residuals and gap ≤ 10⁻¹⁰ and going on towards 10⁻¹³ while that makes progress;
+//! - **clarabel** (sparse, homogeneous embedding) answers the rest: programs the dense solver
+//!   finds infeasible (an infeasibility certificate in sight) or does not converge on. It
+//!   certifies infeasibility, and then the answer is the least-violating one: phase 1
+//!   minimises the sum of the slacks that make every constraint hold (`aᵀz ≤ b + σ`,
+//!   `‖s₁..‖ ≤ s₀ + σ`, `|aᵀz − b| ≤ σ⁺ + σ⁻` for the contact balance; N and N·m, unweighted),
+//!   phase 2 the cost with that sum held (to 10⁻⁸ relative), status
+//!   [`OptimalStatus::Infeasible`]. Never a panic, never a NaN.
 //!
-//! **Allocation.** [`OptimalDistribution::new`] lays the program out once (its rows, cones and
-//! sparsity pattern) and sizes every buffer; the first solve builds the clarabel solver (which
-//! copies the data, orders and allocates its KKT factorisation) and later solves refill it in
-//! place (`update_P/q/A/b`, same pattern). After that a feasible solve makes **one** heap
-//! allocation, inside clarabel's `solve()` (its timer bookkeeping, by reading clarabel 0.11.1),
-//! measured by `tests/tests/no_allocation.rs`: a controller that calls it every step breaks
-//! the no-allocation rule of the control step by that one allocation. An infeasible solve builds
-//! two fresh solvers for the relaxed programs and allocates freely.
+//! `tests/tests/optimal_distribution.rs` solves 300 random problems both ways
+//! ([`OptimalDistribution::use_clarabel_only`]): same status, every feasible one answered by
+//! the dense solver, feasible and never above clarabel's objective.
 //!
-//! Warm start: none. An interior-point method starts from its own central point; the
-//! workspace reuses the factorisation's ordering and the equilibration, not the previous answer.
+//! **Allocation.** [`OptimalDistribution::new`] lays the program out once (its rows, cones,
+//! sparsity pattern and the dense solver's blocks) and sizes every buffer; a solve the dense
+//! solver answers allocates **nothing** (`tests/tests/no_allocation.rs`). A solve handed to
+//! clarabel builds its solver at the first such call (it copies the data, orders and allocates
+//! its KKT factorisation; one allocation per later call, in its timer bookkeeping), and an
+//! infeasible one builds two fresh solvers for the relaxed programs and allocates freely.
+//!
+//! Warm start: none. Both interior points start from their own central point.
 
+mod dense;
 mod error;
 mod problem;
 mod program;
@@ -46,4 +57,4 @@ pub use error::OptimalError;
 pub use problem::{Contact, Cost, GraspModel, OptimalProblem, parallel_jaw_pads};
 pub use program::Constraint;
 pub use result::{OptimalResult, OptimalStatus};
-pub use solve::{OptimalDistribution, contacts_per_grasp};
+pub use solve::{Backend, OptimalDistribution, contacts_per_grasp};

@@ -7,6 +7,7 @@ use nalgebra::{DMatrix, DVector, DVectorView, Matrix3, Vector6};
 
 use crate::chain::joint_space::{ClosedChainData, joint_space_model};
 use crate::chain::model::ClosedChainModel;
+use crate::chain::optimal::dense::{Dense, Outcome};
 use crate::chain::optimal::error::OptimalError;
 use crate::chain::optimal::problem::{Cost, GraspModel, OptimalProblem};
 use crate::chain::optimal::program::{ConeKind, Constraint, Program, StateTerms};
@@ -30,7 +31,23 @@ pub struct OptimalDistribution {
     r_tool: Vec<Matrix3<f64>>,
     settings: DefaultSettings<f64>,
     solver: Option<DefaultSolver<f64>>,
+    /// The dense interior point (`None` if the program does not split into its groups).
+    dense: Option<Dense>,
+    /// Only clarabel (the dense solver skipped), for comparisons.
+    clarabel_only: bool,
+    /// Which solver gave the last answer.
+    answered_by: Backend,
     result: OptimalResult,
+}
+
+/// Which interior point answered a solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// The dense, allocation-free solver of this crate (every feasible program it converges on).
+    Dense,
+    /// Clarabel: infeasible programs (with their least-violating answer), programs the dense
+    /// solver did not converge on, or every program after [`OptimalDistribution::use_clarabel_only`].
+    Clarabel,
 }
 
 impl std::fmt::Debug for OptimalDistribution {
@@ -64,6 +81,7 @@ impl OptimalDistribution {
             max_iter: 100,
             ..DefaultSettings::default()
         };
+        let dense = Dense::new(&program);
         Ok(Self {
             program,
             chain: ClosedChainData::new(model),
@@ -74,8 +92,22 @@ impl OptimalDistribution {
             r_tool: vec![Matrix3::identity(); k],
             settings,
             solver: None,
+            dense,
+            clarabel_only: false,
+            answered_by: Backend::Dense,
             result,
         })
+    }
+
+    /// Skips the dense solver and lets clarabel answer every solve (`true`), or routes as
+    /// usual (`false`, the default): the comparison of the two in the tests.
+    pub fn use_clarabel_only(&mut self, on: bool) {
+        self.clarabel_only = on;
+    }
+
+    /// Which solver gave the last answer.
+    pub fn answered_by(&self) -> Backend {
+        self.answered_by
     }
 
     /// The problem being solved.
@@ -144,23 +176,40 @@ impl OptimalDistribution {
                 OptimalError::Input(crate::error::InputError::NonFiniteResult { what: "optimal distribution" })
             })?;
 
-        let status = self.run_solver()?;
+        // The dense solver answers every program it converges on; clarabel the rest (it
+        // certifies infeasibility and computes the least-violating answer).
+        let dense_outcome = match (&mut self.dense, self.clarabel_only) {
+            (Some(d), false) => d.solve(&self.program),
+            _ => Outcome::NotSolved("dense solver not used"),
+        };
         let z: Vec<f64>;
-        let (zs, iterations, violation, st) = match status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                let s = self.solver.as_ref().map(|s| (&s.solution.x, s.solution.iterations));
-                match s {
-                    Some((x, it)) => (x.as_slice(), it, 0.0, OptimalStatus::Optimal),
-                    None => return Err(OptimalError::Solver { status: "unsolved" }),
+        let (zs, iterations, violation, st) = match (dense_outcome, &self.dense) {
+            (Outcome::Solved, Some(d)) => {
+                self.answered_by = Backend::Dense;
+                (d.z.as_slice(), d.iterations, 0.0, OptimalStatus::Optimal)
+            }
+            _ => {
+                self.answered_by = Backend::Clarabel;
+                let dense_iterations =
+                    self.dense.as_ref().map_or(0, |d| if self.clarabel_only { 0 } else { d.iterations });
+                let status = self.run_solver()?;
+                match status {
+                    SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                        let s = self.solver.as_ref().map(|s| (&s.solution.x, s.solution.iterations));
+                        match s {
+                            Some((x, it)) => (x.as_slice(), dense_iterations + it, 0.0, OptimalStatus::Optimal),
+                            None => return Err(OptimalError::Solver { status: "unsolved" }),
+                        }
+                    }
+                    SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                        let first = self.solver.as_ref().map_or(0, |s| s.solution.iterations);
+                        let (x, v, it) = least_violating(&self.program, &self.settings)?;
+                        z = x;
+                        (z.as_slice(), dense_iterations + first + it, v, OptimalStatus::Infeasible)
+                    }
+                    other => return Err(OptimalError::Solver { status: status_name(other) }),
                 }
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                let first = self.solver.as_ref().map_or(0, |s| s.solution.iterations);
-                let (x, v, it) = least_violating(&self.program, &self.settings)?;
-                z = x;
-                (z.as_slice(), first + it, v, OptimalStatus::Infeasible)
-            }
-            other => return Err(OptimalError::Solver { status: status_name(other) }),
         };
         let psi = &self.chain.dist.psi;
         let res = &mut self.result;

@@ -1,0 +1,1172 @@
+//! A dense primal–dual interior point for the small programs of the optimal distribution: the
+//! same program as clarabel's (`min ½zᵀPz + qᵀz` s.t. `Ez = d`, `Gz + s = h`, `s ∈ K`, `K` a
+//! product of nonnegative rows and second-order cones; `E, d` the zero-cone rows of
+//! [`Program`], `G, h` the others), without the sparse machinery, allocation-free.
+//!
+//! **Structure.** Every inequality row touches one *group* of variables only: `ε` (torque limits,
+//! `ε` bounds, rigid force/moment cones) or the three forces of one contact (its friction cone,
+//! its normal-force bounds); only the equality rows (the contact balance of eq. 14) couple them.
+//! So `M = P + GᵀW⁻²G` is block diagonal (one `c×c` block, one `3×3` per contact) and the
+//! Newton system `[M Eᵀ; E 0][Δz; Δy] = [r₁; r₂]` is solved by the Cholesky factors `M_g = L_gL_gᵀ`
+//! and the small Schur complement `S = E M⁻¹ Eᵀ = Σ_g X_gᵀX_g`, `X_g = L_g⁻¹E_gᵀ` (6 rows per
+//! contact grasp). [`Dense::new`] refuses a program whose rows do not split so.
+//!
+//! **Method** (infeasible-start, as CVXOPT's `coneqp` and ECOS): Nesterov–Todd scaling `W`
+//! (`Wλ = W⁻¹s = λ̃`; for a cone `W = η W̄`, `W̄ = [w̄₀ w̄₁ᵀ; w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]`,
+//! `w̄ = (s̄ + Jλ̄)/(2γ)`, `s̄ = s/√(sᵀJs)`, `λ̄ = λ/√(λᵀJλ)`, `γ = √((1 + s̄ᵀλ̄)/2)`,
+//! `η = (sᵀJs/λᵀJλ)^¼`, `J = diag(1, −1, …)`, so `W⁻² = η⁻²(2Jw̄w̄ᵀJ − J)`) and Mehrotra's
+//! predictor–corrector: each iteration solves
+//!
+//! ```text
+//! P Δz + EᵀΔy + GᵀΔλ = −(Pz + q + Eᵀy + Gᵀλ)
+//! E Δz = −(Ez − d),   G Δz + Δs = −(Gz + s − h)
+//! λ̃ ∘ (WΔλ + W⁻¹Δs) = −λ̃∘λ̃ + σμe − (W⁻¹Δs_a)∘(WΔλ_a)
+//! ```
+//!
+//! (`∘` the Jordan product, `μ = sᵀλ / degree`, `σ = (1 − α_a)³` from the affine step `a`), and
+//! steps 0.99 of the way to the cone boundary. The start is the least-squares point
+//! `min ½zᵀPz + qᵀz + ½‖Gz − h‖²` s.t. `Ez = d` with `s = h − Gz`, `λ = −s`, both shifted into
+//! the cone.
+//!
+//! **Stops.** Solved when the relative residuals are ≤ 10⁻¹⁰ and the gap `sᵀλ` ≤ 10⁻¹⁰
+//! (absolute, or relative to the objective) — clarabel's tolerances in this crate. Otherwise
+//! [`Outcome::NotSolved`]: an infeasibility certificate in sight (`Eᵀy + Gᵀλ ≈ 0` with
+//! `dᵀy + hᵀλ < 0`), a factorisation that fails, a stalled step, a non-finite number or the
+//! iteration limit. The caller then hands the program to clarabel, which certifies
+//! infeasibility and computes the least-violating answer ([`relaxed`](super::relaxed)).
+
+use crate::chain::optimal::program::{ConeKind, Program};
+
+/// Iteration limit (the programs here take 8–20).
+const MAX_ITER: u32 = 50;
+/// Iterations past the first acceptable iterate towards [`TOL_TARGET`], at most.
+const EXTRA_ITERATIONS: u32 = 4;
+/// Relative primal and dual residual tolerance of an acceptable answer (clarabel's here).
+const TOL_FEAS: f64 = 1e-10;
+/// Absolute and relative gap tolerance of an acceptable answer.
+const TOL_GAP: f64 = 1e-10;
+/// The tolerances (residuals and gap) the iteration goes on to while it makes progress; on
+/// numerical trouble after an acceptable iterate, that iterate is the answer.
+const TOL_TARGET: f64 = 1e-13;
+/// Relative size of `Eᵀy + Gᵀλ` against `−(dᵀy + hᵀλ)` taken as an infeasibility certificate.
+const TOL_INFEASIBLE: f64 = 1e-9;
+/// Fraction of the step to the cone boundary.
+const STEP_FRACTION: f64 = 0.99;
+/// Steps shorter than this count as a stall.
+const MIN_STEP: f64 = 1e-10;
+/// Iterative refinement steps of each Newton solve (at most; they stop at roundoff).
+const REFINEMENT_STEPS: usize = 2;
+/// Relative gap below which each Newton solve is refined.
+const REFINE_BELOW: f64 = 1e-5;
+
+/// How a dense solve ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Outcome {
+    /// Converged: `z` holds the answer.
+    Solved,
+    /// Not converged, with the reason (for the caller's record).
+    NotSolved(&'static str),
+}
+
+/// One inequality cone: rows of `G` in the program, its slice of `s` and `λ`, its columns.
+#[derive(Debug, Clone, Copy)]
+struct Cone {
+    soc: bool,
+    /// First row in the program.
+    row: usize,
+    /// Offset in `s`, `λ`, `h`.
+    off: usize,
+    dim: usize,
+    /// First column of its footprint and their number (inside one group).
+    col0: usize,
+    ncols: usize,
+    group: usize,
+    /// Offset of its `dim×ncols` block of `G` (row-major) in `gbuf`.
+    g_off: usize,
+    /// First row of its part of its group's `B_g`.
+    q_row: usize,
+}
+
+/// A group of variables and its blocks.
+#[derive(Debug, Clone, Copy)]
+struct Group {
+    start: usize,
+    len: usize,
+    /// Offset of `M_g` (`len×len`, column-major; its Cholesky factor in place) in `mbuf`.
+    m_off: usize,
+    /// The equality rows that touch it: `e0..e0+ne`.
+    e0: usize,
+    ne: usize,
+    /// Offset of its `ne×len` block of `E` (row-major) in `ebuf`, and of `X_g = L_g⁻¹E_gᵀ`
+    /// (`len×ne`, column-major) in `xbuf`.
+    e_off: usize,
+    /// Its stacked square root `B_g` (`M_g = B_gᵀB_g`, `rows×len`, column-major) in `qbuf`.
+    q_off: usize,
+    rows: usize,
+}
+
+/// The dense solver's layout and every buffer, sized once.
+#[derive(Debug, Clone)]
+pub(crate) struct Dense {
+    c: usize,
+    /// Equality rows (their program rows, in order).
+    eq_rows: Vec<usize>,
+    degree: usize,
+    groups: Vec<Group>,
+    cones: Vec<Cone>,
+    gbuf: Vec<f64>,
+    qbuf: Vec<f64>,
+    /// The Cholesky factor of `P` (`c×c`, column-major lower) and whether `P` is definite.
+    pfac: Vec<f64>,
+    p_definite: bool,
+    ebuf: Vec<f64>,
+    mbuf: Vec<f64>,
+    xbuf: Vec<f64>,
+    schur: Vec<f64>,
+    h: Vec<f64>,
+    d: Vec<f64>,
+    /// The primal answer.
+    pub z: Vec<f64>,
+    /// The last iterate within the acceptable tolerances, and its iteration.
+    z_best: Vec<f64>,
+    best_iteration: Option<u32>,
+    y: Vec<f64>,
+    s: Vec<f64>,
+    lam: Vec<f64>,
+    /// Scaling: `√(s/λ)` per nonneg row, `w̄` per cone; `η` per cone.
+    w: Vec<f64>,
+    eta: Vec<f64>,
+    /// `λ̃ = Wλ`.
+    lt: Vec<f64>,
+    rx: Vec<f64>,
+    ry: Vec<f64>,
+    rz: Vec<f64>,
+    dz: Vec<f64>,
+    dy: Vec<f64>,
+    ds: Vec<f64>,
+    dl: Vec<f64>,
+    u: Vec<f64>,
+    t: Vec<f64>,
+    r1: Vec<f64>,
+    wn: Vec<f64>,
+    wp: Vec<f64>,
+    bx: Vec<f64>,
+    by: Vec<f64>,
+    bz: Vec<f64>,
+    bu: Vec<f64>,
+    ox: Vec<f64>,
+    oy: Vec<f64>,
+    oz: Vec<f64>,
+    dz0: Vec<f64>,
+    dy0: Vec<f64>,
+    ds0: Vec<f64>,
+    dl0: Vec<f64>,
+    wm: Vec<f64>,
+    wm2: Vec<f64>,
+    /// Iterations of the last solve.
+    pub iterations: u32,
+}
+
+impl Dense {
+    /// The layout for `program`, or `None` when an inequality row spans two groups.
+    pub fn new(program: &Program) -> Option<Self> {
+        let (n, c, m) = (program.n, program.c, program.m);
+        // Groups: ε, then three columns per contact.
+        let mut groups = Vec::new();
+        let mut col_group = vec![0usize; n];
+        if c > 0 {
+            groups.push(Group { start: 0, len: c, m_off: 0, e0: 0, ne: 0, e_off: 0, q_off: 0, rows: c });
+        }
+        for (i, x0) in program.x_offset.iter().enumerate() {
+            if let Some(x0) = *x0 {
+                for j in 0..program.contacts(i).len() {
+                    groups.push(Group {
+                        start: x0 + 3 * j,
+                        len: 3,
+                        m_off: 0,
+                        e0: 0,
+                        ne: 0,
+                        e_off: 0,
+                        q_off: 0,
+                        rows: 0,
+                    });
+                }
+            }
+        }
+        for (gi, g) in groups.iter().enumerate() {
+            col_group[g.start..g.start + g.len].fill(gi);
+        }
+        if groups.iter().map(|g| g.len).sum::<usize>() != n {
+            return None;
+        }
+        // Column range of each row from the pattern.
+        let mut row_lo = vec![usize::MAX; m];
+        let mut row_hi = vec![0usize; m];
+        for col in 0..n {
+            for p in program.a_csc.colptr[col]..program.a_csc.colptr[col + 1] {
+                let r = program.a_csc.rowval[p];
+                row_lo[r] = row_lo[r].min(col);
+                row_hi[r] = row_hi[r].max(col);
+            }
+        }
+        let mut eq_rows = Vec::new();
+        let mut cones = Vec::new();
+        let (mut mi, mut degree, mut g_len) = (0, 0, 0);
+        for blk in &program.blocks {
+            match blk.kind {
+                ConeKind::Zero => eq_rows.extend(blk.start..blk.start + blk.len),
+                ConeKind::Nonneg | ConeKind::Soc => {
+                    let soc = blk.kind == ConeKind::Soc;
+                    // Nonneg blocks are single rows; take each row as its own cone.
+                    let pieces = if soc { 1 } else { blk.len };
+                    let dim = if soc { blk.len } else { 1 };
+                    for piece in 0..pieces {
+                        let row = blk.start + piece;
+                        let (lo, hi) = (row..row + dim)
+                            .fold((usize::MAX, 0), |(lo, hi), r| (lo.min(row_lo[r]), hi.max(row_hi[r])));
+                        let (col0, ncols, group) = if lo == usize::MAX {
+                            (0, 0, 0)
+                        } else if col_group[lo] == col_group[hi] {
+                            (lo, hi + 1 - lo, col_group[lo])
+                        } else {
+                            return None;
+                        };
+                        let q_row = groups.get(group).map_or(0, |g| g.rows);
+                        if let Some(g) = groups.get_mut(group) {
+                            g.rows += dim;
+                        }
+                        cones.push(Cone { soc, row, off: mi, dim, col0, ncols, group, g_off: g_len, q_row });
+                        g_len += dim * ncols;
+                        mi += dim;
+                        degree += 1;
+                    }
+                }
+            }
+        }
+        let p = eq_rows.len();
+        // Equality rows touching each group (a contiguous range: a grasp's six rows, or all).
+        let (mut m_len, mut e_len, mut q_len) = (0, 0, 0);
+        for g in groups.iter_mut() {
+            let touching: Vec<usize> = (0..p)
+                .filter(|&e| {
+                    let r = eq_rows[e];
+                    (g.start..g.start + g.len).any(|col| {
+                        program.a_csc.rowval[program.a_csc.colptr[col]..program.a_csc.colptr[col + 1]].contains(&r)
+                    })
+                })
+                .collect();
+            if let (Some(&first), Some(&last)) = (touching.first(), touching.last()) {
+                g.e0 = first;
+                g.ne = last + 1 - first;
+            }
+            g.m_off = m_len;
+            m_len += g.len * g.len;
+            g.e_off = e_len;
+            e_len += g.ne * g.len;
+            g.q_off = q_len;
+            q_len += g.rows * g.len;
+        }
+        Some(Self {
+            c,
+            eq_rows,
+            degree,
+            groups,
+            cones,
+            gbuf: vec![0.0; g_len],
+            qbuf: vec![0.0; q_len],
+            pfac: vec![0.0; c * c],
+            p_definite: false,
+            ebuf: vec![0.0; e_len],
+            mbuf: vec![0.0; m_len],
+            xbuf: vec![0.0; e_len],
+            schur: vec![0.0; p * p],
+            h: vec![0.0; mi],
+            d: vec![0.0; p],
+            z: vec![0.0; n],
+            z_best: vec![0.0; n],
+            best_iteration: None,
+            y: vec![0.0; p],
+            s: vec![0.0; mi],
+            lam: vec![0.0; mi],
+            w: vec![0.0; mi],
+            eta: vec![0.0; mi.max(1)],
+            lt: vec![0.0; mi],
+            rx: vec![0.0; n],
+            ry: vec![0.0; p],
+            rz: vec![0.0; mi],
+            dz: vec![0.0; n],
+            dy: vec![0.0; p],
+            ds: vec![0.0; mi],
+            dl: vec![0.0; mi],
+            u: vec![0.0; mi],
+            t: vec![0.0; mi],
+            r1: vec![0.0; n],
+            wn: vec![0.0; n],
+            wp: vec![0.0; p],
+            bx: vec![0.0; n],
+            by: vec![0.0; p],
+            bz: vec![0.0; mi],
+            bu: vec![0.0; mi],
+            ox: vec![0.0; n],
+            oy: vec![0.0; p],
+            oz: vec![0.0; mi],
+            dz0: vec![0.0; n],
+            dy0: vec![0.0; p],
+            ds0: vec![0.0; mi],
+            dl0: vec![0.0; mi],
+            wm: vec![0.0; mi],
+            wm2: vec![0.0; mi],
+            iterations: 0,
+        })
+    }
+
+    /// Copies `G`, `h`, `E`, `d` and `GᵀJG` out of the filled program.
+    fn load(&mut self, program: &Program) {
+        let (a, b) = (&program.a, &program.b);
+        for cone in &self.cones {
+            for r in 0..cone.dim {
+                self.h[cone.off + r] = b[cone.row + r];
+                for j in 0..cone.ncols {
+                    self.gbuf[cone.g_off + r * cone.ncols + j] = a[(cone.row + r, cone.col0 + j)];
+                }
+            }
+        }
+        for g in &self.groups {
+            for e in 0..g.ne {
+                let row = self.eq_rows[g.e0 + e];
+                for j in 0..g.len {
+                    self.ebuf[g.e_off + e * g.len + j] = a[(row, g.start + j)];
+                }
+            }
+        }
+        for (e, &row) in self.eq_rows.iter().enumerate() {
+            self.d[e] = b[row];
+        }
+        let c = self.c;
+        for j in 0..c {
+            for i in 0..c {
+                self.pfac[j * c + i] = program.p[(i, j)];
+            }
+        }
+        self.p_definite = cholesky(&mut self.pfac, c);
+    }
+
+    /// `out = G v` (inequality rows).
+    fn g_mul(&self, v: &[f64], out: &mut [f64]) {
+        for cone in &self.cones {
+            for r in 0..cone.dim {
+                let row = &self.gbuf[cone.g_off + r * cone.ncols..cone.g_off + (r + 1) * cone.ncols];
+                out[cone.off + r] = row.iter().zip(&v[cone.col0..cone.col0 + cone.ncols]).map(|(a, b)| a * b).sum();
+            }
+        }
+    }
+
+    /// `out += Gᵀ v`.
+    fn gt_mul_add(&self, v: &[f64], out: &mut [f64]) {
+        for cone in &self.cones {
+            for r in 0..cone.dim {
+                let vr = v[cone.off + r];
+                let row = &self.gbuf[cone.g_off + r * cone.ncols..cone.g_off + (r + 1) * cone.ncols];
+                for (o, a) in out[cone.col0..cone.col0 + cone.ncols].iter_mut().zip(row) {
+                    *o += a * vr;
+                }
+            }
+        }
+    }
+
+    /// `out = E v`.
+    fn e_mul(&self, v: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        for g in &self.groups {
+            for e in 0..g.ne {
+                let row = &self.ebuf[g.e_off + e * g.len..g.e_off + (e + 1) * g.len];
+                out[g.e0 + e] += row.iter().zip(&v[g.start..g.start + g.len]).map(|(a, b)| a * b).sum::<f64>();
+            }
+        }
+    }
+
+    /// `out += Eᵀ v`.
+    fn et_mul_add(&self, v: &[f64], out: &mut [f64]) {
+        for g in &self.groups {
+            for e in 0..g.ne {
+                let ve = v[g.e0 + e];
+                let row = &self.ebuf[g.e_off + e * g.len..g.e_off + (e + 1) * g.len];
+                for (o, a) in out[g.start..g.start + g.len].iter_mut().zip(row) {
+                    *o += a * ve;
+                }
+            }
+        }
+    }
+
+    /// Identity scaling (`W = I`), for the starting point.
+    fn identity_scaling(&mut self) {
+        for cone in &self.cones {
+            self.w[cone.off] = 1.0;
+            self.w[cone.off + 1..cone.off + cone.dim].fill(0.0);
+        }
+        self.eta.fill(1.0);
+    }
+
+    /// Nesterov–Todd scaling at `(s, λ)` and `λ̃ = Wλ`; `false` if a point left its cone.
+    fn nt_scaling(&mut self) -> bool {
+        for (ci, cone) in self.cones.iter().enumerate() {
+            let (o, dim) = (cone.off, cone.dim);
+            if !cone.soc {
+                let (s, l) = (self.s[o], self.lam[o]);
+                if !(s > 0.0 && l > 0.0) {
+                    return false;
+                }
+                self.w[o] = (s / l).sqrt();
+                self.lt[o] = (s * l).sqrt();
+                continue;
+            }
+            let s = &self.s[o..o + dim];
+            let l = &self.lam[o..o + dim];
+            let sn2 = soc_det(s);
+            let ln2 = soc_det(l);
+            if !(sn2 > 0.0 && ln2 > 0.0 && s[0] > 0.0 && l[0] > 0.0) {
+                return false;
+            }
+            let (sn, ln) = (sn2.sqrt(), ln2.sqrt());
+            let dot: f64 = s.iter().zip(l).map(|(a, b)| a * b).sum::<f64>() / (sn * ln);
+            let gamma = ((1.0 + dot) / 2.0).sqrt();
+            let w = &mut self.w[o..o + dim];
+            w[0] = (s[0] / sn + l[0] / ln) / (2.0 * gamma);
+            for r in 1..dim {
+                w[r] = (s[r] / sn - l[r] / ln) / (2.0 * gamma);
+            }
+            self.eta[ci] = (sn / ln).sqrt();
+            let (wv, eta) = (&self.w[o..o + dim], self.eta[ci]);
+            let (lt, lam) = (&mut self.lt[o..o + dim], &self.lam[o..o + dim]);
+            apply_w(wv, eta, lam, lt);
+        }
+        true
+    }
+
+    /// Factors `M = P + GᵀW⁻²G` group by group as `M_g = B_gᵀB_g = L_gL_gᵀ`, `L_g = R_gᵀ` from
+    /// the Householder QR of the stacked square root `B_g = [L_Pᵀ; W⁻¹G_g]` (accurate where
+    /// forming `M_g` would square the condition of a cone near its boundary), then
+    /// `S = E M⁻¹Eᵀ`; `false` if a factor is singular.
+    fn factor(&mut self) -> bool {
+        self.qbuf.fill(0.0);
+        if let Some(g0) = self.groups.first()
+            && self.c > 0
+            && g0.start == 0
+        {
+            let (c, off, rows) = (self.c, g0.q_off, g0.rows);
+            // Rows 0..c: L_Pᵀ, (L_Pᵀ)_{rj} = L_P(j, r).
+            for j in 0..c {
+                for r in 0..=j {
+                    self.qbuf[off + j * rows + r] = self.pfac[r * c + j];
+                }
+            }
+        }
+        for ci in 0..self.cones.len() {
+            let cone = self.cones[ci];
+            let g = self.groups[cone.group];
+            let (k, rows) = (cone.ncols, g.rows);
+            let col = cone.col0 - g.start;
+            if !cone.soc {
+                let inv_w = 1.0 / self.w[cone.off];
+                for j in 0..k {
+                    self.qbuf[g.q_off + (col + j) * rows + cone.q_row] = inv_w * self.gbuf[cone.g_off + j];
+                }
+                continue;
+            }
+            let dim = cone.dim;
+            let mut v = [0.0; 8];
+            let mut out = [0.0; 8];
+            if dim > v.len() {
+                return false;
+            }
+            for j in 0..k {
+                for r in 0..dim {
+                    v[r] = self.gbuf[cone.g_off + r * k + j];
+                }
+                apply_w_inv(&self.w[cone.off..cone.off + dim], self.eta[ci], true, &v[..dim], &mut out[..dim]);
+                for r in 0..dim {
+                    self.qbuf[g.q_off + (col + j) * rows + cone.q_row + r] = out[r];
+                }
+            }
+        }
+        for g in &self.groups {
+            let b = &mut self.qbuf[g.q_off..g.q_off + g.rows * g.len];
+            let l = &mut self.mbuf[g.m_off..g.m_off + g.len * g.len];
+            if !householder_factor(b, g.rows, g.len, l) {
+                return false;
+            }
+        }
+        // X_g = L_g⁻¹E_gᵀ, S = Σ X_gᵀX_g.
+        let p = self.eq_rows.len();
+        if p == 0 {
+            return true;
+        }
+        self.schur.fill(0.0);
+        for g in &self.groups {
+            let len = g.len;
+            let l = &self.mbuf[g.m_off..g.m_off + len * len];
+            for e in 0..g.ne {
+                let col = &mut self.xbuf[g.e_off + e * len..g.e_off + (e + 1) * len];
+                for j in 0..len {
+                    col[j] = self.ebuf[g.e_off + e * len + j];
+                }
+                forward(l, len, col);
+            }
+            for a in 0..g.ne {
+                let xa = &self.xbuf[g.e_off + a * len..g.e_off + (a + 1) * len];
+                for b in a..g.ne {
+                    let xb = &self.xbuf[g.e_off + b * len..g.e_off + (b + 1) * len];
+                    let v: f64 = xa.iter().zip(xb).map(|(x, y)| x * y).sum();
+                    self.schur[(g.e0 + b) * p + g.e0 + a] += v;
+                }
+            }
+        }
+        for a in 0..p {
+            for b in a + 1..p {
+                self.schur[a * p + b] = self.schur[b * p + a];
+            }
+        }
+        cholesky(&mut self.schur, p)
+    }
+
+    /// `v ← M⁻¹ v` (block by block).
+    fn m_solve(&self, v: &mut [f64]) {
+        for g in &self.groups {
+            let l = &self.mbuf[g.m_off..g.m_off + g.len * g.len];
+            let part = &mut v[g.start..g.start + g.len];
+            forward(l, g.len, part);
+            backward(l, g.len, part);
+        }
+    }
+
+    /// Solves `[M Eᵀ; E 0][Δz; Δy] = [r₁; b_y]` (`r₁` in `r1`, `b_y` in `wp`; the answer in
+    /// `dz`, `dy`): `S Δy = E M⁻¹r₁ − b_y`, `Δz = M⁻¹(r₁ − EᵀΔy)`.
+    fn saddle_once(&mut self) {
+        let mut wn = std::mem::take(&mut self.wn);
+        wn.copy_from_slice(&self.r1);
+        self.m_solve(&mut wn);
+        let p = self.eq_rows.len();
+        if p == 0 {
+            self.dz.copy_from_slice(&wn);
+            self.wn = wn;
+            return;
+        }
+        let mut dy = std::mem::take(&mut self.dy);
+        self.e_mul(&wn, &mut dy);
+        for (e, b) in dy.iter_mut().zip(&self.wp) {
+            *e -= b;
+        }
+        forward(&self.schur, p, &mut dy);
+        backward(&self.schur, p, &mut dy);
+        wn.fill(0.0);
+        self.et_mul_add(&dy, &mut wn);
+        let mut dz = std::mem::take(&mut self.dz);
+        for ((o, r), e) in dz.iter_mut().zip(&self.r1).zip(&wn) {
+            *o = r - e;
+        }
+        self.m_solve(&mut dz);
+        self.dz = dz;
+        self.dy = dy;
+        self.wn = wn;
+    }
+
+    /// The Newton direction for the residual right-hand sides (`b_x = −r_x`, `b_y = −r_y`,
+    /// `b_z = −r_z`) and `u = λ̃ \ b_s` (in `u`), refined against the full system: the
+    /// reduction to `Δz` loses accuracy in `Δλ` where `W` is far from `I` (late iterations),
+    /// which the refinement restores, so the dual residual keeps shrinking.
+    fn direction(&mut self, pm: &nalgebra::DMatrix<f64>, refine: bool) {
+        for ((o, b), r) in self.ox.iter_mut().zip(self.bx.iter_mut()).zip(&self.rx) {
+            *o = -r;
+            *b = -r;
+        }
+        for ((o, b), r) in self.oy.iter_mut().zip(self.by.iter_mut()).zip(&self.ry) {
+            *o = -r;
+            *b = -r;
+        }
+        for ((o, b), r) in self.oz.iter_mut().zip(self.bz.iter_mut()).zip(&self.rz) {
+            *o = -r;
+            *b = -r;
+        }
+        self.bu.copy_from_slice(&self.u);
+        self.newton();
+        for _ in 0..if refine { REFINEMENT_STEPS } else { 0 } {
+            // Residuals of P Δz + EᵀΔy + GᵀΔλ = b_x, EΔz = b_y, GΔz + Δs = b_z,
+            // WΔλ + W⁻¹Δs = u, into the right-hand-side buffers.
+            let c = self.c;
+            let mut ra = std::mem::take(&mut self.bx);
+            ra.fill(0.0);
+            for j in 0..c {
+                let dj = self.dz[j];
+                for i in 0..c {
+                    ra[i] += pm[(i, j)] * dj;
+                }
+            }
+            self.et_mul_add(&self.dy, &mut ra);
+            self.gt_mul_add(&self.dl, &mut ra);
+            let mut worst: f64 = 0.0;
+            for (r, o) in ra.iter_mut().zip(&self.ox) {
+                *r = o - *r;
+                worst = worst.max(r.abs() / (1.0 + o.abs()));
+            }
+            self.bx = ra;
+            let mut rb = std::mem::take(&mut self.by);
+            self.e_mul(&self.dz, &mut rb);
+            for (r, o) in rb.iter_mut().zip(&self.oy) {
+                *r = o - *r;
+            }
+            self.by = rb;
+            let mut rc = std::mem::take(&mut self.bz);
+            self.g_mul(&self.dz, &mut rc);
+            for ((r, o), d) in rc.iter_mut().zip(&self.oz).zip(&self.ds) {
+                *r = o - *r - d;
+            }
+            self.bz = rc;
+            for (ci, cone) in self.cones.iter().enumerate() {
+                let (o, dim) = (cone.off, cone.dim);
+                let wv = &self.w[o..o + dim];
+                let mut a = [0.0; 8];
+                let mut b = [0.0; 8];
+                if cone.soc {
+                    apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut a[..dim]);
+                } else {
+                    a[0] = wv[0] * self.dl[o];
+                }
+                apply_w_inv(wv, self.eta[ci], cone.soc, &self.ds[o..o + dim], &mut b[..dim]);
+                for r in 0..dim {
+                    self.u[o + r] = self.bu[o + r] - a[r] - b[r];
+                }
+            }
+            if worst <= 1e-15 {
+                break;
+            }
+            self.dz0.copy_from_slice(&self.dz);
+            self.dy0.copy_from_slice(&self.dy);
+            self.ds0.copy_from_slice(&self.ds);
+            self.dl0.copy_from_slice(&self.dl);
+            self.newton();
+            for (d, d0) in self.dz.iter_mut().zip(&self.dz0) {
+                *d += d0;
+            }
+            for (d, d0) in self.dy.iter_mut().zip(&self.dy0) {
+                *d += d0;
+            }
+            for (d, d0) in self.ds.iter_mut().zip(&self.ds0) {
+                *d += d0;
+            }
+            for (d, d0) in self.dl.iter_mut().zip(&self.dl0) {
+                *d += d0;
+            }
+        }
+        self.u.copy_from_slice(&self.bu);
+    }
+
+    /// One solve of the Newton system for `b_x, b_y, b_z` (in `bx`, `by`, `bz`) and `u`:
+    /// `Δz, Δy` from the saddle system with `r₁ = b_x + GᵀW⁻¹(W⁻¹b_z − u)`, `Δs = b_z − GΔz`,
+    /// `Δλ = W⁻¹(u − W⁻¹Δs)`. Uses `r1`, `wp`, `wm`, `wm2`, `t` as scratch.
+    fn newton(&mut self) {
+        for (ci, cone) in self.cones.iter().enumerate() {
+            let (o, dim) = (cone.off, cone.dim);
+            let wv = &self.w[o..o + dim];
+            apply_w_inv(wv, self.eta[ci], cone.soc, &self.bz[o..o + dim], &mut self.wm2[o..o + dim]);
+            for r in 0..dim {
+                self.wm2[o + r] -= self.u[o + r];
+            }
+            apply_w_inv(wv, self.eta[ci], cone.soc, &self.wm2[o..o + dim], &mut self.t[o..o + dim]);
+        }
+        self.r1.copy_from_slice(&self.bx);
+        let mut r1 = std::mem::take(&mut self.r1);
+        self.gt_mul_add(&self.t, &mut r1);
+        self.r1 = r1;
+        self.wp.copy_from_slice(&self.by);
+        self.saddle_once();
+        let mut ds = std::mem::take(&mut self.ds);
+        self.g_mul(&self.dz, &mut ds);
+        for (d, b) in ds.iter_mut().zip(&self.bz) {
+            *d = b - *d;
+        }
+        self.ds = ds;
+        for (ci, cone) in self.cones.iter().enumerate() {
+            let (o, dim) = (cone.off, cone.dim);
+            let wv = &self.w[o..o + dim];
+            apply_w_inv(wv, self.eta[ci], cone.soc, &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
+            for r in 0..dim {
+                self.wm[o + r] = self.u[o + r] - self.wm[o + r];
+            }
+            apply_w_inv(wv, self.eta[ci], cone.soc, &self.wm[o..o + dim], &mut self.dl[o..o + dim]);
+        }
+    }
+
+    /// The largest step `α ≤ 1` keeping `s + αΔs` and `λ + αΔλ` in their cones.
+    fn max_step(&self) -> f64 {
+        let mut alpha: f64 = 1.0;
+        for cone in &self.cones {
+            let (o, dim) = (cone.off, cone.dim);
+            for (x, dx) in [(&self.s, &self.ds), (&self.lam, &self.dl)] {
+                if cone.soc {
+                    alpha = alpha.min(soc_step(&x[o..o + dim], &dx[o..o + dim]));
+                } else if dx[o] < 0.0 {
+                    alpha = alpha.min(-x[o] / dx[o]);
+                }
+            }
+        }
+        alpha.max(0.0)
+    }
+
+    /// Residuals `r_x = Pz + q + Eᵀy + Gᵀλ`, `r_y = Ez − d`, `r_z = Gz + s − h`; returns the
+    /// primal objective `½zᵀPz + qᵀz` and the scales of the primal and dual residuals (the
+    /// largest of their terms, as clarabel normalises them).
+    fn residuals(&mut self, p: &nalgebra::DMatrix<f64>, q: &[f64]) -> (f64, f64, f64) {
+        let c = self.c;
+        self.rx.copy_from_slice(q);
+        let mut pobj = 0.0;
+        let mut pz_norm: f64 = 0.0;
+        for i in 0..c {
+            let mut pz = 0.0;
+            for j in 0..c {
+                pz += p[(i, j)] * self.z[j];
+            }
+            self.rx[i] += pz;
+            pz_norm = pz_norm.max(pz.abs());
+            pobj += 0.5 * pz * self.z[i];
+        }
+        pobj += q.iter().zip(&self.z).map(|(a, b)| a * b).sum::<f64>();
+        let mut dual = std::mem::take(&mut self.wn);
+        dual.fill(0.0);
+        self.et_mul_add(&self.y, &mut dual);
+        self.gt_mul_add(&self.lam, &mut dual);
+        for (r, d) in self.rx.iter_mut().zip(&dual) {
+            *r += d;
+        }
+        let scale_d = 1f64.max(inf_norm(q)).max(pz_norm).max(inf_norm(&dual));
+        self.wn = dual;
+        let mut ry = std::mem::take(&mut self.ry);
+        self.e_mul(&self.z, &mut ry);
+        let mut scale_p = 1f64.max(inf_norm(&ry)).max(inf_norm(&self.d)).max(inf_norm(&self.h));
+        for (r, d) in ry.iter_mut().zip(&self.d) {
+            *r -= d;
+        }
+        self.ry = ry;
+        let mut rz = std::mem::take(&mut self.rz);
+        self.g_mul(&self.z, &mut rz);
+        scale_p = scale_p.max(inf_norm(&rz)).max(inf_norm(&self.s));
+        for ((r, s), h) in rz.iter_mut().zip(&self.s).zip(&self.h) {
+            *r += s - h;
+        }
+        self.rz = rz;
+        (pobj, scale_p, scale_d)
+    }
+
+    /// The acceptable iterate saved last (into `z`) if any, else `NotSolved(why)`.
+    fn best_or(&mut self, why: &'static str) -> Outcome {
+        match self.best_iteration {
+            Some(_) => {
+                self.z.copy_from_slice(&self.z_best);
+                Outcome::Solved
+            }
+            None => Outcome::NotSolved(why),
+        }
+    }
+
+    /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`].
+    pub fn solve(&mut self, program: &Program) -> Outcome {
+        self.load(program);
+        self.iterations = 0;
+        self.best_iteration = None;
+        let (pm, q) = (&program.p, program.q.as_slice());
+        // Start: [P + GᵀG, Eᵀ; E, 0][z; y] = [−q + Gᵀh; d], s = h − Gz, λ = −s, shifted inside.
+        self.identity_scaling();
+        if !self.p_definite {
+            return Outcome::NotSolved("P is not positive definite");
+        }
+        if !self.factor() {
+            return Outcome::NotSolved("factorisation of the starting system failed");
+        }
+        for (r, qi) in self.r1.iter_mut().zip(q) {
+            *r = -qi;
+        }
+        let mut r1 = std::mem::take(&mut self.r1);
+        self.gt_mul_add(&self.h, &mut r1);
+        self.r1 = r1;
+        self.wp.copy_from_slice(&self.d);
+        self.saddle_once();
+        self.z.copy_from_slice(&self.dz);
+        self.y.copy_from_slice(&self.dy);
+        let mut s = std::mem::take(&mut self.s);
+        self.g_mul(&self.z, &mut s);
+        for (si, h) in s.iter_mut().zip(&self.h) {
+            *si = h - *si;
+        }
+        self.s = s;
+        for (l, s) in self.lam.iter_mut().zip(&self.s) {
+            *l = -s;
+        }
+        shift_inside(&self.cones, &mut self.s);
+        shift_inside(&self.cones, &mut self.lam);
+
+        let cert_scale = 1.0 + inf_norm(&self.h).max(inf_norm(&self.d));
+        let mut stalls = 0;
+        loop {
+            let (pobj, scale_p, scale_d) = self.residuals(pm, q);
+            let gap: f64 = self.s.iter().zip(&self.lam).map(|(a, b)| a * b).sum();
+            let pres = inf_norm(&self.ry).max(inf_norm(&self.rz)) / scale_p;
+            let dres = inf_norm(&self.rx) / scale_d;
+            if !(pres.is_finite() && dres.is_finite() && gap.is_finite()) {
+                return self.best_or("non-finite iterate");
+            }
+            let dobj = pobj
+                + self.y.iter().zip(&self.ry).map(|(a, b)| a * b).sum::<f64>()
+                + self.lam.iter().zip(&self.rz).map(|(a, b)| a * b).sum::<f64>()
+                - gap;
+            let objective = pobj.abs().min(dobj.abs()).max(1.0);
+            let within = |tol_feas: f64, tol_gap: f64| {
+                pres <= tol_feas && dres <= tol_feas && (gap <= tol_gap || gap <= tol_gap * objective)
+            };
+            if within(TOL_TARGET, TOL_TARGET) {
+                return Outcome::Solved;
+            }
+            if within(TOL_FEAS, TOL_GAP) {
+                self.z_best.copy_from_slice(&self.z);
+                self.best_iteration = Some(self.iterations);
+            } else if self.best_iteration.is_some() {
+                // Past an acceptable iterate the residuals grew: roundoff has the upper hand.
+                return self.best_or("");
+            }
+            if self.best_iteration.is_some_and(|b| self.iterations >= b + EXTRA_ITERATIONS) {
+                return self.best_or("");
+            }
+            if self.iterations >= MAX_ITER {
+                return self.best_or("iteration limit");
+            }
+            // A primal infeasibility certificate: Eᵀy + Gᵀλ ≈ 0 with dᵀy + hᵀλ < 0.
+            let cert = -(self.d.iter().zip(&self.y).map(|(a, b)| a * b).sum::<f64>()
+                + self.h.iter().zip(&self.lam).map(|(a, b)| a * b).sum::<f64>());
+            if cert > 0.0 {
+                let mut v = std::mem::take(&mut self.wn);
+                v.fill(0.0);
+                self.et_mul_add(&self.y, &mut v);
+                self.gt_mul_add(&self.lam, &mut v);
+                let res = inf_norm(&v);
+                self.wn = v;
+                if res * cert_scale <= TOL_INFEASIBLE * cert {
+                    return Outcome::NotSolved("primal infeasible");
+                }
+            }
+            if !self.nt_scaling() {
+                return self.best_or("iterate left the cone");
+            }
+            if !self.factor() {
+                return self.best_or("factorisation failed");
+            }
+            let mu = if self.degree > 0 { gap / self.degree as f64 } else { 0.0 };
+            // Refinement pays only late, where the scaling is far from the identity.
+            let refine = gap <= REFINE_BELOW * objective;
+            // Predictor: u = −λ̃.
+            for (u, l) in self.u.iter_mut().zip(&self.lt) {
+                *u = -l;
+            }
+            self.direction(pm, refine);
+            let alpha_a = self.max_step();
+            let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
+            // Corrector: u = λ̃ \ (−λ̃∘λ̃ − (W⁻¹Δs_a)∘(WΔλ_a) + σμe).
+            for (ci, cone) in self.cones.iter().enumerate() {
+                let (o, dim) = (cone.off, cone.dim);
+                let wv = &self.w[o..o + dim];
+                apply_w_inv(wv, self.eta[ci], cone.soc, &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
+                if cone.soc {
+                    apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut self.wm2[o..o + dim]);
+                } else {
+                    self.wm2[o] = wv[0] * self.dl[o];
+                }
+                let lt = &self.lt[o..o + dim];
+                // b_s into t (scratch), then u = λ̃ \ b_s.
+                jordan(lt, lt, &mut self.t[o..o + dim]);
+                jordan(&self.wm[o..o + dim], &self.wm2[o..o + dim], &mut self.u[o..o + dim]);
+                for r in 0..dim {
+                    self.t[o + r] = -self.t[o + r] - self.u[o + r];
+                }
+                self.t[o] += sigma * mu;
+                jordan_solve(lt, &self.t[o..o + dim], &mut self.u[o..o + dim]);
+            }
+            self.direction(pm, refine);
+            let alpha = (STEP_FRACTION * self.max_step()).min(1.0);
+            if alpha < MIN_STEP {
+                stalls += 1;
+                if stalls >= 3 {
+                    return self.best_or("stalled");
+                }
+            }
+            for (z, d) in self.z.iter_mut().zip(&self.dz) {
+                *z += alpha * d;
+            }
+            for (y, d) in self.y.iter_mut().zip(&self.dy) {
+                *y += alpha * d;
+            }
+            for (s, d) in self.s.iter_mut().zip(&self.ds) {
+                *s += alpha * d;
+            }
+            for (l, d) in self.lam.iter_mut().zip(&self.dl) {
+                *l += alpha * d;
+            }
+            self.iterations += 1;
+        }
+    }
+}
+
+/// `x₀² − ‖x₁‖²`.
+fn soc_det(x: &[f64]) -> f64 {
+    x[0] * x[0] - x[1..].iter().map(|v| v * v).sum::<f64>()
+}
+
+/// `out = W v`, `W = η W̄` of the scaling point `w̄` (a cone; a nonneg row has `W = w`).
+fn apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
+    let dim = w.len();
+    let w1v1: f64 = (1..dim).map(|r| w[r] * v[r]).sum();
+    out[0] = eta * (w[0] * v[0] + w1v1);
+    let coef = v[0] + w1v1 / (1.0 + w[0]);
+    for r in 1..dim {
+        out[r] = eta * (v[r] + coef * w[r]);
+    }
+}
+
+/// `out = W⁻¹ v`: `W̄⁻¹ = [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]`; a nonneg row `v/w`.
+fn apply_w_inv(w: &[f64], eta: f64, soc: bool, v: &[f64], out: &mut [f64]) {
+    if !soc {
+        out[0] = v[0] / w[0];
+        return;
+    }
+    let dim = w.len();
+    let w1v1: f64 = (1..dim).map(|r| w[r] * v[r]).sum();
+    out[0] = (w[0] * v[0] - w1v1) / eta;
+    let coef = -v[0] + w1v1 / (1.0 + w[0]);
+    for r in 1..dim {
+        out[r] = (v[r] + coef * w[r]) / eta;
+    }
+}
+
+/// Jordan product `u∘v = (uᵀv, u₀v₁ + v₀u₁)` (a nonneg row: `uv`).
+fn jordan(u: &[f64], v: &[f64], out: &mut [f64]) {
+    out[0] = u.iter().zip(v).map(|(a, b)| a * b).sum();
+    for r in 1..u.len() {
+        out[r] = u[0] * v[r] + v[0] * u[r];
+    }
+}
+
+/// `x = u \ w`, the solution of `u∘x = w`: `x₀ = (u₀w₀ − u₁ᵀw₁)/det u`, `x₁ = (w₁ − x₀u₁)/u₀`.
+fn jordan_solve(u: &[f64], w: &[f64], x: &mut [f64]) {
+    if u.len() == 1 {
+        x[0] = w[0] / u[0];
+        return;
+    }
+    let u1w1: f64 = (1..u.len()).map(|r| u[r] * w[r]).sum();
+    x[0] = (u[0] * w[0] - u1w1) / soc_det(u);
+    for r in 1..u.len() {
+        x[r] = (w[r] - x[0] * u[r]) / u[0];
+    }
+}
+
+/// The largest `α ≤ 1` with `x + αd` in the second-order cone (`x` inside): the smallest
+/// positive root of `det(x + αd) = aα² + 2bα + c`.
+fn soc_step(x: &[f64], d: &[f64]) -> f64 {
+    let a = soc_det(d);
+    let b = x[0] * d[0] - (1..x.len()).map(|r| x[r] * d[r]).sum::<f64>();
+    let c = soc_det(x).max(0.0);
+    let mut alpha: f64 = 1.0;
+    // A root is also where x₀ + αd₀ crosses 0 (the apex side); guard it directly.
+    if d[0] < 0.0 {
+        alpha = alpha.min(-x[0] / d[0]);
+    }
+    if a == 0.0 {
+        if b < 0.0 {
+            alpha = alpha.min(-c / (2.0 * b));
+        }
+        return alpha;
+    }
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return alpha;
+    }
+    let sq = disc.sqrt();
+    // Roots (−b ± √disc)/a, computed stably.
+    let t = if b >= 0.0 { -b - sq } else { -b + sq };
+    for root in [t / a, if t != 0.0 { c / t } else { f64::INFINITY }] {
+        if root > 0.0 {
+            alpha = alpha.min(root);
+        }
+    }
+    alpha
+}
+
+/// `x ← x + (1 + t)e` when `t = −min eigenvalue` shows `x` is not strictly inside.
+fn shift_inside(cones: &[Cone], x: &mut [f64]) {
+    let mut t = f64::NEG_INFINITY;
+    for cone in cones {
+        let o = cone.off;
+        let v = if cone.soc { (1..cone.dim).map(|r| x[o + r] * x[o + r]).sum::<f64>().sqrt() - x[o] } else { -x[o] };
+        t = t.max(v);
+    }
+    if t >= -1e-8 * inf_norm(x).max(1.0) {
+        for cone in cones {
+            x[cone.off] += 1.0 + t;
+        }
+    }
+}
+
+fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |m, x| m.max(x.abs()))
+}
+
+/// In-place Cholesky `A = LLᵀ` of a column-major `n×n` block (lower triangle); `false` if a
+/// pivot is not positive and finite.
+fn cholesky(a: &mut [f64], n: usize) -> bool {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[k * n + j] * a[k * n + j];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut v = a[j * n + i];
+            for k in 0..j {
+                v -= a[k * n + i] * a[k * n + j];
+            }
+            a[j * n + i] = v / d;
+        }
+    }
+    true
+}
+
+/// `L = Rᵀ` (column-major `len×len`, lower) from the Householder QR of `b` (`rows×len`,
+/// column-major, destroyed), so that `bᵀb = LLᵀ`; `false` if `R` is singular (a diagonal entry
+/// zero, non-finite, or below 10⁻¹⁵ of the largest) or `rows < len`.
+fn householder_factor(b: &mut [f64], rows: usize, len: usize, l: &mut [f64]) -> bool {
+    if rows < len {
+        return false;
+    }
+    for j in 0..len {
+        let norm = (j..rows).map(|r| b[j * rows + r] * b[j * rows + r]).sum::<f64>().sqrt();
+        if norm == 0.0 {
+            continue;
+        }
+        let alpha = if b[j * rows + j] > 0.0 { -norm } else { norm };
+        b[j * rows + j] -= alpha;
+        let vnorm2: f64 = (j..rows).map(|r| b[j * rows + r] * b[j * rows + r]).sum();
+        if vnorm2 > 0.0 {
+            for k in j + 1..len {
+                let dot: f64 = (j..rows).map(|r| b[j * rows + r] * b[k * rows + r]).sum();
+                let f = 2.0 * dot / vnorm2;
+                for r in j..rows {
+                    b[k * rows + r] -= f * b[j * rows + r];
+                }
+            }
+        }
+        b[j * rows + j] = alpha;
+    }
+    let mut largest: f64 = 0.0;
+    for j in 0..len {
+        largest = largest.max(b[j * rows + j].abs());
+    }
+    for j in 0..len {
+        let d = b[j * rows + j];
+        if !(d.is_finite() && d.abs() > 1e-15 * largest) {
+            return false;
+        }
+        for i in j..len {
+            // L(i, j) = R(j, i).
+            l[j * len + i] = b[i * rows + j];
+        }
+        for i in 0..j {
+            l[j * len + i] = 0.0;
+        }
+    }
+    true
+}
+
+/// `v ← L⁻¹v` (column-major lower factor).
+fn forward(l: &[f64], n: usize, v: &mut [f64]) {
+    for j in 0..n {
+        v[j] /= l[j * n + j];
+        let vj = v[j];
+        for i in j + 1..n {
+            v[i] -= l[j * n + i] * vj;
+        }
+    }
+}
+
+/// `v ← L⁻ᵀv`.
+fn backward(l: &[f64], n: usize, v: &mut [f64]) {
+    for j in (0..n).rev() {
+        let mut x = v[j];
+        for i in j + 1..n {
+            x -= l[j * n + i] * v[i];
+        }
+        v[j] = x / l[j * n + j];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn nt_scaling_maps_s_and_lambda_to_the_same_point() {
+        let s = [2.0, 0.3, -0.5];
+        let l = [1.5, -0.7, 0.2];
+        let sn = soc_det(&s).sqrt();
+        let ln = soc_det(&l).sqrt();
+        let dot: f64 = s.iter().zip(&l).map(|(a, b)| a * b).sum::<f64>() / (sn * ln);
+        let gamma = ((1.0 + dot) / 2.0).sqrt();
+        let w = [
+            (s[0] / sn + l[0] / ln) / (2.0 * gamma),
+            (s[1] / sn - l[1] / ln) / (2.0 * gamma),
+            (s[2] / sn - l[2] / ln) / (2.0 * gamma),
+        ];
+        let eta = (sn / ln).sqrt();
+        let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
+        apply_w(&w, eta, &l, &mut a);
+        apply_w_inv(&w, eta, true, &s, &mut b);
+        for r in 0..3 {
+            assert!((a[r] - b[r]).abs() < 1e-14, "{a:?} vs {b:?}");
+        }
+        // W⁻¹W = I.
+        let v = [0.3, -1.0, 2.0];
+        apply_w(&w, eta, &v, &mut a);
+        apply_w_inv(&w, eta, true, &a, &mut b);
+        for r in 0..3 {
+            assert!((b[r] - v[r]).abs() < 1e-13);
+        }
+        // u∘(u\w) = w.
+        let mut x = [0.0; 3];
+        jordan_solve(&l, &v, &mut x);
+        jordan(&l, &x, &mut a);
+        for r in 0..3 {
+            assert!((a[r] - v[r]).abs() < 1e-13);
+        }
+    }
+
+    #[test]
+    fn soc_step_stops_on_the_boundary() {
+        let x = [1.0, 0.0, 0.0];
+        let d = [0.0, 1.0, 0.0];
+        let a = soc_step(&x, &d);
+        assert!((a - 1.0).abs() < 1e-15);
+        let d = [-1.0, 2.0, 0.0];
+        let a = soc_step(&x, &d);
+        let p = [x[0] + a * d[0], x[1] + a * d[1]];
+        assert!((p[0] - p[1].abs()).abs() < 1e-14 && a < 1.0, "{a}");
+    }
+
+    #[test]
+    fn cholesky_solves() {
+        let mut a = vec![4.0, 2.0, 2.0, 3.0];
+        assert!(cholesky(&mut a, 2));
+        let mut v = vec![2.0, 1.0];
+        forward(&a, 2, &mut v);
+        backward(&a, 2, &mut v);
+        // [4 2; 2 3] x = [2; 1] → x = [0.5, 0].
+        assert!((v[0] - 0.5).abs() < 1e-15 && v[1].abs() < 1e-15);
+    }
+}
