@@ -1,6 +1,8 @@
 //! The optimal load distribution (issue 14) against one control step of the same chain, for 2
-//! and 3 arms with parallel-jaw pad contacts (8 contacts per grasp, μ = 0.5, ≥ 1 N each),
-//! torque cost and the URDF torque limits.
+//! and 3 arms, torque cost and the URDF torque limits: with parallel-jaw pad contacts (8
+//! contacts per grasp, μ = 0.5, ≥ 1 N each; `optimal_distribution_pads`) and with rigid grasps
+//! (`optimal_distribution_rigid`), each also with clarabel alone (`…_clarabel`: the route
+//! infeasible programs take), so one run gives the dense solver's ratio to both.
 //!
 //! Ids are `CHAIN/CALL` (`ur5+panda/optimal_distribution_pads`, `ur5+panda/control_step`). The
 //! chains are the tests' (`cc-tests`' `chain_of`, a 3 kg box); each iteration takes the next of
@@ -33,12 +35,21 @@ fn bench_chain(c: &mut Criterion, names: &[&str]) {
             (q, qd, qdd)
         })
         .collect();
-    let mut problem = OptimalProblem::new(&model);
-    problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(&model));
-    problem.grasps = vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); model.k()];
-    let mut opt = OptimalDistribution::new(&model, problem).expect("problem");
-    for (q, qd, qdd) in &states {
-        opt.solve(&model, q, qd, qdd).expect("solves");
+    let mut limited = OptimalProblem::new(&model);
+    limited.torque_limits = Some(OptimalProblem::urdf_torque_limits(&model));
+    let mut pads = limited.clone();
+    pads.grasps = vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); model.k()];
+    let mut cases = Vec::new();
+    for (name, problem) in [("pads", pads), ("rigid", limited)] {
+        for clarabel in [false, true] {
+            let mut opt = OptimalDistribution::new(&model, problem.clone()).expect("problem");
+            opt.use_clarabel_only(clarabel);
+            for (q, qd, qdd) in &states {
+                opt.solve(&model, q, qd, qdd).expect("solves");
+            }
+            let suffix = if clarabel { "_clarabel" } else { "" };
+            cases.push((format!("optimal_distribution_{name}{suffix}"), opt));
+        }
     }
     let mut controller = Controller::new(model.clone(), ControllerOptions::default()).expect("controller");
     let reference = ObjectReference::hold(nominal_object_pose());
@@ -49,12 +60,14 @@ fn bench_chain(c: &mut Criterion, names: &[&str]) {
         k = (k + 1) % POOL;
         k
     };
-    group.bench_function("optimal_distribution_pads", |b| {
-        b.iter(|| {
-            let (q, qd, qdd) = &states[next()];
-            black_box(opt.solve(&model, black_box(q), black_box(qd), black_box(qdd)).map(|r| r.tau[0]).is_ok());
-        })
-    });
+    for (id, opt) in cases.iter_mut() {
+        group.bench_function(id.as_str(), |b| {
+            b.iter(|| {
+                let (q, qd, qdd) = &states[next()];
+                black_box(opt.solve(&model, black_box(q), black_box(qd), black_box(qdd)).map(|r| r.tau[0]).is_ok());
+            })
+        });
+    }
     group.bench_function("control_step", |b| {
         b.iter(|| {
             let (q, qd, _) = &states[next()];

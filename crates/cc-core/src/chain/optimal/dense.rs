@@ -40,7 +40,7 @@ use crate::chain::optimal::program::{ConeKind, Program};
 /// Iteration limit (the programs here take 8–20).
 const MAX_ITER: u32 = 50;
 /// Iterations past the first acceptable iterate towards [`TOL_TARGET`], at most.
-const EXTRA_ITERATIONS: u32 = 4;
+const EXTRA_ITERATIONS: u32 = 2;
 /// Relative primal and dual residual tolerance of an acceptable answer (clarabel's here).
 const TOL_FEAS: f64 = 1e-10;
 /// Absolute and relative gap tolerance of an acceptable answer.
@@ -492,7 +492,10 @@ impl Dense {
         for g in &self.groups {
             let b = &mut self.qbuf[g.q_off..g.q_off + g.rows * g.len];
             let l = &mut self.mbuf[g.m_off..g.m_off + g.len * g.len];
-            if !householder_factor(b, g.rows, g.len, l) {
+            // Cholesky of M_g = B_gᵀB_g first (a third of the work); the QR of B_g where that
+            // meets a non-positive pivot.
+            gram(b, g.rows, g.len, l);
+            if !cholesky(l, g.len) && !householder_factor(b, g.rows, g.len, l) {
                 return false;
             }
         }
@@ -1083,6 +1086,17 @@ fn householder_factor(b: &mut [f64], rows: usize, len: usize, l: &mut [f64]) -> 
         }
     }
     true
+}
+
+/// `m = bᵀb` (`b` `rows×len` column-major; `m` `len×len` column-major, lower triangle).
+fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
+    for j in 0..len {
+        let bj = &b[j * rows..(j + 1) * rows];
+        for i in j..len {
+            let bi = &b[i * rows..(i + 1) * rows];
+            m[j * len + i] = bi.iter().zip(bj).map(|(x, y)| x * y).sum();
+        }
+    }
 }
 
 /// `v ← L⁻¹v` (column-major lower factor).
