@@ -56,6 +56,8 @@ const STEP_FRACTION: f64 = 0.99;
 const MIN_STEP: f64 = 1e-10;
 /// Iterative refinement steps of each Newton solve (at most; they stop at roundoff).
 const REFINEMENT_STEPS: usize = 2;
+/// The largest second-order cone handled (the programs here have 3 and 4).
+const MAX_CONE_DIM: usize = 8;
 /// Relative gap below which each Newton solve is refined.
 const REFINE_BELOW: f64 = 1e-5;
 
@@ -217,6 +219,9 @@ impl Dense {
                 ConeKind::Zero => eq_rows.extend(blk.start..blk.start + blk.len),
                 ConeKind::Nonneg | ConeKind::Soc => {
                     let soc = blk.kind == ConeKind::Soc;
+                    if soc && blk.len > MAX_CONE_DIM {
+                        return None;
+                    }
                     // Nonneg blocks are single rows; take each row as its own cone.
                     let pieces = if soc { 1 } else { blk.len };
                     let dim = if soc { blk.len } else { 1 };
@@ -474,19 +479,15 @@ impl Dense {
                 continue;
             }
             let dim = cone.dim;
-            let mut v = [0.0; 8];
-            let mut out = [0.0; 8];
-            if dim > v.len() {
-                return false;
-            }
+            let mut v = [0.0; MAX_CONE_DIM];
+            let mut out = [0.0; MAX_CONE_DIM];
             for j in 0..k {
-                for r in 0..dim {
-                    v[r] = self.gbuf[cone.g_off + r * k + j];
+                for (r, vr) in v[..dim].iter_mut().enumerate() {
+                    *vr = self.gbuf[cone.g_off + r * k + j];
                 }
                 apply_w_inv(&self.w[cone.off..cone.off + dim], self.eta[ci], true, &v[..dim], &mut out[..dim]);
-                for r in 0..dim {
-                    self.qbuf[g.q_off + (col + j) * rows + cone.q_row + r] = out[r];
-                }
+                let start = g.q_off + (col + j) * rows + cone.q_row;
+                self.qbuf[start..start + dim].copy_from_slice(&out[..dim]);
             }
         }
         for g in &self.groups {
@@ -510,9 +511,7 @@ impl Dense {
             let l = &self.mbuf[g.m_off..g.m_off + len * len];
             for e in 0..g.ne {
                 let col = &mut self.xbuf[g.e_off + e * len..g.e_off + (e + 1) * len];
-                for j in 0..len {
-                    col[j] = self.ebuf[g.e_off + e * len + j];
-                }
+                col.copy_from_slice(&self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len]);
                 forward(l, len, col);
             }
             for a in 0..g.ne {
@@ -627,8 +626,8 @@ impl Dense {
             for (ci, cone) in self.cones.iter().enumerate() {
                 let (o, dim) = (cone.off, cone.dim);
                 let wv = &self.w[o..o + dim];
-                let mut a = [0.0; 8];
-                let mut b = [0.0; 8];
+                let mut a = [0.0; MAX_CONE_DIM];
+                let mut b = [0.0; MAX_CONE_DIM];
                 if cone.soc {
                     apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut a[..dim]);
                 } else {
@@ -916,11 +915,13 @@ impl Dense {
 }
 
 /// `x₀² − ‖x₁‖²`.
+#[inline]
 fn soc_det(x: &[f64]) -> f64 {
     x[0] * x[0] - x[1..].iter().map(|v| v * v).sum::<f64>()
 }
 
 /// `out = W v`, `W = η W̄` of the scaling point `w̄` (a cone; a nonneg row has `W = w`).
+#[inline]
 fn apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
     let dim = w.len();
     let w1v1: f64 = (1..dim).map(|r| w[r] * v[r]).sum();
@@ -932,6 +933,7 @@ fn apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
 }
 
 /// `out = W⁻¹ v`: `W̄⁻¹ = [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]`; a nonneg row `v/w`.
+#[inline]
 fn apply_w_inv(w: &[f64], eta: f64, soc: bool, v: &[f64], out: &mut [f64]) {
     if !soc {
         out[0] = v[0] / w[0];
@@ -947,6 +949,7 @@ fn apply_w_inv(w: &[f64], eta: f64, soc: bool, v: &[f64], out: &mut [f64]) {
 }
 
 /// Jordan product `u∘v = (uᵀv, u₀v₁ + v₀u₁)` (a nonneg row: `uv`).
+#[inline]
 fn jordan(u: &[f64], v: &[f64], out: &mut [f64]) {
     out[0] = u.iter().zip(v).map(|(a, b)| a * b).sum();
     for r in 1..u.len() {
@@ -955,6 +958,7 @@ fn jordan(u: &[f64], v: &[f64], out: &mut [f64]) {
 }
 
 /// `x = u \ w`, the solution of `u∘x = w`: `x₀ = (u₀w₀ − u₁ᵀw₁)/det u`, `x₁ = (w₁ − x₀u₁)/u₀`.
+#[inline]
 fn jordan_solve(u: &[f64], w: &[f64], x: &mut [f64]) {
     if u.len() == 1 {
         x[0] = w[0] / u[0];
@@ -1014,12 +1018,14 @@ fn shift_inside(cones: &[Cone], x: &mut [f64]) {
     }
 }
 
+#[inline]
 fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0, |m, x| m.max(x.abs()))
 }
 
 /// In-place Cholesky `A = LLᵀ` of a column-major `n×n` block (lower triangle); `false` if a
 /// pivot is not positive and finite.
+#[inline]
 fn cholesky(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
@@ -1089,6 +1095,7 @@ fn householder_factor(b: &mut [f64], rows: usize, len: usize, l: &mut [f64]) -> 
 }
 
 /// `m = bᵀb` (`b` `rows×len` column-major; `m` `len×len` column-major, lower triangle).
+#[inline]
 fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
     for j in 0..len {
         let bj = &b[j * rows..(j + 1) * rows];
@@ -1100,6 +1107,7 @@ fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
 }
 
 /// `v ← L⁻¹v` (column-major lower factor).
+#[inline]
 fn forward(l: &[f64], n: usize, v: &mut [f64]) {
     for j in 0..n {
         v[j] /= l[j * n + j];
@@ -1111,6 +1119,7 @@ fn forward(l: &[f64], n: usize, v: &mut [f64]) {
 }
 
 /// `v ← L⁻ᵀv`.
+#[inline]
 fn backward(l: &[f64], n: usize, v: &mut [f64]) {
     for j in (0..n).rev() {
         let mut x = v[j];

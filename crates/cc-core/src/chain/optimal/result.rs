@@ -46,7 +46,8 @@ pub struct OptimalResult {
     pub cost: f64,
     /// The sum of the violations (N, N·m; 0 when optimal).
     pub violation: f64,
-    /// Interior-point iterations (all phases).
+    /// Interior-point iterations: the dense solver's, plus clarabel's (all phases) when it
+    /// answered.
     pub iterations: u32,
     /// Wall time of the solve (assembly + solver), seconds.
     pub solve_time: f64,
