@@ -9,7 +9,7 @@ use std::cell::Cell;
 
 use cc_core::ArmData;
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
-use cc_core::chain::optimal::{Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
+use cc_core::chain::optimal::{Backend, Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
 use cc_core::chain::{Baumgarte, ClosedChainData, forward_dynamics, forward_dynamics_stabilised};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_core::{DistributionSpec, LoadDistribution, NullBasis};
@@ -268,11 +268,10 @@ fn derivatives_allocate_nothing_after_warm_up() {
     }
 }
 
-/// What one optimal-distribution solve allocates once the solver is built (the module docs
-/// cite this test): one heap allocation per solve. Reading clarabel 0.11.1 places it in its
-/// `solve()`'s timer bookkeeping (`timers.rs`: each solve resets the "solve" timer, dropping the
-/// nested timer maps it then rebuilds); the assembly, the in-place data update and the result
-/// are preallocated. The bound fails if a change adds any.
+/// What one feasible optimal-distribution solve allocates once the workspace is built (the
+/// module docs cite this test): nothing. The dense interior point answers it from buffers sized
+/// by `OptimalDistribution::new` (clarabel, which made one allocation per solve in its timer
+/// bookkeeping, only answers infeasible programs now). The bound fails if a change adds any.
 #[test]
 fn allocations_per_solve_after_warm_up() {
     let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
@@ -297,16 +296,16 @@ fn allocations_per_solve_after_warm_up() {
         statuses.push(r.status);
     });
     assert!(statuses.iter().all(|s| *s == OptimalStatus::Optimal));
-    assert!(count <= 100, "{count} allocations in 100 solves (at most one per solve expected)");
+    assert_eq!(solver.answered_by(), Backend::Dense);
+    assert_eq!(count, 0, "{count} allocations in 100 solves (none expected)");
 }
 
-/// What a control step of the optimal internal-force reference allocates once warmed up (the
-/// `control::optimal_reference` docs cite this test): its only allocations are those of the
-/// optimal solve inside it, one per feasible solve (clarabel's `solve()`, see
-/// `allocations_per_solve_after_warm_up`); the rest of the step allocates nothing, as for the
-/// other kinds.
+/// A control step of the optimal internal-force reference allocates nothing once warmed up
+/// (the `control::optimal_reference` docs cite this test): its feasible solves are the dense
+/// solver's (see `allocations_per_solve_after_warm_up`); only a step whose program is infeasible
+/// or defeats the dense solver goes to clarabel, which allocates.
 #[test]
-fn an_optimal_control_step_allocates_only_the_solves_one() {
+fn an_optimal_control_step_allocates_nothing() {
     use cc_core::control::InternalForceReference;
     use cc_core::io::scenario::Scenario;
     let sc = Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml")).unwrap();
@@ -320,5 +319,5 @@ fn an_optimal_control_step_allocates_only_the_solves_one() {
         infeasible += usize::from(ctrl.report().optimal_infeasible);
     });
     assert_eq!(infeasible, 0);
-    assert!(count <= 100, "{count} allocations in 100 optimal control steps (at most one per step expected)");
+    assert_eq!(count, 0, "{count} allocations in 100 optimal control steps (none expected)");
 }

@@ -19,10 +19,9 @@
 //! ([`crate::control::Controller::optimal_infeasible_steps`]).
 //!
 //! **Allocation.** A step of this kind runs the full joint-space model once more inside the
-//! solve (allocation-free) and the clarabel solve, which makes one heap allocation per
-//! feasible solve after the first (its timer bookkeeping, see [`crate::chain::optimal`]); an
-//! infeasible step builds the relaxed programs and allocates freely. The other kinds allocate
-//! nothing.
+//! solve; with the dense solver's answer (every feasible program it converges on) the step
+//! allocates nothing (`tests/tests/no_allocation.rs`). A step handed to clarabel allocates (see
+//! [`crate::chain::optimal`]), an infeasible one freely.
 
 use nalgebra::DVector;
 
