@@ -39,7 +39,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from closedchain._native import Scenario, load_scenario_string
+from closedchain._native import SUMMARY_FIELDS, Scenario, load_scenario_string
 from closedchain._simulation import SimulationResult, summary_table
 
 __all__ = ["LogIncompleteWarning", "read_log", "scenario_from_log"]
@@ -225,7 +225,7 @@ def _summary(r: Dict[str, np.ndarray], name: str, scenario: Optional[Scenario], 
     balance = r["energy_balance"]
     energy = r["energy"]
     work = float(energy[-1] - energy[0] - balance[-1]) if t.size else 0.0
-    return {
+    recomputed = {
         "name": name,
         "steps": None,
         "sim_time": float(t[-1]) if t.size else 0.0,
@@ -250,8 +250,12 @@ def _summary(r: Dict[str, np.ndarray], name: str, scenario: Optional[Scenario], 
         "control_step_ns_mean": float(np.mean(r["control_step_ns"])) if t.size else 0.0,
         "control_step_ns_max": mx(r["control_step_ns"]),
         "stopped": stopped,
-        "source": "recomputed from the logged samples",
     }
+    # The same fields as a run's summary, in its order (SUMMARY_FIELDS: the core's one list); a
+    # field the core adds and this recomputation lacks is a KeyError here, not a silent gap.
+    summary: Dict[str, Any] = {key: recomputed[key] for key in SUMMARY_FIELDS}
+    summary["source"] = "recomputed from the logged samples"
+    return summary
 
 
 def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenario] = None) -> SimulationResult:

@@ -33,6 +33,7 @@ __all__ = [
     "Scenario",
     "SimulationError",
     "Simulator",
+    "SUMMARY_FIELDS",
     "__version__",
     "load_scenario",
     "load_scenario_string",
@@ -41,6 +42,8 @@ __all__ = [
 ]
 
 __version__: str
+SUMMARY_FIELDS: Tuple[str, ...]
+"""The run summary's field names, in order (``SimulationResult.summary``'s keys; one list, in the core)."""
 
 _ArrayLike = npt.ArrayLike
 _Vector = npt.NDArray[np.float64]

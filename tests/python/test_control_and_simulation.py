@@ -581,6 +581,8 @@ def test_simulate_tracks_the_path_and_summarises_the_run(logged_run):
         "friction_margin_min", "optimal_infeasible_steps", "control_step_ns_mean",
         "control_step_ns_max", "stopped",
     }  # fmt: skip
+    # The one list of them, in the core, in its order.
+    assert tuple(s) == cc._native.SUMMARY_FIELDS
     assert s["steps"] == 500 and s["sim_time"] == pytest.approx(1.0)
     assert s["position_error_max"] >= np.max(np.linalg.norm(r.pose_error[:, :3], axis=1)) - 1e-12
     assert len(s["torque_peaks"]) == 2

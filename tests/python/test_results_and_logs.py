@@ -71,7 +71,8 @@ def test_read_log_recomputes_the_summary_from_the_logged_samples(logged):
     r, path = logged
     s = cc.read_log(path).summary
     assert s["source"] == "recomputed from the logged samples"
-    assert set(r.summary) - {"steps"} <= set(s)
+    # Every field of a run's summary, in the core's order, then where it came from.
+    assert tuple(s) == (*cc._native.SUMMARY_FIELDS, "source") and tuple(r.summary) == cc._native.SUMMARY_FIELDS
     assert s["name"] == r.summary["name"] and s["stopped"] is None
     ep = np.linalg.norm(r.pose_error[:, :3], axis=1)
     assert s["position_error_max"] == pytest.approx(np.max(ep))

@@ -62,5 +62,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     }
     m.add("SimulationError", simulation_error)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // The run summary's field names, in order: the one list (cc-core's `Summary::fields`) that
+    // `read_log`'s recomputed summary follows.
+    m.add("SUMMARY_FIELDS", pyo3::types::PyTuple::new(py, run::summary_fields())?)?;
     Ok(())
 }

@@ -25,7 +25,7 @@ use pyo3::types::{PyDict, PyList};
 
 use cc_core::ClosedChainModel;
 use cc_core::io::log::{LogError, McapLog};
-use cc_core::io::run::{RunStop, Summary, run};
+use cc_core::io::run::{RunStop, Summary, SummaryValue, run};
 use cc_core::io::sample::{Sample, SampleSink};
 use cc_core::io::scenario::Scenario as CoreScenario;
 
@@ -232,31 +232,22 @@ impl SampleSink for Recorder {
 /// Every field of the summary by name, and `real_time_factor`.
 fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("name", &s.name)?;
-    d.set_item("steps", s.steps)?;
-    d.set_item("sim_time", s.sim_time)?;
-    d.set_item("wall_time", s.wall_time)?;
-    d.set_item("real_time_factor", s.real_time_factor())?;
-    d.set_item("position_error_rms", s.position_error_rms)?;
-    d.set_item("position_error_max", s.position_error_max)?;
-    d.set_item("rotation_error_rms", s.rotation_error_rms)?;
-    d.set_item("rotation_error_max", s.rotation_error_max)?;
-    d.set_item("eps_error_rms", s.eps_error_rms)?;
-    d.set_item("eps_error_max", s.eps_error_max)?;
-    d.set_item("grasp_drift_m", s.grasp_drift_m)?;
-    d.set_item("grasp_drift_rad", s.grasp_drift_rad)?;
-    d.set_item("energy_balance_final", s.energy_balance_final)?;
-    d.set_item("energy_balance_max", s.energy_balance_max)?;
-    d.set_item("work", s.work)?;
-    d.set_item("torque_peaks", PyList::new(py, s.torque_peaks.iter().copied())?)?;
-    d.set_item("steps_over_limit", s.steps_over_limit)?;
-    d.set_item("torque_ratio_max", s.torque_ratio_max)?;
-    d.set_item("friction_margin_min", s.friction_margin_min)?;
-    d.set_item("optimal_infeasible_steps", s.optimal_infeasible_steps)?;
-    d.set_item("control_step_ns_mean", s.control_step_ns_mean)?;
-    d.set_item("control_step_ns_max", s.control_step_ns_max)?;
-    d.set_item("stopped", s.stopped.as_ref().map(ToString::to_string))?;
+    for (name, value) in s.fields() {
+        match value {
+            SummaryValue::Text(t) => d.set_item(name, t)?,
+            SummaryValue::Count(n) => d.set_item(name, n)?,
+            SummaryValue::Number(x) => d.set_item(name, x)?,
+            SummaryValue::Maybe(x) => d.set_item(name, x)?,
+            SummaryValue::Peaks(p) => d.set_item(name, PyList::new(py, p.iter().copied())?)?,
+            SummaryValue::Stop(why) => d.set_item(name, why)?,
+        }
+    }
     Ok(d)
+}
+
+/// The names of a run summary's fields, in order ([`Summary::fields`]): `_native.SUMMARY_FIELDS`.
+pub(crate) fn summary_fields() -> Vec<&'static str> {
+    Summary::default().fields().iter().map(|(name, _)| *name).collect()
 }
 
 /// Checks a `duration` argument (s): finite and > 0, or None for the scenario's own.

@@ -183,6 +183,57 @@ impl Summary {
     }
 }
 
+/// One value of a [`Summary`] field, as the fronts receive it ([`Summary::fields`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SummaryValue<'a> {
+    /// Text (the scenario's name).
+    Text(&'a str),
+    /// A count.
+    Count(usize),
+    /// A number (SI units as the field's doc says).
+    Number(f64),
+    /// A number that may be absent (`None`: nothing to report, e.g. no contacts declared).
+    Maybe(Option<f64>),
+    /// Per arm: `(peak |τ|, peak |τ|/limit)`.
+    Peaks(&'a [(f64, f64)]),
+    /// Why the run stopped early, in words, if it did.
+    Stop(Option<String>),
+}
+
+impl Summary {
+    /// Every field by the name the fronts use (Python's `summary` dict, its recomputation from a
+    /// log, the tests), in this order: the one list of them.
+    pub fn fields(&self) -> [(&'static str, SummaryValue<'_>); 24] {
+        use SummaryValue::{Count, Maybe, Number, Peaks, Stop, Text};
+        [
+            ("name", Text(&self.name)),
+            ("steps", Count(self.steps)),
+            ("sim_time", Number(self.sim_time)),
+            ("wall_time", Number(self.wall_time)),
+            ("real_time_factor", Number(self.real_time_factor())),
+            ("position_error_rms", Number(self.position_error_rms)),
+            ("position_error_max", Number(self.position_error_max)),
+            ("rotation_error_rms", Number(self.rotation_error_rms)),
+            ("rotation_error_max", Number(self.rotation_error_max)),
+            ("eps_error_rms", Number(self.eps_error_rms)),
+            ("eps_error_max", Number(self.eps_error_max)),
+            ("grasp_drift_m", Number(self.grasp_drift_m)),
+            ("grasp_drift_rad", Number(self.grasp_drift_rad)),
+            ("energy_balance_final", Number(self.energy_balance_final)),
+            ("energy_balance_max", Number(self.energy_balance_max)),
+            ("work", Number(self.work)),
+            ("torque_peaks", Peaks(&self.torque_peaks)),
+            ("steps_over_limit", Count(self.steps_over_limit)),
+            ("torque_ratio_max", Number(self.torque_ratio_max)),
+            ("friction_margin_min", Maybe(self.friction_margin_min)),
+            ("optimal_infeasible_steps", Count(self.optimal_infeasible_steps)),
+            ("control_step_ns_mean", Number(self.control_step_ns_mean)),
+            ("control_step_ns_max", Number(self.control_step_ns_max)),
+            ("stopped", Stop(self.stopped.as_ref().map(ToString::to_string))),
+        ]
+    }
+}
+
 impl std::fmt::Display for Summary {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let row = |f: &mut std::fmt::Formatter<'_>, k: &str, v: String| writeln!(f, "  {k:<28} {v}");
