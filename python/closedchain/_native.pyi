@@ -33,6 +33,7 @@ __all__ = [
     "Scenario",
     "SimulationError",
     "Simulator",
+    "SIGNALS",
     "SUMMARY_FIELDS",
     "__version__",
     "load_scenario",
@@ -42,6 +43,8 @@ __all__ = [
 ]
 
 __version__: str
+SIGNALS: Tuple[str, ...]
+"""The recorded signals' names, in order (``SimulationResult``'s arrays; one list, in the core)."""
 SUMMARY_FIELDS: Tuple[str, ...]
 """The run summary's field names, in order (``SimulationResult.summary``'s keys; one list, in the core)."""
 

@@ -11,49 +11,22 @@ import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Union
+from typing import Any, Callable, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
 
+from closedchain._native import SIGNALS as _NATIVE_SIGNALS
 from closedchain._native import Scenario, SimulationError, _simulate
 
 __all__ = ["SimulationResult", "simulate", "summary_table"]
 
 _Array = npt.NDArray[Any]
 
-#: The names of the signal arrays of a :class:`SimulationResult`, in order.
-SIGNALS = (
-    "t",
-    "q",
-    "qd",
-    "tau_commanded",
-    "tau_applied",
-    "object_position",
-    "object_orientation",
-    "object_twist",
-    "desired_position",
-    "desired_orientation",
-    "desired_twist",
-    "desired_acceleration",
-    "pose_error",
-    "wrenches",
-    "motion_wrenches",
-    "internal_wrenches",
-    "eps",
-    "eps_desired",
-    "friction_margins",
-    "grasp_error_m",
-    "grasp_error_rad",
-    "a_qdot_norm",
-    "energy_balance",
-    "energy",
-    "schur_condition",
-    "control_step_ns",
-    "torque_limit_violations",
-    "torque_ratio",
-    "optimal_infeasible_steps",
-)
+#: The names of the signal arrays of a :class:`SimulationResult`, in order: the core's one list
+#: (``cc_core::io::signals::SIGNALS``); the vectors, then the scalar diagnostics from
+#: ``grasp_error_m`` on.
+SIGNALS: Tuple[str, ...] = _NATIVE_SIGNALS
 
 
 def _array() -> Any:

@@ -67,6 +67,18 @@ def test_read_log_rebuilds_the_scenario_from_the_metadata(logged, scenario):
     assert cc.scenario_from_log(path).text == scenario.text
 
 
+def test_every_signal_of_the_core_is_an_array_of_the_result_and_of_its_log(logged):
+    """The signals are one list, in the core (``_native.SIGNALS``): a run's result and the log
+    read back have each, with the same shape."""
+    r, path = logged
+    back = cc.read_log(path)
+    assert cc._simulation.SIGNALS == cc._native.SIGNALS
+    for name in cc._native.SIGNALS:
+        assert getattr(r, name).shape == getattr(back, name).shape, name
+        assert getattr(r, name).shape[0] == r.t.shape[0], name
+        assert not getattr(r, name).flags.writeable, name
+
+
 def test_read_log_recomputes_the_summary_from_the_logged_samples(logged):
     r, path = logged
     s = cc.read_log(path).summary

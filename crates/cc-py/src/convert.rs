@@ -244,9 +244,9 @@ pub fn to_py_wrenches<'py>(py: Python<'py>, f: &[f64]) -> Bound<'py, PyArray2<f6
 
 /// The same array with numpy's `WRITEABLE` flag cleared: for the arrays held by frozen
 /// result objects, so a result cannot be changed after the fact.
-pub fn read_only<'py, D: numpy::ndarray::Dimension>(
-    a: Bound<'py, numpy::PyArray<f64, D>>,
-) -> Bound<'py, numpy::PyArray<f64, D>> {
+pub fn read_only<'py, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    a: Bound<'py, numpy::PyArray<T, D>>,
+) -> Bound<'py, numpy::PyArray<T, D>> {
     if let Ok(rw) = a.try_readwrite() {
         rw.make_nonwriteable();
     }

@@ -65,5 +65,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The run summary's field names, in order: the one list (cc-core's `Summary::fields`) that
     // `read_log`'s recomputed summary follows.
     m.add("SUMMARY_FIELDS", pyo3::types::PyTuple::new(py, run::summary_fields())?)?;
+    // The recorded signals' names, in order (cc-core's `io::signals::SIGNALS`).
+    m.add("SIGNALS", pyo3::types::PyTuple::new(py, run::signal_names())?)?;
     Ok(())
 }

@@ -16,9 +16,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
+use numpy::IntoPyArray;
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyOSError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -28,58 +27,23 @@ use cc_core::io::log::{LogError, McapLog};
 use cc_core::io::run::{RunStop, Summary, SummaryValue, run};
 use cc_core::io::sample::{Sample, SampleSink};
 use cc_core::io::scenario::Scenario as CoreScenario;
+use cc_core::io::signals::SIGNALS;
 
+use crate::convert::read_only;
 use crate::errors::{Error, panic_message};
 use crate::scenario::Scenario;
 
-/// `(x, y, z, w)` of a rotation, sign chosen so that `w ≥ 0` (as in the log).
-fn quaternion_xyzw(r: &Matrix3<f64>) -> [f64; 4] {
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
-    let s = if q.w < 0.0 { -1.0 } else { 1.0 };
-    [s * q.i, s * q.j, s * q.k, s * q.w]
-}
-
-/// Every signal of a run, one row per sample, flat.
-#[derive(Default)]
-struct Buffers {
-    t: Vec<f64>,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    tau_commanded: Vec<f64>,
-    tau_applied: Vec<f64>,
-    object_position: Vec<f64>,
-    object_orientation: Vec<f64>,
-    object_twist: Vec<f64>,
-    desired_position: Vec<f64>,
-    desired_orientation: Vec<f64>,
-    desired_twist: Vec<f64>,
-    desired_acceleration: Vec<f64>,
-    pose_error: Vec<f64>,
-    wrenches: Vec<f64>,
-    motion_wrenches: Vec<f64>,
-    internal_wrenches: Vec<f64>,
-    eps: Vec<f64>,
-    eps_desired: Vec<f64>,
-    grasp_error_m: Vec<f64>,
-    grasp_error_rad: Vec<f64>,
-    a_qdot_norm: Vec<f64>,
-    energy_balance: Vec<f64>,
-    energy: Vec<f64>,
-    schur_condition: Vec<f64>,
-    control_step_ns: Vec<f64>,
-    torque_limit_violations: Vec<i64>,
-    torque_ratio: Vec<f64>,
-    friction_margins: Vec<f64>,
-    optimal_infeasible_steps: Vec<i64>,
-}
-
-/// A [`SampleSink`] that keeps every sample in memory and tees it into an MCAP log.
+/// A [`SampleSink`] that keeps every sample in memory, one flat buffer per signal of
+/// [`SIGNALS`] (the core's one list of them), and tees it into an MCAP log.
 pub struct Recorder {
     n: usize,
     k: usize,
     /// Declared contacts (the width of `friction_margins`).
     contacts: usize,
-    b: Buffers,
+    /// Per signal of [`SIGNALS`], its rows one after another.
+    buffers: Vec<Vec<f64>>,
+    /// Samples recorded.
+    len: usize,
     log: Option<McapLog>,
 }
 
@@ -88,92 +52,30 @@ impl Recorder {
     /// expecting about `capacity` samples.
     pub fn new(model: &ClosedChainModel, contacts: usize, capacity: usize, log: Option<McapLog>) -> Self {
         let (n, k) = (model.dof(), model.k());
-        let mut b = Buffers::default();
         // Reserve for the expected run, up to 10⁴ samples (a long run grows as it goes).
         let c = capacity.min(10_000);
-        for (v, w) in [
-            (&mut b.t, 1),
-            (&mut b.q, n),
-            (&mut b.qd, n),
-            (&mut b.tau_commanded, n),
-            (&mut b.tau_applied, n),
-            (&mut b.object_position, 3),
-            (&mut b.object_orientation, 4),
-            (&mut b.object_twist, 6),
-            (&mut b.desired_position, 3),
-            (&mut b.desired_orientation, 4),
-            (&mut b.desired_twist, 6),
-            (&mut b.desired_acceleration, 6),
-            (&mut b.pose_error, 6),
-            (&mut b.wrenches, 6 * k),
-            (&mut b.motion_wrenches, 6 * k),
-            (&mut b.internal_wrenches, 6 * k),
-            (&mut b.eps, 6 * (k - 1)),
-            (&mut b.eps_desired, 6 * (k - 1)),
-            (&mut b.torque_ratio, 1),
-            (&mut b.friction_margins, contacts),
-        ] {
-            v.reserve(c * w);
-        }
-        Self { n, k, contacts, b, log }
+        let buffers =
+            SIGNALS.iter().map(|s| Vec::with_capacity(s.width.shape(c, n, k, contacts).iter().product())).collect();
+        Self { n, k, contacts, buffers, len: 0, log }
     }
 
-    /// The number of samples recorded.
-    pub fn len(&self) -> usize {
-        self.b.t.len()
-    }
-
-    /// Every signal as a numpy array (read-only), by name: (T,), (T, N), (T, 3), (T, 4), (T, 6),
-    /// (T, k, 6), (T, 6(k−1)) or (T, m) for the m declared contacts.
+    /// Every signal as a numpy array (read-only), by name, in the shape of its width: (T,),
+    /// (T, N), (T, 3), (T, 4), (T, 6), (T, k, 6), (T, 6(k−1)) or (T, m) for the m declared
+    /// contacts; the counts as integers.
     fn into_arrays<'py>(self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (t, n, k, m) = (self.len(), self.n, self.k, self.contacts);
-        let b = self.b;
+        let (t, n, k, m) = (self.len, self.n, self.k, self.contacts);
         let d = PyDict::new(py);
-        let put = |name: &str, data: Vec<f64>, shape: &[usize]| -> PyResult<()> {
-            let a = ArrayD::from_shape_vec(IxDyn(shape), data)
-                .map_err(|e| Error::Internal(format!("{name}: {e}")))?
-                .into_pyarray(py);
-            if let Ok(rw) = a.try_readwrite() {
-                rw.make_nonwriteable();
+        for (signal, data) in SIGNALS.iter().zip(self.buffers) {
+            let shape = signal.width.shape(t, n, k, m);
+            let shape_error = |e: numpy::ndarray::ShapeError| Error::Internal(format!("{}: {e}", signal.name));
+            if signal.count {
+                let counts: Vec<i64> = data.iter().map(|&x| x as i64).collect();
+                let a = ArrayD::from_shape_vec(IxDyn(&shape), counts).map_err(shape_error)?;
+                d.set_item(signal.name, read_only(a.into_pyarray(py)))?;
+            } else {
+                let a = ArrayD::from_shape_vec(IxDyn(&shape), data).map_err(shape_error)?;
+                d.set_item(signal.name, read_only(a.into_pyarray(py)))?;
             }
-            d.set_item(name, a)
-        };
-        put("t", b.t, &[t])?;
-        put("q", b.q, &[t, n])?;
-        put("qd", b.qd, &[t, n])?;
-        put("tau_commanded", b.tau_commanded, &[t, n])?;
-        put("tau_applied", b.tau_applied, &[t, n])?;
-        put("object_position", b.object_position, &[t, 3])?;
-        put("object_orientation", b.object_orientation, &[t, 4])?;
-        put("object_twist", b.object_twist, &[t, 6])?;
-        put("desired_position", b.desired_position, &[t, 3])?;
-        put("desired_orientation", b.desired_orientation, &[t, 4])?;
-        put("desired_twist", b.desired_twist, &[t, 6])?;
-        put("desired_acceleration", b.desired_acceleration, &[t, 6])?;
-        put("pose_error", b.pose_error, &[t, 6])?;
-        put("wrenches", b.wrenches, &[t, k, 6])?;
-        put("motion_wrenches", b.motion_wrenches, &[t, k, 6])?;
-        put("internal_wrenches", b.internal_wrenches, &[t, k, 6])?;
-        put("eps", b.eps, &[t, 6 * (k - 1)])?;
-        put("eps_desired", b.eps_desired, &[t, 6 * (k - 1)])?;
-        put("grasp_error_m", b.grasp_error_m, &[t])?;
-        put("grasp_error_rad", b.grasp_error_rad, &[t])?;
-        put("a_qdot_norm", b.a_qdot_norm, &[t])?;
-        put("energy_balance", b.energy_balance, &[t])?;
-        put("energy", b.energy, &[t])?;
-        put("schur_condition", b.schur_condition, &[t])?;
-        put("control_step_ns", b.control_step_ns, &[t])?;
-        put("torque_ratio", b.torque_ratio, &[t])?;
-        put("friction_margins", b.friction_margins, &[t, m])?;
-        for (name, data) in [
-            ("torque_limit_violations", b.torque_limit_violations),
-            ("optimal_infeasible_steps", b.optimal_infeasible_steps),
-        ] {
-            let v = PyArray1::from_vec(py, data);
-            if let Ok(rw) = v.try_readwrite() {
-                rw.make_nonwriteable();
-            }
-            d.set_item(name, v)?;
         }
         Ok(d)
     }
@@ -185,39 +87,10 @@ impl SampleSink for Recorder {
         if let Some(log) = self.log.as_mut() {
             log.record(model, s)?;
         }
-        let b = &mut self.b;
-        let x = s.truth.object_pose;
-        let r = &s.reference.pose;
-        b.t.push(s.time);
-        b.q.extend_from_slice(s.q);
-        b.qd.extend_from_slice(s.qd);
-        b.tau_commanded.extend_from_slice(s.tau_commanded);
-        b.tau_applied.extend_from_slice(s.tau_applied);
-        b.object_position.extend_from_slice(x.translation.as_slice());
-        b.object_orientation.extend_from_slice(&quaternion_xyzw(&x.rotation));
-        b.object_twist.extend_from_slice(s.truth.object_twist.as_slice());
-        b.desired_position.extend_from_slice(r.translation.as_slice());
-        b.desired_orientation.extend_from_slice(&quaternion_xyzw(&r.rotation));
-        b.desired_twist.extend_from_slice(s.reference.twist.as_slice());
-        b.desired_acceleration.extend_from_slice(s.reference.acceleration.as_slice());
-        b.pose_error.extend_from_slice(s.pose_error.as_slice());
-        b.wrenches.extend_from_slice(s.truth.wrenches.as_slice());
-        b.motion_wrenches.extend_from_slice(s.truth.motion_wrenches.as_slice());
-        b.internal_wrenches.extend_from_slice(s.truth.internal_wrenches.as_slice());
-        b.eps.extend_from_slice(s.eps);
-        b.eps_desired.extend_from_slice(s.eps_desired);
-        let g = &s.diagnostics;
-        b.grasp_error_m.push(g.grasp_error_m);
-        b.grasp_error_rad.push(g.grasp_error_rad);
-        b.a_qdot_norm.push(g.a_qdot_norm);
-        b.energy_balance.push(g.energy_balance);
-        b.energy.push(g.energy);
-        b.schur_condition.push(g.schur_condition);
-        b.control_step_ns.push(g.control_step_ns);
-        b.torque_limit_violations.push(i64::try_from(g.torque_limit_violations).unwrap_or(i64::MAX));
-        b.torque_ratio.push(g.torque_ratio);
-        b.friction_margins.extend_from_slice(s.friction_margins);
-        b.optimal_infeasible_steps.push(i64::try_from(g.optimal_infeasible_steps).unwrap_or(i64::MAX));
+        for (signal, buffer) in SIGNALS.iter().zip(self.buffers.iter_mut()) {
+            (signal.push)(s, buffer);
+        }
+        self.len += 1;
         Ok(())
     }
 
@@ -227,6 +100,11 @@ impl SampleSink for Recorder {
             None => Ok(()),
         }
     }
+}
+
+/// The names of the recorded signals, in order ([`SIGNALS`]): `_native.SIGNALS`.
+pub(crate) fn signal_names() -> Vec<&'static str> {
+    SIGNALS.iter().map(|s| s.name).collect()
 }
 
 /// Every field of the summary by name, and `real_time_factor`.

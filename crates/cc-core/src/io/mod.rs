@@ -9,3 +9,4 @@ pub mod run;
 pub mod sample;
 #[cfg(feature = "scenario")]
 pub mod scenario;
+pub mod signals;
