@@ -361,7 +361,7 @@ impl Dense {
         for cone in &self.cones {
             for r in 0..cone.dim {
                 let row = &self.gbuf[cone.g_off + r * cone.ncols..cone.g_off + (r + 1) * cone.ncols];
-                out[cone.off + r] = row.iter().zip(&v[cone.col0..cone.col0 + cone.ncols]).map(|(a, b)| a * b).sum();
+                out[cone.off + r] = dot(row, &v[cone.col0..cone.col0 + cone.ncols]);
             }
         }
     }
@@ -372,9 +372,7 @@ impl Dense {
             for r in 0..cone.dim {
                 let vr = v[cone.off + r];
                 let row = &self.gbuf[cone.g_off + r * cone.ncols..cone.g_off + (r + 1) * cone.ncols];
-                for (o, a) in out[cone.col0..cone.col0 + cone.ncols].iter_mut().zip(row) {
-                    *o += a * vr;
-                }
+                axpy(vr, row, &mut out[cone.col0..cone.col0 + cone.ncols]);
             }
         }
     }
@@ -385,7 +383,7 @@ impl Dense {
         for g in &self.groups {
             for e in 0..g.ne {
                 let row = &self.ebuf[g.e_off + e * g.len..g.e_off + (e + 1) * g.len];
-                out[g.e0 + e] += row.iter().zip(&v[g.start..g.start + g.len]).map(|(a, b)| a * b).sum::<f64>();
+                out[g.e0 + e] += dot(row, &v[g.start..g.start + g.len]);
             }
         }
     }
@@ -396,9 +394,7 @@ impl Dense {
             for e in 0..g.ne {
                 let ve = v[g.e0 + e];
                 let row = &self.ebuf[g.e_off + e * g.len..g.e_off + (e + 1) * g.len];
-                for (o, a) in out[g.start..g.start + g.len].iter_mut().zip(row) {
-                    *o += a * ve;
-                }
+                axpy(ve, row, &mut out[g.start..g.start + g.len]);
             }
         }
     }
@@ -923,7 +919,15 @@ fn soc_det(x: &[f64]) -> f64 {
 /// `out = W v`, `W = η W̄` of the scaling point `w̄` (a cone; a nonneg row has `W = w`).
 #[inline]
 fn apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
-    let dim = w.len();
+    if w.len() == 3 {
+        apply_w_impl(&w[..3], eta, &v[..3], &mut out[..3], 3)
+    } else {
+        apply_w_impl(w, eta, v, out, w.len())
+    }
+}
+
+#[inline(always)]
+fn apply_w_impl(w: &[f64], eta: f64, v: &[f64], out: &mut [f64], dim: usize) {
     let w1v1: f64 = (1..dim).map(|r| w[r] * v[r]).sum();
     out[0] = eta * (w[0] * v[0] + w1v1);
     let coef = v[0] + w1v1 / (1.0 + w[0]);
@@ -939,7 +943,15 @@ fn apply_w_inv(w: &[f64], eta: f64, soc: bool, v: &[f64], out: &mut [f64]) {
         out[0] = v[0] / w[0];
         return;
     }
-    let dim = w.len();
+    if w.len() == 3 {
+        apply_w_inv_soc(&w[..3], eta, &v[..3], &mut out[..3], 3)
+    } else {
+        apply_w_inv_soc(w, eta, v, out, w.len())
+    }
+}
+
+#[inline(always)]
+fn apply_w_inv_soc(w: &[f64], eta: f64, v: &[f64], out: &mut [f64], dim: usize) {
     let w1v1: f64 = (1..dim).map(|r| w[r] * v[r]).sum();
     out[0] = (w[0] * v[0] - w1v1) / eta;
     let coef = -v[0] + w1v1 / (1.0 + w[0]);
@@ -1025,8 +1037,8 @@ fn inf_norm(v: &[f64]) -> f64 {
 
 /// In-place Cholesky `A = LLᵀ` of a column-major `n×n` block (lower triangle); `false` if a
 /// pivot is not positive and finite.
-#[inline]
-fn cholesky(a: &mut [f64], n: usize) -> bool {
+#[inline(always)]
+fn cholesky_impl(a: &mut [f64], n: usize) -> bool {
     for j in 0..n {
         let mut d = a[j * n + j];
         for k in 0..j {
@@ -1095,8 +1107,8 @@ fn householder_factor(b: &mut [f64], rows: usize, len: usize, l: &mut [f64]) -> 
 }
 
 /// `m = bᵀb` (`b` `rows×len` column-major; `m` `len×len` column-major, lower triangle).
-#[inline]
-fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
+#[inline(always)]
+fn gram_impl(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
     for j in 0..len {
         let bj = &b[j * rows..(j + 1) * rows];
         for i in j..len {
@@ -1107,8 +1119,8 @@ fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
 }
 
 /// `v ← L⁻¹v` (column-major lower factor).
-#[inline]
-fn forward(l: &[f64], n: usize, v: &mut [f64]) {
+#[inline(always)]
+fn forward_impl(l: &[f64], n: usize, v: &mut [f64]) {
     for j in 0..n {
         v[j] /= l[j * n + j];
         let vj = v[j];
@@ -1119,14 +1131,67 @@ fn forward(l: &[f64], n: usize, v: &mut [f64]) {
 }
 
 /// `v ← L⁻ᵀv`.
-#[inline]
-fn backward(l: &[f64], n: usize, v: &mut [f64]) {
+#[inline(always)]
+fn backward_impl(l: &[f64], n: usize, v: &mut [f64]) {
     for j in (0..n).rev() {
         let mut x = v[j];
         for i in j + 1..n {
             x -= l[j * n + i] * v[i];
         }
         v[j] = x / l[j * n + j];
+    }
+}
+
+/// [`cholesky_impl`], with the size a constant for the 3×3 contact blocks.
+#[inline]
+fn cholesky(a: &mut [f64], n: usize) -> bool {
+    if n == 3 { cholesky_impl(&mut a[..9], 3) } else { cholesky_impl(a, n) }
+}
+
+/// [`gram_impl`], with the sizes constant for a contact's 3 columns.
+#[inline]
+fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
+    match (rows, len) {
+        (4, 3) => gram_impl(&b[..12], 4, 3, &mut m[..9]),
+        (5, 3) => gram_impl(&b[..15], 5, 3, &mut m[..9]),
+        (6, 3) => gram_impl(&b[..18], 6, 3, &mut m[..9]),
+        _ => gram_impl(b, rows, len, m),
+    }
+}
+
+/// [`forward_impl`], with the size a constant for the 3×3 contact blocks.
+#[inline]
+fn forward(l: &[f64], n: usize, v: &mut [f64]) {
+    if n == 3 { forward_impl(&l[..9], 3, &mut v[..3]) } else { forward_impl(l, n, v) }
+}
+
+/// [`backward_impl`], with the size a constant for the 3×3 contact blocks.
+#[inline]
+fn backward(l: &[f64], n: usize, v: &mut [f64]) {
+    if n == 3 { backward_impl(&l[..9], 3, &mut v[..3]) } else { backward_impl(l, n, v) }
+}
+
+/// `aᵀb` (as `a.iter().zip(b)…sum()`), with the length a constant for a contact's 3 columns.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    if let (Ok(a), Ok(b)) = (<&[f64; 3]>::try_from(a), <&[f64; 3]>::try_from(b)) {
+        a.iter().zip(b).map(|(x, y)| x * y).sum()
+    } else {
+        a.iter().zip(b).map(|(x, y)| x * y).sum()
+    }
+}
+
+/// `out += f a` over the shorter length, with the length a constant for a contact's 3 columns.
+#[inline(always)]
+fn axpy(f: f64, a: &[f64], out: &mut [f64]) {
+    if let (Ok(a), Ok(out)) = (<&[f64; 3]>::try_from(a), <&mut [f64; 3]>::try_from(&mut *out)) {
+        for (o, x) in out.iter_mut().zip(a) {
+            *o += x * f;
+        }
+    } else {
+        for (o, x) in out.iter_mut().zip(a) {
+            *o += x * f;
+        }
     }
 }
 
