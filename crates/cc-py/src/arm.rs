@@ -62,12 +62,19 @@ impl Arm {
         f: F,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>>
     where
-        F: Fn(&ArmModel, &mut ArmData, &[f64]) -> Result<Vec<f64>, Error> + Sync + Send,
+        F: Fn(&ArmModel, &mut ArmData, &[f64], &mut [f64]) -> Result<(), Error> + Sync + Send,
     {
         let model = &self.model;
-        let out =
-            batch::map_rows(py, [("q", q)], model.dof(), workers, || ArmData::new(model), |d, [q]| f(model, d, q))?;
-        batch::stack(py, &[out.len(), shape[0], shape[1]], &out, Vec::as_slice)
+        let (b, [out]) = batch::map_rows(
+            py,
+            [("q", q)],
+            model.dof(),
+            [shape[0] * shape[1]],
+            workers,
+            || ArmData::new(model),
+            |d, [q], [out]| f(model, d, q, out),
+        )?;
+        batch::array(py, &[b, shape[0], shape[1]], out)
     }
 
     /// An Arm over `model`, with a fresh workspace.
@@ -405,15 +412,19 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let (model, n) = (&self.model, self.model.dof());
         let args = [("q", q), ("qd", qd), ("qdd", qdd)];
-        let tau = batch::map_rows(
+        let (b, [tau]) = batch::map_rows(
             py,
             args,
             n,
+            [n],
             workers,
             || ArmData::new(model),
-            |d, [q, qd, qdd]| Ok::<_, Error>(rnea::rnea(model, d, q, qd, qdd)?.as_slice().to_vec()),
+            |d, [q, qd, qdd], [out]| {
+                out.copy_from_slice(rnea::rnea(model, d, q, qd, qdd)?.as_slice());
+                Ok::<_, Error>(())
+            },
         )?;
-        batch::stack(py, &[tau.len(), n], &tau, Vec::as_slice)
+        batch::array(py, &[b, n], tau)
     }
 
     /// `crba` of B configurations at once: q (B, N) → D (B, N, N), bit for bit a loop of `crba`
@@ -426,8 +437,15 @@ impl Arm {
         workers: Option<usize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        self.configuration_batch(py, q, workers, [n, n], |m, d, q| {
-            Ok(crba::crba(m, d, q)?.transpose().as_slice().to_vec())
+        self.configuration_batch(py, q, workers, [n, n], |m, d, q, out| {
+            // Row-major: out[i·n + j] = D[i, j] (D is symmetric, but as the single call reads it).
+            let dm = crba::crba(m, d, q)?;
+            for (i, row) in out.chunks_exact_mut(n).enumerate() {
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x = dm[(i, j)];
+                }
+            }
+            Ok(())
         })
     }
 
@@ -441,8 +459,14 @@ impl Arm {
         workers: Option<usize>,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
-        self.configuration_batch(py, q, workers, [6, n], |m, d, q| {
-            Ok(jacobian::jacobian(m, d, q)?.transpose().as_slice().to_vec())
+        self.configuration_batch(py, q, workers, [6, n], |m, d, q, out| {
+            let j = jacobian::jacobian(m, d, q)?;
+            for (i, row) in out.chunks_exact_mut(n).enumerate() {
+                for (c, x) in row.iter_mut().enumerate() {
+                    *x = j[(i, c)];
+                }
+            }
+            Ok(())
         })
     }
 

@@ -57,21 +57,22 @@ pub fn check_workers(workers: Option<usize>) -> PyResult<()> {
 }
 
 /// A whole batch call: reads the `A` named (B, `n`) arguments (one state a row, the same B),
-/// checks `workers`, and runs `row(ws, [arg rows])` on every row without the GIL through
-/// [`par_rows`], a workspace from `make` per chunk; returns the rows' results in order.
-pub fn map_rows<const A: usize, W, T, E, M, F>(
+/// checks `workers`, and runs `row(ws, [arg rows], [out rows])` on every row without the GIL
+/// through [`par_rows`], a workspace from `make` per chunk; row b writes its `F` results into
+/// its parts (of `widths`) of the `F` outputs, each one flat (B × width) buffer, allocated once.
+pub fn map_rows<const A: usize, const F: usize, W, E, M, R>(
     py: Python<'_>,
     args: [(&str, &Bound<'_, PyAny>); A],
     n: usize,
+    widths: [usize; F],
     workers: Option<usize>,
     make: M,
-    row: F,
-) -> PyResult<Vec<T>>
+    row: R,
+) -> PyResult<(usize, [Vec<f64>; F])>
 where
-    T: Send,
     E: Into<Error> + Send,
     M: Fn() -> W + Sync + Send,
-    F: Fn(&mut W, [&[f64]; A]) -> Result<T, E> + Sync + Send,
+    R: Fn(&mut W, [&[f64]; A], [&mut [f64]; F]) -> Result<(), E> + Sync + Send,
 {
     let mut counts = Vec::with_capacity(A);
     let mut data = Vec::with_capacity(A);
@@ -82,21 +83,30 @@ where
     }
     let b = same_rows(&counts)?;
     check_workers(workers)?;
-    Ok(crate::errors::run(py, || {
-        par_rows(b, workers, make, |ws, r| row(ws, std::array::from_fn(|a| &data[a][r * n..(r + 1) * n])))
-    })?)
+    let out = crate::errors::run(py, || {
+        par_rows(b, widths, workers, make, |ws, r, out| {
+            row(ws, std::array::from_fn(|a| &data[a][r * n..(r + 1) * n]), out)
+        })
+    })?;
+    Ok((b, out))
 }
 
-/// Runs `row(ws, b)` for every row b < `rows`, in chunks of rows spread over `workers` threads
-/// (None: rayon's pool, one per core), each chunk with its own workspace from `make`; returns
-/// the results in row order, or the error of the first failing row with its index. Call
-/// without the GIL.
-pub fn par_rows<W, T, E, M, F>(rows: usize, workers: Option<usize>, make: M, row: F) -> Result<Vec<T>, Error>
+/// Runs `row(ws, b, outs)` for every row b < `rows`, in chunks of rows spread over `workers`
+/// threads (None: rayon's pool, one per core), each chunk with its own workspace from `make`;
+/// `outs[f]` is row b's part (`widths[f]` numbers) of output f, a flat (rows × widths[f])
+/// buffer allocated once here and returned. The error is that of the first failing row, with
+/// its index. Call without the GIL.
+pub fn par_rows<const F: usize, W, E, M, R>(
+    rows: usize,
+    widths: [usize; F],
+    workers: Option<usize>,
+    make: M,
+    row: R,
+) -> Result<[Vec<f64>; F], Error>
 where
-    T: Send,
     E: Into<Error> + Send,
     M: Fn() -> W + Sync,
-    F: Fn(&mut W, usize) -> Result<T, E> + Sync,
+    R: Fn(&mut W, usize, [&mut [f64]; F]) -> Result<(), E> + Sync,
 {
     use rayon::prelude::*;
     let threads = workers.unwrap_or_else(rayon::current_num_threads).max(1);
@@ -104,45 +114,48 @@ where
     // costs more than the rows; one chunk on one thread when that is all there is.
     let chunks = if threads == 1 { 1 } else { (4 * threads).min(rows.div_ceil(16)).max(1) };
     let size = rows.div_ceil(chunks).max(1);
-    let run_chunk = |c: usize| -> Result<Vec<T>, (usize, E)> {
-        let mut ws = make();
-        (c * size..((c + 1) * size).min(rows)).map(|b| row(&mut ws, b).map_err(|e| (b, e))).collect()
-    };
-    let per_chunk: Vec<Result<Vec<T>, (usize, E)>> = if chunks == 1 {
-        vec![run_chunk(0)]
-    } else {
-        let work = || (0..chunks).into_par_iter().map(run_chunk).collect();
-        match workers {
-            None => work(),
-            Some(w) => rayon::ThreadPoolBuilder::new()
-                .num_threads(w)
-                .thread_name(|i| format!("closedchain-batch-{i}"))
-                .build()
-                .map_err(|e| Error::Internal(format!("cannot start {w} worker threads: {e}")))?
-                .install(work),
-        }
-    };
-    let mut out = Vec::with_capacity(rows);
-    for chunk in per_chunk {
-        match chunk {
-            Ok(v) => out.extend(v),
-            Err((b, e)) => return Err(Error::at_row(b, e.into())),
+    let mut bufs: [Vec<f64>; F] = std::array::from_fn(|f| vec![0.0; rows * widths[f]]);
+    {
+        // Chunk c's part of every output: rows c·size.. of each buffer.
+        let mut parts: Vec<_> = bufs.iter_mut().zip(widths).map(|(buf, w)| buf.chunks_mut((size * w).max(1))).collect();
+        let pieces: Vec<(usize, [(&mut [f64], usize); F])> = (0..chunks)
+            .map(|c| (c, std::array::from_fn(|f| (parts[f].next().unwrap_or_default(), widths[f]))))
+            .collect();
+        let run_chunk = |(c, mut piece): (usize, [(&mut [f64], usize); F])| -> Result<(), (usize, E)> {
+            let mut ws = make();
+            let first = c * size;
+            for b in first..((c + 1) * size).min(rows) {
+                let o = b - first;
+                let outs = piece.each_mut().map(|(s, w)| &mut s[o * *w..(o + 1) * *w]);
+                row(&mut ws, b, outs).map_err(|e| (b, e))?;
+            }
+            Ok(())
+        };
+        let per_chunk: Vec<Result<(), (usize, E)>> = if chunks == 1 {
+            pieces.into_iter().map(run_chunk).collect()
+        } else {
+            let work = || pieces.into_par_iter().map(run_chunk).collect();
+            match workers {
+                None => work(),
+                Some(w) => rayon::ThreadPoolBuilder::new()
+                    .num_threads(w)
+                    .thread_name(|i| format!("closedchain-batch-{i}"))
+                    .build()
+                    .map_err(|e| Error::Internal(format!("cannot start {w} worker threads: {e}")))?
+                    .install(work),
+            }
+        };
+        for chunk in per_chunk {
+            if let Err((b, e)) = chunk {
+                return Err(Error::at_row(b, e.into()));
+            }
         }
     }
-    Ok(out)
+    Ok(bufs)
 }
 
-/// A read-only float64 array of `shape` from the rows' flat parts, `part(t)` of each row.
-pub fn stack<'py, T>(
-    py: Python<'py>,
-    shape: &[usize],
-    rows: &[T],
-    part: impl Fn(&T) -> &[f64],
-) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    let mut flat = Vec::with_capacity(shape.iter().product());
-    for r in rows {
-        flat.extend_from_slice(part(r));
-    }
+/// A read-only float64 array of `shape` over a batch's flat output buffer (no copy).
+pub fn array<'py>(py: Python<'py>, shape: &[usize], flat: Vec<f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     let a = ArrayD::from_shape_vec(IxDyn(shape), flat).map_err(|e| Error::Internal(format!("batch shape: {e}")))?;
     Ok(read_only(a.into_pyarray(py)))
 }

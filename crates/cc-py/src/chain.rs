@@ -304,15 +304,30 @@ impl ClosedChain {
     ) -> PyResult<DynamicsBatch> {
         let (model, n) = (&self.model, self.model.dof());
         let args = [("q", q), ("qd", qd), ("tau", tau)];
-        let v = batch::map_rows(
+        let k = model.k();
+        let widths = [n, 6 * (k - 1), 6 * k, 6 * k, 6 * k, 6, 6, 1];
+        let (b, out) = batch::map_rows(
             py,
             args,
             n,
+            widths,
             workers,
             || ClosedChainData::new(model),
-            |d, [q, qd, tau]| Ok::<_, Error>(FdValues::of(chain::forward_dynamics(model, d, q, qd, tau)?)),
+            |d, [q, qd, tau], o| {
+                let r = chain::forward_dynamics(model, d, q, qd, tau)?;
+                let [qdd, eps, f, fm, fi, a, y, schur] = o;
+                qdd.copy_from_slice(r.qdd().as_slice());
+                eps.copy_from_slice(r.eps().as_slice());
+                f.copy_from_slice(r.wrenches().as_slice());
+                fm.copy_from_slice(r.motion_wrenches().as_slice());
+                fi.copy_from_slice(r.internal_wrenches().as_slice());
+                a.copy_from_slice(r.object_acceleration().as_slice());
+                y.copy_from_slice(r.y().as_slice());
+                schur[0] = r.schur_condition_estimate();
+                Ok::<_, Error>(())
+            },
         )?;
-        DynamicsBatch::new(py, n, model.k(), &v)
+        DynamicsBatch::new(py, b, n, k, out)
     }
 
     /// Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ:

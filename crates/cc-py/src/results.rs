@@ -205,22 +205,22 @@ pub struct DynamicsBatch {
 }
 
 impl DynamicsBatch {
-    /// The arrays of `rows` results (one [`FdValues`] a row) of a chain of `n` joints, `k` arms.
-    pub fn new(py: Python<'_>, n: usize, k: usize, v: &[FdValues]) -> PyResult<Self> {
-        use crate::batch::stack;
-        let b = v.len();
+    /// The arrays of `b` results of a chain of `n` joints, `k` arms, from the batch's flat
+    /// outputs in the order qdd, eps, wrenches, motion, internal, object acceleration, Y, Schur.
+    pub fn new(py: Python<'_>, b: usize, n: usize, k: usize, out: [Vec<f64>; 8]) -> PyResult<Self> {
+        use crate::batch::array;
         let c = 6 * (k - 1);
         let any = |a: Bound<'_, numpy::PyArrayDyn<f64>>| a.into_any().unbind();
-        let schur: Vec<[f64; 1]> = v.iter().map(|r| [r.schur_condition]).collect();
+        let [qdd, eps, f, fm, fi, acc, y, schur] = out;
         Ok(Self {
-            qdd: any(stack(py, &[b, n], v, |r| r.qdd.as_slice())?),
-            eps: any(stack(py, &[b, c], v, |r| r.eps.as_slice())?),
-            wrenches: any(stack(py, &[b, k, 6], v, |r| r.wrenches.as_slice())?),
-            motion_wrenches: any(stack(py, &[b, k, 6], v, |r| r.motion_wrenches.as_slice())?),
-            internal_wrenches: any(stack(py, &[b, k, 6], v, |r| r.internal_wrenches.as_slice())?),
-            object_acceleration: any(stack(py, &[b, 6], v, |r| r.object_acceleration.as_slice())?),
-            y: any(stack(py, &[b, 6], v, |r| r.y.as_slice())?),
-            schur_condition: any(stack(py, &[b], &schur, |r| r.as_slice())?),
+            qdd: any(array(py, &[b, n], qdd)?),
+            eps: any(array(py, &[b, c], eps)?),
+            wrenches: any(array(py, &[b, k, 6], f)?),
+            motion_wrenches: any(array(py, &[b, k, 6], fm)?),
+            internal_wrenches: any(array(py, &[b, k, 6], fi)?),
+            object_acceleration: any(array(py, &[b, 6], acc)?),
+            y: any(array(py, &[b, 6], y)?),
+            schur_condition: any(array(py, &[b], schur)?),
             rows: b,
         })
     }
