@@ -69,6 +69,15 @@ pub(crate) fn row_major(a: &PyArrayLikeDyn<'_, f64, AllowTypeChange>) -> Vec<f64
 /// Errors (`ValueError`): `"q: expected length 7, got 6"`, `"q: expected shape (7,), got (2, 7)"`,
 /// `"q[3] is nan; every entry must be finite"`.
 pub fn vector(what: &str, x: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<f64>> {
+    // The common case, a contiguous float64 vector of the right length: one copy, no
+    // conversion and no borrow bookkeeping.
+    if let Ok(a) = x.cast::<PyArray1<f64>>()
+        && a.len() == n
+        && let Ok(out) = a.to_vec()
+    {
+        finite(what, &out)?;
+        return Ok(out);
+    }
     let a = as_f64_array(what, x)?;
     let shape = a.shape();
     if shape.len() != 1 {
