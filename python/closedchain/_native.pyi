@@ -667,7 +667,8 @@ class ClosedChain:
     q, q̇, τ are the arms' vectors concatenated in arm order, length N = Σ N_i (``offsets``
     gives each arm's first index). Wrench sets are (k, 6) arrays (row i = [f; n] of grasp i;
     the flat (6k,) form is accepted too). Calls from several threads are serialised; the GIL
-    is released while the core computes.
+    is released while the core computes (``forward_dynamics``, a few microseconds, keeps it
+    unless another thread's call holds the chain).
 
     Raises ``ValueError`` for malformed arguments (with expected and got), a distribution that
     does not fit the chain, or a bad grasp index; :class:`ModelError` when the core rejects the

@@ -5,7 +5,7 @@
 //! with the GIL released ([`run`]) under the workspace lock, copies the results out, and only
 //! then builds numpy arrays.
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Mutex, MutexGuard, TryLockError};
 
 use nalgebra::{DVector, Vector3};
 use numpy::{PyArray1, PyArray2};
@@ -46,7 +46,8 @@ struct Workspace {
 /// A closed chain: k ≥ 2 arms, one rigid object, one rigid grasp per arm.
 ///
 /// q, q̇, τ are the arms' vectors concatenated in arm order (length N = Σ N_i). Calls from
-/// several threads are serialised by an internal lock; the GIL is released while the core runs.
+/// several threads are serialised by an internal lock; the GIL is released while the core runs
+/// (`forward_dynamics`, a few microseconds, keeps it unless another thread holds the lock).
 #[pyclass(frozen, module = "closedchain._native", name = "ClosedChain")]
 pub struct ClosedChain {
     model: ClosedChainModel,
@@ -281,10 +282,16 @@ impl ClosedChain {
         tau: &Bound<'_, PyAny>,
     ) -> PyResult<DynamicsResult> {
         let (q, qd, tau) = (self.joints("q", q)?, self.joints("qd", qd)?, self.joints("tau", tau)?);
-        let v = run(py, || {
-            let mut ws = self.ws();
-            Ok(FdValues::of(chain::forward_dynamics(&self.model, &mut ws.data, &q, &qd, &tau)?))
-        })?;
+        let fd =
+            |ws: &mut Workspace| Ok(FdValues::of(chain::forward_dynamics(&self.model, &mut ws.data, &q, &qd, &tau)?));
+        // A few microseconds: with the workspace free, the GIL is kept (releasing and taking it
+        // back costs about as much as the call); only a caller that would wait for another
+        // thread's call on this chain releases it.
+        let v = match self.ws.try_lock() {
+            Ok(mut ws) => guard(|| fd(&mut ws))?,
+            Err(TryLockError::Poisoned(p)) => guard(|| fd(&mut p.into_inner()))?,
+            Err(TryLockError::WouldBlock) => run(py, || fd(&mut self.ws()))?,
+        };
         Ok(DynamicsResult::new(py, v))
     }
 
