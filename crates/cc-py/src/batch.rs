@@ -118,10 +118,10 @@ where
     {
         // Chunk c's part of every output: rows c·size.. of each buffer.
         let mut parts: Vec<_> = bufs.iter_mut().zip(widths).map(|(buf, w)| buf.chunks_mut((size * w).max(1))).collect();
-        let pieces: Vec<(usize, [(&mut [f64], usize); F])> = (0..chunks)
+        let pieces: Vec<(usize, Piece<'_, F>)> = (0..chunks)
             .map(|c| (c, std::array::from_fn(|f| (parts[f].next().unwrap_or_default(), widths[f]))))
             .collect();
-        let run_chunk = |(c, mut piece): (usize, [(&mut [f64], usize); F])| -> Result<(), (usize, E)> {
+        let run_chunk = |(c, mut piece): (usize, Piece<'_, F>)| -> Result<(), (usize, E)> {
             let mut ws = make();
             let first = c * size;
             for b in first..((c + 1) * size).min(rows) {
@@ -153,6 +153,9 @@ where
     }
     Ok(bufs)
 }
+
+/// A chunk's part of each of `F` outputs, with the output's width (numbers per row).
+type Piece<'a, const F: usize> = [(&'a mut [f64], usize); F];
 
 /// A read-only float64 array of `shape` over a batch's flat output buffer (no copy).
 pub fn array<'py>(py: Python<'py>, shape: &[usize], flat: Vec<f64>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
