@@ -5,7 +5,7 @@
 //! with the GIL released ([`run`]) under the workspace lock, copies the results out, and only
 //! then builds numpy arrays.
 
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Mutex, MutexGuard, TryLockError};
 
 use nalgebra::{DVector, Vector3};
 use numpy::{PyArray1, PyArray2};
@@ -46,7 +46,8 @@ struct Workspace {
 /// A closed chain: k ≥ 2 arms, one rigid object, one rigid grasp per arm.
 ///
 /// q, q̇, τ are the arms' vectors concatenated in arm order (length N = Σ N_i). Calls from
-/// several threads are serialised by an internal lock; the GIL is released while the core runs.
+/// several threads are serialised by an internal lock; the GIL is released while the core runs
+/// (`forward_dynamics`, a few microseconds, keeps it unless another thread holds the lock).
 #[pyclass(frozen, module = "closedchain._native", name = "ClosedChain")]
 pub struct ClosedChain {
     model: ClosedChainModel,
@@ -281,10 +282,16 @@ impl ClosedChain {
         tau: &Bound<'_, PyAny>,
     ) -> PyResult<DynamicsResult> {
         let (q, qd, tau) = (self.joints("q", q)?, self.joints("qd", qd)?, self.joints("tau", tau)?);
-        let v = run(py, || {
-            let mut ws = self.ws();
-            Ok(FdValues::of(chain::forward_dynamics(&self.model, &mut ws.data, &q, &qd, &tau)?))
-        })?;
+        let fd =
+            |ws: &mut Workspace| Ok(FdValues::of(chain::forward_dynamics(&self.model, &mut ws.data, &q, &qd, &tau)?));
+        // A few microseconds: with the workspace free, the GIL is kept (releasing and taking it
+        // back costs about as much as the call); only a caller that would wait for another
+        // thread's call on this chain releases it.
+        let v = match self.ws.try_lock() {
+            Ok(mut ws) => guard(|| fd(&mut ws))?,
+            Err(TryLockError::Poisoned(p)) => guard(|| fd(&mut p.into_inner()))?,
+            Err(TryLockError::WouldBlock) => run(py, || fd(&mut self.ws()))?,
+        };
         Ok(DynamicsResult::new(py, v))
     }
 
@@ -304,15 +311,30 @@ impl ClosedChain {
     ) -> PyResult<DynamicsBatch> {
         let (model, n) = (&self.model, self.model.dof());
         let args = [("q", q), ("qd", qd), ("tau", tau)];
-        let v = batch::map_rows(
+        let k = model.k();
+        let widths = [n, 6 * (k - 1), 6 * k, 6 * k, 6 * k, 6, 6, 1];
+        let (b, out) = batch::map_rows(
             py,
             args,
             n,
+            widths,
             workers,
             || ClosedChainData::new(model),
-            |d, [q, qd, tau]| Ok::<_, Error>(FdValues::of(chain::forward_dynamics(model, d, q, qd, tau)?)),
+            |d, [q, qd, tau], o| {
+                let r = chain::forward_dynamics(model, d, q, qd, tau)?;
+                let [qdd, eps, f, fm, fi, a, y, schur] = o;
+                qdd.copy_from_slice(r.qdd().as_slice());
+                eps.copy_from_slice(r.eps().as_slice());
+                f.copy_from_slice(r.wrenches().as_slice());
+                fm.copy_from_slice(r.motion_wrenches().as_slice());
+                fi.copy_from_slice(r.internal_wrenches().as_slice());
+                a.copy_from_slice(r.object_acceleration().as_slice());
+                y.copy_from_slice(r.y().as_slice());
+                schur[0] = r.schur_condition_estimate();
+                Ok::<_, Error>(())
+            },
         )?;
-        DynamicsBatch::new(py, n, model.k(), &v)
+        DynamicsBatch::new(py, b, n, k, out)
     }
 
     /// Forward dynamics (eq. 48) and its analytic derivatives with respect to q, q̇ and τ:
