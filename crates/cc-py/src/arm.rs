@@ -438,13 +438,8 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         self.configuration_batch(py, q, workers, [n, n], |m, d, q, out| {
-            // Row-major: out[i·n + j] = D[i, j] (D is symmetric, but as the single call reads it).
-            let dm = crba::crba(m, d, q)?;
-            for (i, row) in out.chunks_exact_mut(n).enumerate() {
-                for (j, x) in row.iter_mut().enumerate() {
-                    *x = dm[(i, j)];
-                }
-            }
+            // D is symmetric, but copied as the single call reads it.
+            row_major(crba::crba(m, d, q)?, out);
             Ok(())
         })
     }
@@ -460,12 +455,7 @@ impl Arm {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let n = self.model.dof();
         self.configuration_batch(py, q, workers, [6, n], |m, d, q, out| {
-            let j = jacobian::jacobian(m, d, q)?;
-            for (i, row) in out.chunks_exact_mut(n).enumerate() {
-                for (c, x) in row.iter_mut().enumerate() {
-                    *x = j[(i, c)];
-                }
-            }
+            row_major(jacobian::jacobian(m, d, q)?, out);
             Ok(())
         })
     }
@@ -590,5 +580,17 @@ impl Arm {
             r(self.model.base_link())?,
             r(self.model.tip_link())?
         ))
+    }
+}
+
+/// `out[i·c + j] = a[(i, j)]`: the matrix `a` (r×c, column-major) into a row-major batch row.
+fn row_major<R: nalgebra::Dim, C: nalgebra::Dim, S: nalgebra::RawStorage<f64, R, C>>(
+    a: &nalgebra::Matrix<f64, R, C, S>,
+    out: &mut [f64],
+) {
+    for (i, row) in out.chunks_exact_mut(a.ncols()).enumerate() {
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = a[(i, j)];
+        }
     }
 }
