@@ -43,19 +43,37 @@ pub fn solve(
     let mut err = pose_error(model, data, target, q);
     let mut trial = vec![0.0; n];
     let mut iterations = 0;
+    // JJᵀ (6×6, summed column by column: no allocation) at q; a rejected step leaves q, J and
+    // the error as they were, so only the damping changes before the next try.
+    let mut jjt = Matrix6::zeros();
+    let mut jacobian_at_q = false;
+    // The error at the last stall checkpoint.
+    let mut checkpoint = err.norm();
+    let mut stalled = false;
     while iterations < opts.max_iterations {
         iterations += 1;
         if err.amax() < opts.tolerance {
             return Ok(err.norm());
         }
-        jacobian_after_fk(model, data);
-        let j = &data.jacobian;
-        // dq = Jᵀ (JJᵀ + λ²I)⁻¹ e, with JJᵀ (6×6) summed column by column: no allocation.
-        let mut damped = Matrix6::identity() * (lambda * lambda);
-        for c in 0..n {
-            let col = j.fixed_view::<6, 1>(0, c);
-            damped += col * col.transpose();
+        if iterations % STALL_WINDOW == 0 {
+            if err.norm() > STALL_RATIO * checkpoint {
+                stalled = true;
+                break;
+            }
+            checkpoint = err.norm();
         }
+        if !jacobian_at_q {
+            jacobian_after_fk(model, data);
+            jjt.fill(0.0);
+            for c in 0..n {
+                let col = data.jacobian.fixed_view::<6, 1>(0, c);
+                jjt += col * col.transpose();
+            }
+            jacobian_at_q = true;
+        }
+        let j = &data.jacobian;
+        // dq = Jᵀ (JJᵀ + λ²I)⁻¹ e.
+        let damped = jjt + Matrix6::identity() * (lambda * lambda);
         let dx = match damped.cholesky() {
             Some(c) => c.solve(&err),
             None => return Err(ModelError::new("inverse kinematics", "singular damped system")),
@@ -72,15 +90,18 @@ pub fn solve(
             q.copy_from_slice(&trial);
             err = new_err;
             lambda = (lambda * 0.5).max(MIN_DAMPING);
+            jacobian_at_q = false;
         } else if lambda >= MAX_DAMPING {
             // Rejected at the largest damping: the next iteration would repeat this one exactly
             // (same q, same λ, same step), so every remaining one would too. Stop here.
-            pose_error(model, data, target, q);
             break;
         } else {
             lambda = (lambda * 4.0).min(MAX_DAMPING);
-            err = pose_error(model, data, target, q);
         }
+    }
+    // The kinematics of `data` at the answer (the last rejected trial may have left them).
+    if jacobian_at_q {
+        forward_kinematics_unchecked(model, data, q);
     }
     let e = err.norm();
     if err.amax() < opts.tolerance {
@@ -88,10 +109,22 @@ pub fn solve(
     } else {
         Err(ModelError::new(
             format!("inverse kinematics of arm '{}'", model.name()),
-            format!("did not reach the target pose: residual {e:.3e} (m, rad) after {iterations} iterations"),
+            format!(
+                "did not reach the target pose: residual {e:.3e} (m, rad) after {iterations} iterations{}",
+                if stalled { " (stalled: less than 10 % progress over the last 50)" } else { "" }
+            ),
         ))
     }
 }
+
+/// An attempt of [`solve`] stops as stalled when, over the last `STALL_WINDOW` iterations, its
+/// error norm fell by less than `1 − STALL_RATIO` (10 %): what happens when the clamped steps
+/// press a joint against its limit. At that rate the 10¹¹-fold reduction to the tolerance would
+/// take ≈ 12 000 iterations, far more than the limit; cutting them makes the seeded restarts of
+/// [`assemble`] about five times cheaper (the default scenario: 65 of its 120 attempts used to
+/// run all 500 iterations).
+const STALL_WINDOW: usize = 50;
+const STALL_RATIO: f64 = 0.9;
 
 /// Smallest and largest damping λ of the Levenberg–Marquardt steps of [`solve`].
 const MIN_DAMPING: f64 = 1e-9;
@@ -293,5 +326,33 @@ mod tests {
             .expect("the iteration count in the reason");
         assert!(iterations < opts.max_iterations, "{e}");
         assert!(e.reason.contains("did not reach the target pose"), "{e}");
+    }
+
+    #[test]
+    fn an_attempt_pressed_against_a_joint_limit_stops_as_stalled() {
+        // The pose of an elbow bent to 3.1 rad, inside the workspace, but both of its solutions
+        // bend the elbow past the ±3 rad limit: the clamped steps creep and the attempt stops
+        // as stalled, long before the iteration limit.
+        let arm = planar();
+        let mut data = ArmData::new(&arm);
+        let opts = IkOptions { respect_limits: false, ..IkOptions::default() };
+        let mut q = [0.2, 3.1];
+        forward_kinematics_unchecked(&arm, &mut data, &q);
+        let target = data.o_m_tool;
+        q = [0.1, 0.3];
+        let e = solve(&arm, &mut data, &target, &mut q, &IkOptions::default()).expect_err("beyond the limit");
+        assert!(e.reason.contains("stalled"), "{e}");
+        let iterations: usize = e
+            .reason
+            .split("after ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .expect("the iteration count in the reason");
+        assert!(iterations < 200, "{e}");
+        // Without the limits the same target is reached from the same guess.
+        let mut q = [0.1, 0.3];
+        let residual = solve(&arm, &mut data, &target, &mut q, &opts).expect("reachable without limits");
+        assert!(residual < 1e-11, "{residual}");
     }
 }
