@@ -7,6 +7,7 @@
 //! Calls: `ARM/{fk,rnea,crba,jacobian,jdot_qdot}` for `ur5`, `panda`, and
 //! `PAIR/{joint_space_model,forward_dynamics,solve,control_step}` for `ur5+ur5`, `panda+panda`
 //! (`solve`: [`solve_after_model`] alone, on joint-space models computed beforehand), and
+//! `PAIR/forward_dynamics_example1` (Example 1 with Ψ of eq. 13: the arm-by-arm strategy),
 //! `PAIR/forward_dynamics{,_derivatives}_example{2,3}` with Example 2's equal shares and
 //! Moore–Penrose (`PAIR/forward_dynamics_derivatives` is Example 2's).
 //! With `--time` it prints the minimum and median ns per call over batches of 100 calls (the
@@ -65,6 +66,9 @@ fn main() {
         let ex3 = model.with_distribution(DistributionSpec::example3()).expect("valid spec");
         let mut ex3_data = ClosedChainData::new(&ex3);
         let mut fdd3 = ForwardDynamicsDerivatives::new(&ex3).expect("Moore–Penrose is supported");
+        // Example 1 with Ψ of eq. (13): the arm-by-arm strategy.
+        let ex1 = model.with_distribution(DistributionSpec::example1(2)).expect("valid spec");
+        let mut ex1_data = ClosedChainData::new(&ex1);
         let mut run = |k: usize| {
             let i = k % pair::POOL;
             let ok = match what {
@@ -74,6 +78,9 @@ fn main() {
                 "control_step" => controller.step(&p.q[i], &p.qd[i], &reference, &eps_d, None, 1e-3).is_ok(),
                 "forward_dynamics_example2" => {
                     forward_dynamics(&ex2, &mut ex2_data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
+                }
+                "forward_dynamics_example1" => {
+                    forward_dynamics(&ex1, &mut ex1_data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()
                 }
                 "forward_dynamics_example3" => {
                     forward_dynamics(&ex3, &mut ex3_data, &p.q[i], &p.qd[i], &p.tau[i]).is_ok()

@@ -297,6 +297,16 @@ mod tests {
         ArmModel::from_urdf_str(&xml, "tip", &UrdfOptions::default()).expect("planar arm")
     }
 
+    /// The iteration count an inverse-kinematics error reports ("… after N iterations").
+    fn iterations_in(e: &ModelError) -> usize {
+        e.reason
+            .split("after ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .expect("the iteration count in the reason")
+    }
+
     #[test]
     fn a_reachable_pose_is_found_and_an_unreachable_one_stops_once_it_stalls() {
         let arm = planar();
@@ -317,13 +327,7 @@ mod tests {
         far.translation = Vector3::new(2.0, 0.0, 0.0);
         let mut q = [0.1, 0.3];
         let e = solve(&arm, &mut data, &far, &mut q, &opts).expect_err("out of reach");
-        let iterations: usize = e
-            .reason
-            .split("after ")
-            .nth(1)
-            .and_then(|s| s.split(' ').next())
-            .and_then(|s| s.parse().ok())
-            .expect("the iteration count in the reason");
+        let iterations = iterations_in(&e);
         assert!(iterations < opts.max_iterations, "{e}");
         assert!(e.reason.contains("did not reach the target pose"), "{e}");
     }
@@ -342,13 +346,7 @@ mod tests {
         q = [0.1, 0.3];
         let e = solve(&arm, &mut data, &target, &mut q, &IkOptions::default()).expect_err("beyond the limit");
         assert!(e.reason.contains("stalled"), "{e}");
-        let iterations: usize = e
-            .reason
-            .split("after ")
-            .nth(1)
-            .and_then(|s| s.split(' ').next())
-            .and_then(|s| s.parse().ok())
-            .expect("the iteration count in the reason");
+        let iterations = iterations_in(&e);
         assert!(iterations < 200, "{e}");
         // Without the limits the same target is reached from the same guess.
         let mut q = [0.1, 0.3];
