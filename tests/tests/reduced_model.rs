@@ -3,13 +3,14 @@
 //! null-space basis.
 
 use cc_core::DistributionSpec;
+use cc_core::chain::distribution::NullBasis;
 use cc_core::chain::distribution::m_matrix;
 use cc_core::chain::{ClosedChainData, ClosedChainModel, analysis_forms, joint_space_model};
 use cc_core::reduced::{ObjectTwist, ReducedData, nu_dot_eq64, qdd_eq60, reduced_after_model, reduced_mass};
 use cc_tests::chain::{chain_of, random_states};
 use cc_tests::pseudovelocity::Mixed;
 use cc_tests::{Rng, assert_close};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 fn chains() -> Vec<ClosedChainModel> {
     vec![
@@ -23,21 +24,44 @@ fn chains() -> Vec<ClosedChainModel> {
 
 #[test]
 fn m_of_the_reduced_model_is_psi_pinv_times_i_minus_phi_l() {
-    // The closed form for load shares with Ψ of eq. (13) (and the general path otherwise)
-    // against M = Ψ⁺(I − ΦL) computed from its definition; MΨ = I and MΦ = 0.
-    for model in chains() {
+    // Each route of the reduced model's M — the closed form for load shares with Ψ of eq. (13),
+    // Ψ's left inverse for any other Φ with an unmultiplied Ψ (eq. 13 or 21), the Gram route for
+    // a post-multiplied Ψ — against M = Ψ⁺(I − ΦL) computed from its definition; MΨ = I and
+    // MΦ = 0.
+    let inertia = Matrix3::from_diagonal(&Vector3::new(0.03, 0.04, 0.05));
+    let mut rng = Rng::new(42);
+    let post = DMatrix::from_vec(6, 6, rng.vector(36, -1.0, 1.0)) + DMatrix::identity(6, 6) * 2.0;
+    let beta = DMatrix::from_vec(6, 6, rng.vector(36, -0.5, 0.5));
+    let with_basis = |mut spec: DistributionSpec, psi| {
+        spec.psi = psi;
+        spec
+    };
+    let mut post_multiplied = DistributionSpec::example3();
+    post_multiplied.psi_post = Some(post);
+    let more = [
+        with_basis(DistributionSpec::example3(), NullBasis::Eq21),
+        DistributionSpec::non_squeezing(&[0.5, 0.5], &inertia, 3.0),
+        DistributionSpec::beta(beta),
+        with_basis(DistributionSpec::example2(vec![0.3, 0.7]), NullBasis::Eq21),
+        post_multiplied,
+    ];
+    let extra = more.into_iter().map(|spec| chain_of(&["ur5", "panda"], spec));
+    for model in chains().into_iter().chain(extra) {
         let mut chain = ClosedChainData::new(&model);
         let mut red = ReducedData::new(&model);
         let mut pv = ObjectTwist::new(&model);
         let (k, c) = (model.k(), model.constraint_dim());
+        let what = format!("{:?}", model.distribution());
         for (q, qd) in random_states(&model, 3, 41) {
             joint_space_model(&model, &mut chain, &q, &qd).unwrap();
             reduced_after_model(&model, &chain, &mut pv, &mut red, &qd).unwrap();
             let d = chain.joint_space().unwrap().distribution();
             let m = m_matrix(d);
-            assert_close("M", red.m.as_slice(), m.as_slice(), 1e-12);
-            assert_close("MΨ = I", (&red.m * &d.psi).as_slice(), DMatrix::<f64>::identity(c, c).as_slice(), 1e-12);
-            assert_close("MΦ = 0", (&red.m * &d.phi).as_slice(), DMatrix::<f64>::zeros(c, 6).as_slice(), 1e-12);
+            assert_close(&format!("{what}: M"), red.m.as_slice(), m.as_slice(), 1e-12);
+            let eye = DMatrix::<f64>::identity(c, c);
+            assert_close(&format!("{what}: MΨ = I"), (&red.m * &d.psi).as_slice(), eye.as_slice(), 1e-12);
+            let zero = DMatrix::<f64>::zeros(c, 6);
+            assert_close(&format!("{what}: MΦ = 0"), (&red.m * &d.phi).as_slice(), zero.as_slice(), 1e-12);
             assert_eq!(red.m.shape(), (c, 6 * k));
         }
     }

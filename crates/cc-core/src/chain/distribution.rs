@@ -434,6 +434,34 @@ pub fn centroid_shares(points: &[Vector3<f64>]) -> Result<(Vec<f64>, f64), Model
     Ok((shares, centroid.norm()))
 }
 
+/// `M = Ψ⁺(I − ΦL)` (eq. 9–12) into `m` (6(k−1)×6k) through a left inverse of a Ψ without a
+/// post-multiplier, for any `Φ`: column block j of Ψ has one entry outside block row 1,
+/// `K_{j+1}⁻¹` in block row j+1 (`L_{j+1}⁻¹` for eq. 13, `I` for eq. 21), so `ε_j = K_{j+1}(Ψε)_{j+1}`
+/// inverts Ψ from the left; `(I − ΦL)f` lies in range(Ψ), where every left inverse agrees with
+/// Ψ⁺, hence in 6×6 blocks
+///
+/// `M_{j,i} = K_{j+1}(δ_{i,j+1} I − Φ_{j+1} L_i)`,
+///
+/// `M` itself, with a quarter of the Gram route's flops ([`m_matrix_into`], which a
+/// post-multiplied Ψ needs). `d` holds `L` and `Φ` of the state, `g` its grasp levers.
+pub fn m_matrix_left_inverse_into(basis: NullBasis, g: &[GraspLever], d: &DistributionData, m: &mut DMatrix<f64>) {
+    for (j, ga) in g.iter().enumerate().skip(1) {
+        let phi_a = get_block6(&d.phi, 6 * j, 0);
+        // K_a Φ_a, and K_a for the block on the diagonal.
+        let (k_phi, k) = match basis {
+            NullBasis::Eq13 => (ga.l() * phi_a, ga.l()),
+            NullBasis::Eq21 => (phi_a, Matrix6::identity()),
+        };
+        for i in 0..g.len() {
+            let mut block = -(k_phi * get_block6(&d.l, 0, 6 * i));
+            if i == j {
+                block += k;
+            }
+            put6(m, 6 * (j - 1), 6 * i, &block);
+        }
+    }
+}
+
 /// `M = Ψ⁺(I − ΦL)` into `m` (6(k−1)×6k) without allocating; `ptp` (6(k−1) square) and `psi_t_phi`
 /// (6(k−1)×6) are scratch. Fails when `ΨᵀΨ` is singular (never for a valid Ψ).
 ///

@@ -10,7 +10,7 @@
 use nalgebra::{DMatrix, DVector, Matrix6xX, Vector6};
 
 use crate::arm::jacobian::jacobian_time_derivative_after_velocities;
-use crate::chain::distribution::m_matrix_into;
+use crate::chain::distribution::{DistributionSpec, NullBasis, m_matrix_into, m_matrix_left_inverse_into};
 use crate::chain::{ClosedChainData, ClosedChainModel, JointSpaceModel};
 use crate::error::{DynamicsError, InputError, check_vector};
 use crate::math::linalg::{
@@ -94,12 +94,15 @@ pub trait Pseudovelocity {
     fn reset(&mut self) {}
 }
 
-/// `M` (6(k−1)×6k) into `red.m` from the distribution formed in `chain`: the closed form for
-/// load shares with Ψ of eq. (13), else `Ψ⁺(I − ΦL)`.
+/// `M` (6(k−1)×6k) into `red.m` from the distribution formed in `chain`, by the route the
+/// model's distribution allows (decided when `red` was made): the closed form for load shares
+/// with Ψ of eq. (13); Ψ's left inverse for any other `Φ` with an unmultiplied Ψ
+/// ([`m_matrix_left_inverse_into`]); else `Ψ⁺(I − ΦL)` by its Gram matrix. The same `M`.
 fn fill_m(chain: &ClosedChainData, red: &mut ReducedData) -> Result<(), DynamicsError> {
-    match &red.shares_inverse {
-        Some(ci) => shares_m_matrix(ci, &chain.dist.l, &mut red.m),
-        None => m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
+    match (&red.shares_inverse, red.psi_left_inverse) {
+        (Some(ci), _) => shares_m_matrix(ci, &chain.dist.l, &mut red.m),
+        (None, Some(basis)) => m_matrix_left_inverse_into(basis, &chain.grasp, &chain.dist, &mut red.m),
+        (None, None) => m_matrix_into(&chain.dist, &mut red.m, &mut red.ptp, &mut red.psi_t_phi)
             .map_err(|column| DynamicsError::SingularU { column })?,
     }
     Ok(())
@@ -131,6 +134,8 @@ pub struct ReducedData {
     /// Then `M = (C⁻¹[2…k, :] ⊗ I₆) blockdiag(L_i)` (the rows of `[Φ Ψ]⁻¹` with `MΨ = I`,
     /// `MΦ = 0`), a constant times `L_i` per block.
     shares_inverse: Option<DMatrix<f64>>,
+    /// Ψ's basis when it has no post-multiplier: `M` through Ψ's left inverse.
+    psi_left_inverse: Option<NullBasis>,
     /// `Γ` and `Υ` belong to the last state ([`reduced_after_model`] formed them).
     pub(crate) gamma_current: bool,
 }
@@ -153,6 +158,10 @@ impl ReducedData {
             ptp: DMatrix::zeros(c, c),
             psi_t_phi: DMatrix::zeros(c, 6),
             shares_inverse: model.structure().shares_with_eq13().and_then(shares_inverse),
+            psi_left_inverse: match model.distribution() {
+                DistributionSpec { psi, psi_post: None, .. } => Some(*psi),
+                _ => None,
+            },
             gamma_current: false,
         }
     }
