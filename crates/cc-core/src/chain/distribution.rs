@@ -229,10 +229,25 @@ fn put6(dst: &mut DMatrix<f64>, r0: usize, c0: usize, m: &Matrix6<f64>) {
 /// Every product with `L_i = [[I, 0], [E_i, I]]`, `L_i⁻¹` or `L̇_i` is written out in 3×3 blocks
 /// (eq. 8): `E_i = −[ʷr_i]×`, `L_i⁻¹ = [[I, 0], [[ʷr_i]×, I]]`, `L̇_i = [[0, 0], [−[ʷṙ_i]×, 0]]`.
 pub fn evaluate(spec: &DistributionSpec, g: &[GraspLever], r_o: &Matrix3<f64>, d: &mut DistributionData) {
-    fill_l(g, d);
     for (i, gi) in g.iter().enumerate() {
         put6(&mut d.l_dot, 0, 6 * i, &gi.l_dot());
     }
+    fill_psi_and_rate(spec, g, d);
+    fill_phi(spec, g, r_o, d);
+}
+
+/// The part of [`evaluate`] that the control law needs when Ψ is eq. (13)'s (whose products
+/// it writes in closed form): `L`, `Φ`, `Φ̇` and the object twist; `Ψ`, `Ψ̇` only when `Φ` is
+/// built from them (β), `L̇` not. The other fields of `d` keep their values.
+pub(crate) fn evaluate_phi(spec: &DistributionSpec, g: &[GraspLever], r_o: &Matrix3<f64>, d: &mut DistributionData) {
+    if matches!(spec.phi, LoadDistribution::Beta(_)) {
+        fill_psi_and_rate(spec, g, d);
+    }
+    fill_phi(spec, g, r_o, d);
+}
+
+/// `Ψ` and `Ψ̇` (with the post-multiplier) into `d`.
+fn fill_psi_and_rate(spec: &DistributionSpec, g: &[GraspLever], d: &mut DistributionData) {
     match &spec.psi_post {
         None => {
             fill_psi(spec.psi, g, &mut d.psi, false);
@@ -245,8 +260,12 @@ pub fn evaluate(spec: &DistributionSpec, g: &[GraspLever], r_o: &Matrix3<f64>, d
             gemm_small(&mut d.psi_dot, 1.0, &d.raw, q, 0.0);
         }
     }
+}
 
-    // Φ first (it does not need velocities), then ν_c, then Φ̇.
+/// `L`, then `Φ` (it does not need velocities), the object twist `ν_c`, then `Φ̇`, into `d`
+/// (for β, after `Ψ` and `Ψ̇`).
+fn fill_phi(spec: &DistributionSpec, g: &[GraspLever], r_o: &Matrix3<f64>, d: &mut DistributionData) {
+    fill_l(g, d);
     match &spec.phi {
         LoadDistribution::Shares(c) => {
             // Φ_i = c_i L_i⁻¹, Φ̇_i = c_i d(L_i⁻¹)/dt = c_i [[0, 0], [[ʷṙ_i]×, 0]].
@@ -436,28 +455,44 @@ pub fn centroid_shares(points: &[Vector3<f64>]) -> Result<(Vec<f64>, f64), Model
 
 /// `M = Ψ⁺(I − ΦL)` (eq. 9–12) into `m` (6(k−1)×6k) through a left inverse of a Ψ without a
 /// post-multiplier, for any `Φ`: column block j of Ψ has one entry outside block row 1,
-/// `K_{j+1}⁻¹` in block row j+1 (`L_{j+1}⁻¹` for eq. 13, `I` for eq. 21), so `ε_j = K_{j+1}(Ψε)_{j+1}`
-/// inverts Ψ from the left; `(I − ΦL)f` lies in range(Ψ), where every left inverse agrees with
+/// `K_{j+1}⁻¹` in block row j+1 (`L_{j+1}⁻¹` for eq. 13, `I` for eq. 21), so
+/// `ε_j = K_{j+1}(Ψε)_{j+1}` inverts Ψ from the left; `(I − ΦL)f` lies in range(Ψ), where every left inverse agrees with
 /// Ψ⁺, hence in 6×6 blocks
 ///
 /// `M_{j,i} = K_{j+1}(δ_{i,j+1} I − Φ_{j+1} L_i)`,
 ///
-/// `M` itself, with a quarter of the Gram route's flops ([`m_matrix_into`], which a
-/// post-multiplied Ψ needs). `d` holds `L` and `Φ` of the state, `g` its grasp levers.
+/// `M` itself, from the levers' products `L_a x` and `L_iᵀ x` (a tenth of the flops of the Gram
+/// route, [`m_matrix_into`], which a post-multiplied Ψ needs). `d` holds `Φ` of the state, `g`
+/// its grasp levers.
 pub fn m_matrix_left_inverse_into(basis: NullBasis, g: &[GraspLever], d: &DistributionData, m: &mut DMatrix<f64>) {
+    let rows6k = d.phi.nrows();
+    let phi = d.phi.as_slice();
     for (j, ga) in g.iter().enumerate().skip(1) {
-        let phi_a = get_block6(&d.phi, 6 * j, 0);
-        // K_a Φ_a, and K_a for the block on the diagonal.
-        let (k_phi, k) = match basis {
-            NullBasis::Eq13 => (ga.l() * phi_a, ga.l()),
-            NullBasis::Eq21 => (phi_a, Matrix6::identity()),
-        };
-        for i in 0..g.len() {
-            let mut block = -(k_phi * get_block6(&d.l, 0, 6 * i));
-            if i == j {
-                block += k;
+        // The rows of K_a Φ_a (a = j + 1 counted from 1), a column of Φ_a at a time.
+        let mut k_phi = [[0.0; 6]; 6];
+        for c in 0..6 {
+            let col = &phi[c * rows6k + 6 * j..c * rows6k + 6 * j + 6];
+            let kc = match basis {
+                NullBasis::Eq13 => ga.l_times(col),
+                NullBasis::Eq21 => [col[0], col[1], col[2], col[3], col[4], col[5]],
+            };
+            for (row, v) in k_phi.iter_mut().zip(kc) {
+                row[c] = v;
             }
-            put6(m, 6 * (j - 1), 6 * i, &block);
+        }
+        let k = match basis {
+            NullBasis::Eq13 => ga.l(),
+            NullBasis::Eq21 => Matrix6::identity(),
+        };
+        // Row r of −(K_aΦ_a) L_i is −L_iᵀ (row r of K_aΦ_a).
+        for (i, gi) in g.iter().enumerate() {
+            for (r, kr) in k_phi.iter().enumerate() {
+                let row = gi.l_t_times(kr);
+                for (c, v) in row.into_iter().enumerate() {
+                    let diagonal = if i == j { k[(r, c)] } else { 0.0 };
+                    m[(6 * (j - 1) + r, 6 * i + c)] = diagonal - v;
+                }
+            }
         }
     }
 }

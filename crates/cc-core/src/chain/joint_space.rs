@@ -7,7 +7,7 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector6};
 use crate::arm::data::ArmData;
 use crate::arm::model::ArmModel;
 use crate::arm::{crba::crba_after_fk, jacobian, kinematics::forward_kinematics_with_inertias, rnea::rnea_after_fk};
-use crate::chain::distribution::{DistributionData, evaluate};
+use crate::chain::distribution::{DistributionData, evaluate, evaluate_phi};
 use crate::chain::grasp::GraspLever;
 use crate::chain::model::ClosedChainModel;
 use crate::chain::per_arm::PerArmSolve;
@@ -256,6 +256,10 @@ fn assemble_after_arms(model: &ClosedChainModel, data: &mut ClosedChainData, mat
                 }
             }
             data.dist.object_twist = Vector6::from_column_slice(&nu);
+        }
+        // Ψ of eq. (13): A, Ȧq̇ and M (reduced model) are written in closed form; Φ and Φ̇ remain.
+        _ if !matrices && psi_eq13 => {
+            evaluate_phi(&model.distribution, &data.grasp, &data.object_pose.rotation, &mut data.dist)
         }
         _ => evaluate(&model.distribution, &data.grasp, &data.object_pose.rotation, &mut data.dist),
     }
