@@ -743,3 +743,51 @@ fn a_full_disk_is_an_error_naming_the_file_not_a_panic() {
     let _ = log.finish();
     assert!(log.is_finished());
 }
+
+/// The schema of every channel and the messages of three instants, as text: the schemas'
+/// bytes (the version in `$comment` written as `VERSION`), then each message's topic, log time
+/// and bytes in file order (a robot description by its length: its URDF is base64).
+fn golden_text(bytes: &[u8]) -> String {
+    let summary = mcap::Summary::read(bytes).unwrap().expect("the file has a summary section");
+    let version = format!("closedchain {}", env!("CARGO_PKG_VERSION"));
+    let mut out = String::new();
+    let mut channels: Vec<_> = summary.channels.values().collect();
+    channels.sort_by_key(|ch| ch.id);
+    for ch in channels {
+        let schema = ch.schema.as_ref().unwrap();
+        let text = std::str::from_utf8(&schema.data).unwrap().replace(&version, "closedchain VERSION");
+        out.push_str(&format!("schema {} of {} ({}):\n{text}\n", schema.name, ch.topic, schema.encoding));
+    }
+    for m in mcap::MessageStream::new(bytes).unwrap() {
+        let m = m.unwrap();
+        let data = std::str::from_utf8(&m.data).unwrap();
+        if m.channel.topic.starts_with(ROBOT_DESCRIPTION_TOPIC) {
+            out.push_str(&format!("message {} at {} ns: {} bytes\n", m.channel.topic, m.log_time, data.len()));
+        } else {
+            out.push_str(&format!("message {} at {} ns:\n{data}\n", m.channel.topic, m.log_time));
+        }
+    }
+    out
+}
+
+/// The log's bytes are pinned: the schemas and the messages of three instants of the fixture
+/// are exactly `tests/golden/mcap_log.txt`. A deliberate change of the log (a new field) or of
+/// the fixture's numbers rewrites it with `CC_BLESS=1 cargo test -p cc-tests --test mcap_log`;
+/// review the diff.
+#[test]
+fn schemas_and_messages_are_the_golden_ones() {
+    let path = tmp("golden");
+    let mut log = write(&path, 3);
+    log.finish().unwrap();
+    let text = golden_text(&std::fs::read(&path).unwrap());
+    let golden = repo_root().join("tests/golden/mcap_log.txt");
+    if std::env::var_os("CC_BLESS").is_some() {
+        std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+        std::fs::write(&golden, &text).unwrap();
+    }
+    let expected = std::fs::read_to_string(&golden).unwrap();
+    if let Some((i, (got, want))) = text.lines().zip(expected.lines()).enumerate().find(|(_, (a, b))| a != b) {
+        panic!("line {} of the log's text differs from {}:\n got: {got}\nwant: {want}", i + 1, golden.display());
+    }
+    assert_eq!(text.lines().count(), expected.lines().count(), "lines of the log's text vs {}", golden.display());
+}
