@@ -49,6 +49,47 @@ impl Width {
             Width::Contacts => vec![t, m],
         }
     }
+
+    /// The number of values in one row for `n` joints, `k` arms and `m` declared contacts.
+    pub fn row_len(self, n: usize, k: usize, m: usize) -> usize {
+        match self {
+            Width::One => 1,
+            Width::Fixed(w) => w,
+            Width::Joints => n,
+            Width::Wrenches => 6 * k,
+            Width::Eps => 6 * (k - 1),
+            Width::Contacts => m,
+        }
+    }
+}
+
+/// The index in [`SIGNALS`] of the signal called `name`. It is evaluated in constants (the
+/// log's field tables), where a name that is not a signal's is a compile error.
+#[allow(clippy::panic)] // only in constant evaluation: the build fails, never a run
+pub(crate) const fn signal_index(name: &str) -> usize {
+    let mut i = 0;
+    while i < SIGNALS.len() {
+        if const_str_eq(SIGNALS[i].name, name) {
+            return i;
+        }
+        i += 1;
+    }
+    panic!("no signal of this name in SIGNALS");
+}
+
+const fn const_str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < a.len() {
+        if a[i] != b[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
 }
 
 /// `(x, y, z, w)` of a rotation, the sign chosen so that `w ≥ 0` (as in the log).
@@ -119,5 +160,14 @@ mod tests {
         let half_turn = Matrix3::new(-1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0, 0.0, 1.0);
         let q = quaternion_xyzw(&half_turn);
         assert!(q[3] >= 0.0 && (q[2].abs() - 1.0).abs() < 1e-12, "{q:?}");
+    }
+
+    #[test]
+    fn signal_index_finds_every_signal_and_rows_have_their_shape() {
+        for (i, s) in SIGNALS.iter().enumerate() {
+            assert_eq!(signal_index(s.name), i, "{}", s.name);
+            let (n, k, m) = (12, 3, 5);
+            assert_eq!(s.width.row_len(n, k, m), s.width.shape(1, n, k, m).iter().product::<usize>(), "{}", s.name);
+        }
     }
 }

@@ -6,13 +6,17 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
+use super::fields::{FieldForm, GRASP_SCALARS, JOINT_STATES_TOPIC, LogTopic, OWN_TOPICS};
 use super::json::{FieldError, Json};
 use super::layout::{Layout, TfSource};
 use super::snapshot::Snapshot;
-use super::{
-    DIAGNOSTICS, FORCE_SCALE_M_PER_N, GRASP_SCALARS, JOINT_STATES, JOINTS, OBJECT, SCENE, TF, TOPICS, WRENCHES,
-};
+use super::{DIAGNOSTICS, FORCE_SCALE_M_PER_N, JOINT_STATES, JOINTS, OBJECT, SCENE, TF, TOPICS, WRENCHES};
+use crate::io::signals::{SIGNALS, Width, signal_index};
 use crate::spatial::Se3;
+
+/// The signals the per-grasp scalars of `/wrenches` are computed from.
+const TOTAL: usize = signal_index("wrenches");
+const INTERNAL: usize = signal_index("internal_wrenches");
 
 /// The order topics are encoded in: the raw signals first, so a NaN is reported where it
 /// first appears (a joint, a wrench) rather than in a pose derived from it.
@@ -62,16 +66,13 @@ impl Messages {
                 j.raw(ts);
             }
             let r = match topic {
-                JOINT_STATES => encode_joint_states(&mut j, l, s, &mut self.joint_spans),
                 JOINTS => {
                     encode_joints(&mut j, l, &before[JOINT_STATES], &self.joint_spans);
                     Ok(())
                 }
-                OBJECT => encode_object(&mut j, s),
-                WRENCHES => encode_wrenches(&mut j, l, s),
-                DIAGNOSTICS => encode_diagnostics(&mut j, s),
                 TF => encode_tf(&mut j, l, s, ts),
-                _ => encode_scene(&mut j, l, s, ts),
+                SCENE => encode_scene(&mut j, l, s, ts),
+                own => encode_own(&mut j, OWN_TOPICS[own - JOINT_STATES], l, s, &mut self.joint_spans),
             };
             j.end_object();
             r.map_err(|e| {
@@ -98,112 +99,81 @@ fn arrow_orientation(d: &Vector3<f64>) -> UnitQuaternion<f64> {
         .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), PI))
 }
 
-fn encode_joint_states(
+/// One of the own topics, field by field from its table ([`LogTopic::fields`]); the numbers
+/// of the fields that `/joints` repeats ([`super::fields::LogField::joint_state`]) have their place in the
+/// buffer appended to `spans`, field by field.
+fn encode_own(
     j: &mut Json<'_>,
+    topic: &LogTopic,
     l: &Layout,
     s: &Snapshot,
     spans: &mut Vec<(usize, usize)>,
 ) -> Result<(), FieldError> {
-    j.key("name");
-    j.raw(&l.joint_names);
-    // The error names the joint too.
-    let named = |xs: &[f64], mut e: FieldError| {
-        if let Some(i) = xs.iter().position(|x| !x.is_finite()) {
-            e.field = format!("{} ({})", e.field, l.joint_labels[i]);
+    let rows = s.rows();
+    for f in topic.fields {
+        match f.form {
+            FieldForm::JointNames => {
+                j.key(f.key);
+                j.raw(&l.joint_names);
+            }
+            FieldForm::Signal(i) => {
+                let (signal, row) = (&SIGNALS[i], rows.row(i));
+                let written = match signal.width {
+                    Width::One if signal.count => {
+                        j.field_u64(f.key, row[0] as u64);
+                        Ok(())
+                    }
+                    Width::One => j.field_f64(f.key, row[0]),
+                    _ if f.joint_state.is_some() => j.field_f64s_spans(f.key, row, spans),
+                    _ => j.field_f64s(f.key, row),
+                };
+                // The error of a joint's number names the joint too.
+                written.map_err(|mut e| {
+                    if signal.width == Width::Joints
+                        && let Some(n) = row.iter().position(|x| !x.is_finite())
+                    {
+                        e.field = format!("{} ({})", e.field, l.joint_labels[n]);
+                    }
+                    e
+                })?;
+            }
+            FieldForm::Quaternion(i) => j.field_xyzw(f.key, rows.row(i))?,
+            FieldForm::Derived(value) => j.field_f64(f.key, value(&rows))?,
+            FieldForm::GraspScalars => {
+                let (total, internal) = (rows.row(TOTAL), rows.row(INTERNAL));
+                let keys = l.grasp_keys.chunks(GRASP_SCALARS.len());
+                for (i, keys) in keys.enumerate() {
+                    let (w, wi) = (&total[6 * i..6 * i + 6], &internal[6 * i..6 * i + 6]);
+                    for (key, scalar) in keys.iter().zip(&GRASP_SCALARS) {
+                        j.field_f64(key, (scalar.value)(w, wi))?;
+                    }
+                }
+            }
         }
-        e
-    };
-    j.field_f64s_spans("position", &s.q, spans).map_err(|e| named(&s.q, e))?;
-    j.field_f64s_spans("velocity", &s.qd, spans).map_err(|e| named(&s.qd, e))?;
-    j.field_f64s("effort_commanded", &s.tau_commanded).map_err(|e| named(&s.tau_commanded, e))?;
-    j.field_f64s_spans("effort_applied", &s.tau_applied, spans).map_err(|e| named(&s.tau_applied, e))?;
+    }
     Ok(())
 }
 
-/// `foxglove.JointStates`: `joints[]` of `{name, position, velocity, effort}` (τ applied), the
-/// numbers' text copied from `/joint_states` (`joint_states` is its message, `spans` where
-/// `q`, `q̇`, `τ` are in it; they are finite, or `/joint_states` failed before this).
+/// `foxglove.JointStates`: `joints[]` of `{name, …}` with the `/joint_states` fields that have
+/// a [`super::fields::LogField::joint_state`] key (position, velocity, effort: τ applied), the numbers' text
+/// copied from `/joint_states` (`joint_states` is its message, `spans` where those fields'
+/// numbers are in it, N per field; they are finite, or `/joint_states` failed before this).
 fn encode_joints(j: &mut Json<'_>, l: &Layout, joint_states: &[u8], spans: &[(usize, usize)]) {
     let n = l.joint_name_members.len();
-    let text = |k: usize| &joint_states[spans[k].0..spans[k].1];
+    let keys = JOINT_STATES_TOPIC.fields.iter().filter_map(|f| f.joint_state);
     j.key("joints");
     j.begin_array();
     for (i, name) in l.joint_name_members.iter().enumerate() {
         j.begin_object();
         j.raw(name);
-        j.key("position");
-        j.raw(text(i));
-        j.key("velocity");
-        j.raw(text(n + i));
-        j.key("effort");
-        j.raw(text(2 * n + i));
+        for (field, key) in keys.clone().enumerate() {
+            let (start, end) = spans[field * n + i];
+            j.key(key);
+            j.raw(&joint_states[start..end]);
+        }
         j.end_object();
     }
     j.end_array();
-}
-
-fn encode_object(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> {
-    let x = &s.object_pose;
-    let d = &s.reference.pose;
-    let e = &s.pose_error;
-    j.field_f64s("position", x.translation.as_slice())?;
-    j.field_quaternion("orientation", &quaternion(&x.rotation))?;
-    j.field_f64s("twist", s.object_twist.as_slice())?;
-    j.field_f64s("desired_position", d.translation.as_slice())?;
-    j.field_quaternion("desired_orientation", &quaternion(&d.rotation))?;
-    j.field_f64s("desired_twist", s.reference.twist.as_slice())?;
-    j.field_f64s("pose_error", e.as_slice())?;
-    j.field_f64("error_position_m", e.fixed_rows::<3>(0).norm())?;
-    j.field_f64("error_rotation_rad", e.fixed_rows::<3>(3).norm())?;
-    Ok(())
-}
-
-fn encode_wrenches(j: &mut Json<'_>, l: &Layout, s: &Snapshot) -> Result<(), FieldError> {
-    let t = s;
-    j.field_f64s("total", t.wrenches.as_slice())?;
-    j.field_f64s("motion", t.motion_wrenches.as_slice())?;
-    j.field_f64s("internal", t.internal_wrenches.as_slice())?;
-    j.field_f64s("eps", &s.eps)?;
-    j.field_f64s("eps_desired", &s.eps_desired)?;
-    let eps_error = s.eps.iter().zip(&s.eps_desired).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-    j.field_f64("eps_error_norm", eps_error)?;
-    for i in 0..l.k {
-        let w = t.wrenches.fixed_rows::<6>(6 * i);
-        let wi = t.internal_wrenches.fixed_rows::<6>(6 * i);
-        let values = [
-            w[0],
-            w[1],
-            w[2],
-            w[3],
-            w[4],
-            w[5],
-            w.fixed_rows::<3>(0).norm(),
-            w.fixed_rows::<3>(3).norm(),
-            wi.fixed_rows::<3>(0).norm(),
-            wi.fixed_rows::<3>(3).norm(),
-        ];
-        let keys = &l.grasp_keys[GRASP_SCALARS.len() * i..GRASP_SCALARS.len() * (i + 1)];
-        for (key, v) in keys.iter().zip(values) {
-            j.field_f64(key, v)?;
-        }
-    }
-    Ok(())
-}
-
-fn encode_diagnostics(j: &mut Json<'_>, s: &Snapshot) -> Result<(), FieldError> {
-    let d = &s.diagnostics;
-    j.field_f64("grasp_error_m", d.grasp_error_m)?;
-    j.field_f64("grasp_error_rad", d.grasp_error_rad)?;
-    j.field_f64("a_qdot_norm", d.a_qdot_norm)?;
-    j.field_f64("energy_balance", d.energy_balance)?;
-    j.field_f64("energy", d.energy)?;
-    j.field_f64("schur_condition", d.schur_condition)?;
-    j.field_f64("control_step_ns", d.control_step_ns)?;
-    j.field_u64("torque_limit_violations", d.torque_limit_violations as u64);
-    j.field_f64("torque_ratio", d.torque_ratio)?;
-    j.field_f64s("friction_margins", &s.friction_margins)?;
-    j.field_u64("optimal_infeasible_steps", d.optimal_infeasible_steps as u64);
-    Ok(())
 }
 
 /// One `FrameTransform`; `ts` is the pre-encoded `"timestamp":{…}` member, `ids` the frame ids.
@@ -311,7 +281,7 @@ fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ts: &[u8]) -> Result
     j.end_array();
     entity_end(j);
 
-    let d = &s.reference.pose;
+    let d = &s.reference_pose;
     let q_d = quaternion(&d.rotation);
     entity_start(j, ts, b"\"world\"", b"\"desired\"", false, b"[]");
     j.key("arrows");
@@ -331,10 +301,12 @@ fn encode_scene(j: &mut Json<'_>, l: &Layout, s: &Snapshot, ts: &[u8]) -> Result
     entity_start(j, ts, b"\"world\"", b"\"wrenches\"", false, &l.wrenches_metadata);
     j.key("arrows");
     j.begin_array();
+    let rows = s.rows();
+    let (total, internal) = (rows.row(TOTAL), rows.row(INTERNAL));
     for i in 0..l.k {
         let tail = &s.tool_points[i];
-        let f = s.wrenches.fixed_rows::<3>(6 * i) * FORCE_SCALE_M_PER_N;
-        let fi = s.internal_wrenches.fixed_rows::<3>(6 * i) * FORCE_SCALE_M_PER_N;
+        let f = Vector3::from_column_slice(&total[6 * i..6 * i + 3]) * FORCE_SCALE_M_PER_N;
+        let fi = Vector3::from_column_slice(&internal[6 * i..6 * i + 3]) * FORCE_SCALE_M_PER_N;
         arrow(j, tail, &f, 0.01, TOTAL_FORCE_COLOR)
             .map_err(|e| e.within(&format!("entities[wrenches].arrows[{}]", 2 * i)))?;
         arrow(j, tail, &fi, 0.007, INTERNAL_FORCE_COLOR)

@@ -201,13 +201,18 @@ impl<'a> Json<'a> {
 
     /// `"name": {"x": …, "y": …, "z": …, "w": …}` (a Foxglove `Quaternion`).
     pub fn field_quaternion(&mut self, name: &str, q: &UnitQuaternion<f64>) -> Result<(), FieldError> {
+        self.field_xyzw(name, &[q.i, q.j, q.k, q.w])
+    }
+
+    /// `"name": {"x": …, "y": …, "z": …, "w": …}` from `[x, y, z, w]`.
+    pub fn field_xyzw(&mut self, name: &str, xyzw: &[f64]) -> Result<(), FieldError> {
         self.key(name);
         self.begin_object();
         let r = self
-            .field_f64("x", q.i)
-            .and_then(|()| self.field_f64("y", q.j))
-            .and_then(|()| self.field_f64("z", q.k))
-            .and_then(|()| self.field_f64("w", q.w));
+            .field_f64("x", xyzw[0])
+            .and_then(|()| self.field_f64("y", xyzw[1]))
+            .and_then(|()| self.field_f64("z", xyzw[2]))
+            .and_then(|()| self.field_f64("w", xyzw[3]));
         self.end_object();
         r.map_err(|e| e.within(name))
     }

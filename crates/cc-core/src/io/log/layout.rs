@@ -3,8 +3,9 @@
 
 use nalgebra::Vector3;
 
+use super::fields::grasp_keys;
 use super::json::encode_str;
-use super::{DEFAULT_OBJECT_SIZE_M, FORCE_SCALE_M_PER_N, GRASP_SCALARS};
+use super::{DEFAULT_OBJECT_SIZE_M, FORCE_SCALE_M_PER_N};
 use crate::chain::ClosedChainModel;
 use crate::io::sample::Sample;
 use crate::spatial::Se3;
@@ -48,7 +49,7 @@ pub(super) struct Layout {
     /// Per joint `"name":"arm1/…"`, pre-encoded (the `/joints` entries).
     pub joint_name_members: Vec<Vec<u8>>,
     pub transforms: Vec<TfEntry>,
-    /// `grasp{i}_<suffix>` keys, `GRASP_SCALARS.len()` per grasp.
+    /// `grasp{i}_<suffix>` keys, [`super::fields::GRASP_SCALARS`]`.len()` per grasp.
     pub grasp_keys: Vec<String>,
     pub box_size: Vector3<f64>,
     /// Pre-encoded metadata arrays of the `object` and `wrenches` entities.
@@ -129,9 +130,7 @@ impl Layout {
                 encode_str(&mut m, label).map(|()| m)
             })
             .collect::<Result<_, _>>()?;
-        let grasp_keys = (0..model.k())
-            .flat_map(|i| GRASP_SCALARS.iter().map(move |(suffix, _)| format!("grasp{}_{suffix}", i + 1)))
-            .collect();
+        let grasp_keys = grasp_keys(model.k()).map(|(key, _)| key).collect();
         let object = model.object();
         let box_size = object.box_size().copied().unwrap_or_else(|| Vector3::repeat(DEFAULT_OBJECT_SIZE_M));
         let object_metadata = key_values(&[
@@ -168,7 +167,7 @@ impl Layout {
         })
     }
 
-    /// The model must be the one the log was made for, and the sample sized for it.
+    /// The model must be the one the log was made for, and the sample's arms sized for it.
     pub fn check(&self, model: &ClosedChainModel, s: &Sample<'_>) -> Result<(), String> {
         if model.k() != self.k
             || model.dof() != self.dof
@@ -182,23 +181,9 @@ impl Layout {
                 self.dof
             ));
         }
-        let (n, m, w) = (self.dof, 6 * (self.k - 1), 6 * self.k);
-        let sizes = [
-            ("q", s.q.len(), n),
-            ("qd", s.qd.len(), n),
-            ("tau_commanded", s.tau_commanded.len(), n),
-            ("tau_applied", s.tau_applied.len(), n),
-            ("eps", s.eps.len(), m),
-            ("eps_desired", s.eps_desired.len(), m),
-            ("truth.arms", s.truth.arms.len(), self.k),
-            ("truth.wrenches", s.truth.wrenches.len(), w),
-            ("truth.motion_wrenches", s.truth.motion_wrenches.len(), w),
-            ("truth.internal_wrenches", s.truth.internal_wrenches.len(), w),
-        ];
-        for (what, got, want) in sizes {
-            if got != want {
-                return Err(format!("sample.{what} has length {got}, expected {want}"));
-            }
+        // The rows of the signals are checked as they are copied (`Snapshot::copy_from`).
+        if s.truth.arms.len() != self.k {
+            return Err(format!("sample.truth.arms has length {}, expected {}", s.truth.arms.len(), self.k));
         }
         for (i, (arm, &nb)) in s.truth.arms.iter().zip(&self.bodies_per_arm).enumerate() {
             if arm.o_m_i.len() != nb {

@@ -40,7 +40,10 @@
 //! # Topics
 //!
 //! `k` arms, `N` joints in all; `[f; n]` and `[v; ω]` are linear first, world axes. Grasp and
-//! arm numbers in names are 1-based.
+//! arm numbers in names are 1-based. The fields of the own topics (`closedchain.*`) are the
+//! tables of [`fields`], from which their messages and schemas are written and Python's
+//! `read_log` reads them back; this table is their documentation (a test checks that it names
+//! every field).
 //!
 //! | Topic | Schema | Field | Type | Meaning |
 //! |---|---|---|---|---|
@@ -99,6 +102,7 @@
 //! the caller gives (the URDFs, media type `application/xml`), so a log replays on its own.
 
 mod encode;
+pub mod fields;
 mod file;
 mod json;
 mod layout;
@@ -121,6 +125,7 @@ use crate::chain::ClosedChainModel;
 pub use crate::io::log_error::LogError;
 use crate::io::sample::{Sample, SampleSink};
 use encode::Messages;
+use fields::{DIAGNOSTICS_TOPIC, JOINT_STATES_TOPIC, OBJECT_TOPIC, WRENCHES_TOPIC};
 use file::Destination;
 pub use file::{refuse_overwriting_inputs, same_file};
 use layout::{Layout, prefix};
@@ -128,13 +133,14 @@ use snapshot::Snapshot;
 
 /// The topics with one message per instant, in the order they are declared in the file:
 /// `(topic, schema name)`.
+/// The own topics (`closedchain.*`) are [`fields::OWN_TOPICS`], whose tables list their fields.
 pub const TOPICS: [(&str, &str); 7] = [
     ("/tf", "foxglove.FrameTransforms"),
     ("/scene", "foxglove.SceneUpdate"),
-    ("/joint_states", "closedchain.JointStates"),
-    ("/object", "closedchain.ObjectState"),
-    ("/wrenches", "closedchain.Wrenches"),
-    ("/diagnostics", "closedchain.Diagnostics"),
+    (JOINT_STATES_TOPIC.topic, JOINT_STATES_TOPIC.schema),
+    (OBJECT_TOPIC.topic, OBJECT_TOPIC.schema),
+    (WRENCHES_TOPIC.topic, WRENCHES_TOPIC.schema),
+    (DIAGNOSTICS_TOPIC.topic, DIAGNOSTICS_TOPIC.schema),
     ("/joints", "foxglove.JointStates"),
 ];
 
@@ -164,20 +170,6 @@ pub(crate) const OBJECT: usize = 3;
 pub(crate) const WRENCHES: usize = 4;
 pub(crate) const DIAGNOSTICS: usize = 5;
 pub(crate) const JOINTS: usize = 6;
-
-/// Per-grasp scalars of `/wrenches`: `grasp{i}_<suffix>` and what it is.
-pub(crate) const GRASP_SCALARS: [(&str, &str); 10] = [
-    ("force_x", "x of the total force on the object at this grasp, N, world axes"),
-    ("force_y", "y of the total force on the object at this grasp, N"),
-    ("force_z", "z of the total force on the object at this grasp, N"),
-    ("moment_x", "x of the total moment at this tool point, N·m"),
-    ("moment_y", "y of the total moment at this tool point, N·m"),
-    ("moment_z", "z of the total moment at this tool point, N·m"),
-    ("force_norm", "‖f‖ of the total wrench at this grasp, N"),
-    ("moment_norm", "‖n‖ of the total wrench at this grasp, N·m"),
-    ("internal_force_norm", "‖f‖ of the internal part at this grasp, N"),
-    ("internal_moment_norm", "‖n‖ of the internal part at this grasp, N·m"),
-];
 
 /// Instants handed to the writer thread at once: few, so that little is left to encode when the
 /// run ends (handing a batch over costs no system call, see [`POLL`]).
@@ -362,11 +354,8 @@ impl McapLog {
             let schema = match i {
                 TF => schemas::frame_transforms(),
                 SCENE => schemas::scene_update(),
-                JOINT_STATES => schemas::joint_states(model.dof()),
-                OBJECT => schemas::object_state(),
-                WRENCHES => schemas::wrenches(model.k()),
-                DIAGNOSTICS => schemas::diagnostics(),
-                _ => schemas::foxglove_joint_states(),
+                JOINTS => schemas::foxglove_joint_states(),
+                own => schemas::own_topic(fields::OWN_TOPICS[own - JOINT_STATES], model.dof(), model.k()),
             };
             let bytes = serde_json::to_vec(&schema)
                 .map_err(|e| unencodable(&format!("cannot encode the schema of {topic}"), &e))?;
@@ -492,7 +481,11 @@ impl SampleSink for McapLog {
             None => self.recycled.try_recv().unwrap_or_else(|_| Batch::new(&self.layout)),
         };
         let snapshot = &mut batch.instants[batch.len];
-        snapshot.copy_from(sample, ns);
+        let copied = snapshot.copy_from(&self.layout, sample, ns);
+        if let Err(e) = copied {
+            self.filling = Some(batch);
+            return Err(here(e));
+        }
         if !snapshot.all_finite()
             && let Err(e) = {
                 snapshot.place_frames(&self.layout);

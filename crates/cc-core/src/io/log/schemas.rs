@@ -10,7 +10,8 @@
 
 use serde_json::{Map, Value, json};
 
-use super::GRASP_SCALARS;
+use super::fields::{FieldForm, LogTopic, grasp_keys};
+use crate::io::signals::{SIGNALS, Width};
 
 fn with_description(mut v: Value, description: &str) -> Value {
     if let Value::Object(m) = &mut v {
@@ -382,95 +383,43 @@ fn numbers(len: usize, description: &str) -> Value {
     v
 }
 
-/// `closedchain.JointStates` for `n` joints.
-pub(super) fn joint_states(n: usize) -> Value {
-    let mut names = array(json!({ "type": "string" }), "Joint names, `arm{i}/<joint>`, arms in order, base to tip");
-    if let Value::Object(m) = &mut names {
-        m.insert("minItems".into(), n.into());
-        m.insert("maxItems".into(), n.into());
-    }
-    own(
-        "closedchain.JointStates",
-        "Joint state of every arm, flat arrays in `name` order",
-        vec![
-            ("name", names),
-            ("position", numbers(n, "q: joint positions, rad (revolute) or m (prismatic)")),
-            ("velocity", numbers(n, "q̇: joint rates, rad/s or m/s")),
-            ("effort_commanded", numbers(n, "τ the controller asked for, N·m or N")),
-            ("effort_applied", numbers(n, "τ applied to the truth after saturation, N·m or N")),
-        ],
-    )
-}
-
 fn quaternion_own(description: &str) -> Value {
     let c = |a: &str| number(&format!("{a} component"));
     object("quaternion", description, vec![("x", c("x")), ("y", c("y")), ("z", c("z")), ("w", c("w"))], &[])
 }
 
-/// `closedchain.ObjectState`.
-pub(super) fn object_state() -> Value {
-    own(
-        "closedchain.ObjectState",
-        "Pose and twist of the held object (its CoM frame) and of its reference, world frame",
-        vec![
-            ("position", numbers(3, "Object CoM position, m")),
-            ("orientation", quaternion_own("Object orientation")),
-            ("twist", numbers(6, "[v; ω] of the object CoM, m/s and rad/s, world axes")),
-            ("desired_position", numbers(3, "Reference position, m")),
-            ("desired_orientation", quaternion_own("Reference orientation")),
-            ("desired_twist", numbers(6, "Reference [v; ω], m/s and rad/s")),
-            ("pose_error", numbers(6, "[p_d − p; log(R_d Rᵀ)], m and rad, world axes")),
-            ("error_position_m", number("‖pose_error[0..3]‖, m")),
-            ("error_rotation_rad", number("‖pose_error[3..6]‖, rad")),
-        ],
-    )
-}
-
-/// `closedchain.Wrenches` for `k` grasps.
-pub(super) fn wrenches(k: usize) -> Value {
-    let keys: Vec<(String, &str)> = (0..k)
-        .flat_map(|i| GRASP_SCALARS.iter().map(move |(suffix, what)| (format!("grasp{}_{suffix}", i + 1), *what)))
-        .collect();
-    let mut props = vec![
-        ("total", numbers(6 * k, "f = ΦY + Ψε: [f; n] on the object at each tool point, N and N·m, world axes")),
-        ("motion", numbers(6 * k, "Motion-inducing part ΦY, per grasp [f; n]")),
-        ("internal", numbers(6 * k, "Internal part Ψε, per grasp [f; n]")),
-        ("eps", numbers(6 * (k - 1), "ε = M f, the internal-force coordinates of the true wrenches")),
-        ("eps_desired", numbers(6 * (k - 1), "ε_d, the commanded internal-force coordinates")),
-        ("eps_error_norm", number("‖ε − ε_d‖")),
-    ];
-    for (key, what) in &keys {
-        props.push((key.as_str(), number(what)));
+/// The schema of one of the own topics (`closedchain.*`) for `n` joints and `k` grasps, made
+/// from its field table.
+pub(super) fn own_topic(topic: &LogTopic, n: usize, k: usize) -> Value {
+    let mut props: Vec<(String, Value)> = Vec::new();
+    for f in topic.fields {
+        match f.form {
+            FieldForm::JointNames => {
+                let mut names = array(json!({ "type": "string" }), f.description);
+                if let Value::Object(m) = &mut names {
+                    m.insert("minItems".into(), n.into());
+                    m.insert("maxItems".into(), n.into());
+                }
+                props.push((f.key.into(), names));
+            }
+            FieldForm::Signal(i) => {
+                let signal = &SIGNALS[i];
+                let schema = match signal.width {
+                    Width::One if signal.count => integer(f.description),
+                    Width::One => number(f.description),
+                    // As many as the scenario declares contacts.
+                    Width::Contacts => array(json!({ "type": "number" }), f.description),
+                    w => numbers(w.row_len(n, k, 0), f.description),
+                };
+                props.push((f.key.into(), schema));
+            }
+            FieldForm::Quaternion(_) => props.push((f.key.into(), quaternion_own(f.description))),
+            FieldForm::Derived(_) => props.push((f.key.into(), number(f.description))),
+            FieldForm::GraspScalars => {
+                props.extend(grasp_keys(k).map(|(key, g)| (key, number(g.description))));
+            }
+        }
     }
-    own("closedchain.Wrenches", "Grasp wrenches: total, motion-inducing and internal, and ε", props)
-}
-
-/// `closedchain.Diagnostics`.
-pub(super) fn diagnostics() -> Value {
-    own(
-        "closedchain.Diagnostics",
-        "Scalar health signals of the run",
-        vec![
-            ("grasp_error_m", number("Largest grasp translation error, m")),
-            ("grasp_error_rad", number("Largest grasp rotation error, rad")),
-            ("a_qdot_norm", number("‖A q̇‖ (eq. 38), velocity constraint residual")),
-            ("energy_balance", number("E(t) − E(0) − ∫τᵀq̇ dt, J")),
-            ("energy", number("Total mechanical energy E(t), J")),
-            ("schur_condition", number("Lower bound of cond(A D⁻¹ Aᵀ)")),
-            ("control_step_ns", number("Wall time of the last control step, ns")),
-            ("torque_limit_violations", integer("Joints whose commanded torque exceeded the effort limit")),
-            ("torque_ratio", number("Largest |τ_j| / limit_j of the applied torques (1 = at a limit)")),
-            (
-                "friction_margins",
-                array(
-                    json!({ "type": "number" }),
-                    "Per declared contact (grasp then contact order): μ f_n − ‖f_t‖ of the most favourable split of the true grasp wrench, N; negative would slip",
-                ),
-            ),
-            (
-                "optimal_infeasible_steps",
-                integer("Control steps so far whose optimal internal-force program was infeasible (previous ε_d kept)"),
-            ),
-        ],
-    )
+    let (keys, values): (Vec<String>, Vec<Value>) = props.into_iter().unzip();
+    own(topic.schema, topic.description, keys.iter().map(String::as_str).zip(values).collect())
 }
