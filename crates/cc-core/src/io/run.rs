@@ -235,62 +235,90 @@ impl Summary {
 }
 
 impl std::fmt::Display for Summary {
+    /// The table of [`summary_table`].
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let row = |f: &mut std::fmt::Formatter<'_>, k: &str, v: String| writeln!(f, "  {k:<28} {v}");
-        // A name from a file: no raw control characters on the user's terminal.
-        writeln!(f, "{}", crate::error::printable(&self.name))?;
-        row(f, "simulated", format!("{:.3} s in {} control steps", self.sim_time, self.steps))?;
-        row(
-            f,
-            "tracking error, position",
-            format!("RMS {:.3e} m, max {:.3e} m", self.position_error_rms, self.position_error_max),
-        )?;
-        row(
-            f,
-            "tracking error, rotation",
-            format!("RMS {:.3e} rad, max {:.3e} rad", self.rotation_error_rms, self.rotation_error_max),
-        )?;
-        row(
-            f,
-            "internal force error ‖ε−ε_d‖",
-            format!("RMS {:.3e}, max {:.3e}", self.eps_error_rms, self.eps_error_max),
-        )?;
-        row(f, "max grasp drift", format!("{:.3e} m, {:.3e} rad", self.grasp_drift_m, self.grasp_drift_rad))?;
-        row(
-            f,
-            "energy balance E−E₀−∫τᵀq̇",
-            format!(
-                "final {:.3e} J, max |…| {:.3e} J (work {:.3} J)",
-                self.energy_balance_final, self.energy_balance_max, self.work
-            ),
-        )?;
-        for (i, (peak, ratio)) in self.torque_peaks.iter().enumerate() {
-            row(
-                f,
-                &format!("torque peak, arm {}", i + 1),
-                format!("{peak:.2} N·m ({:.0} % of its limit)", 100.0 * ratio),
-            )?;
-        }
-        row(f, "steps over a torque limit", format!("{}", self.steps_over_limit))?;
-        row(f, "worst torque ratio", format!("{:.0} % of a limit", 100.0 * self.torque_ratio_max))?;
-        if let Some(m) = self.friction_margin_min {
-            let verdict = if m < 0.0 { "would slip" } else { "holds" };
-            row(f, "smallest friction margin", format!("{m:.2} N ({verdict})"))?;
-        }
-        if self.optimal_infeasible_steps > 0 {
-            row(f, "optimal ε infeasible", format!("{} steps (kept the previous ε_d)", self.optimal_infeasible_steps))?;
-        }
-        row(
-            f,
-            "control step",
-            format!("mean {:.0} ns, max {:.0} ns", self.control_step_ns_mean, self.control_step_ns_max),
-        )?;
-        row(f, "wall time", format!("{:.3} s ({:.1}× real time)", self.wall_time, self.real_time_factor()))?;
-        if let Some(s) = &self.stopped {
-            row(f, "STOPPED EARLY", crate::error::printable(&s.to_string()).into_owned())?;
-        }
-        Ok(())
+        f.write_str(&summary_table(&self.fields(), None))
     }
+}
+
+/// The summary table the command-line program prints (a [`Summary`]'s `Display`), from a
+/// summary's fields by name as [`Summary::fields`] gives them: the one text of a summary, also
+/// Python's `summary_table` (for a run's summary and one recomputed from a log). A field that
+/// is not among `fields` reads `n/a` (a summary recomputed from a log has no step count), the
+/// wall-time row is left out when it is not known (absent or NaN), and `source`, when given,
+/// says where the numbers come from in a row of its own. Every line ends with a newline.
+pub fn summary_table(fields: &[(&str, SummaryValue<'_>)], source: Option<&str>) -> String {
+    use SummaryValue::{Count, Maybe, Number, Peaks, Stop, Text};
+    use std::fmt::Write;
+    let get = |name: &str| fields.iter().find(|(n, _)| *n == name).map(|(_, v)| v);
+    let number = |name: &str| match get(name) {
+        Some(Number(x)) => Some(*x),
+        Some(Maybe(x)) => *x,
+        Some(Count(n)) => Some(*n as f64),
+        _ => None,
+    };
+    // `name`'s value written by `show`, or `n/a`.
+    let shown = |name: &str, show: &dyn Fn(f64) -> String| number(name).map_or_else(|| "n/a".to_owned(), show);
+    let e3 = |name: &str| shown(name, &|x| format!("{x:.3e}"));
+    let count = |name: &str| match get(name) {
+        Some(Count(n)) => Some(*n),
+        _ => None,
+    };
+    let mut rows: Vec<(String, String)> = Vec::new();
+    let mut row = |k: &str, v: String| rows.push((k.to_owned(), v));
+    let steps = count("steps").map_or_else(String::new, |n| format!(" in {n} control steps"));
+    row("simulated", format!("{} s{steps}", shown("sim_time", &|x| format!("{x:.3}"))));
+    row("tracking error, position", format!("RMS {} m, max {} m", e3("position_error_rms"), e3("position_error_max")));
+    row(
+        "tracking error, rotation",
+        format!("RMS {} rad, max {} rad", e3("rotation_error_rms"), e3("rotation_error_max")),
+    );
+    row("internal force error ‖ε−ε_d‖", format!("RMS {}, max {}", e3("eps_error_rms"), e3("eps_error_max")));
+    row("max grasp drift", format!("{} m, {} rad", e3("grasp_drift_m"), e3("grasp_drift_rad")));
+    row(
+        "energy balance E−E₀−∫τᵀq̇",
+        format!(
+            "final {} J, max |…| {} J (work {} J)",
+            e3("energy_balance_final"),
+            e3("energy_balance_max"),
+            shown("work", &|x| format!("{x:.3}"))
+        ),
+    );
+    if let Some(Peaks(peaks)) = get("torque_peaks") {
+        for (i, (peak, ratio)) in peaks.iter().enumerate() {
+            row(&format!("torque peak, arm {}", i + 1), format!("{peak:.2} N·m ({:.0} % of its limit)", 100.0 * ratio));
+        }
+    }
+    row("steps over a torque limit", count("steps_over_limit").map_or_else(|| "n/a".to_owned(), |n| n.to_string()));
+    row("worst torque ratio", format!("{} % of a limit", shown("torque_ratio_max", &|x| format!("{:.0}", 100.0 * x))));
+    if let Some(m) = number("friction_margin_min") {
+        let verdict = if m < 0.0 { "would slip" } else { "holds" };
+        row("smallest friction margin", format!("{m:.2} N ({verdict})"));
+    }
+    if let Some(n) = count("optimal_infeasible_steps").filter(|&n| n > 0) {
+        row("optimal ε infeasible", format!("{n} steps (kept the previous ε_d)"));
+    }
+    let ns = |name: &str| shown(name, &|x| format!("{x:.0}"));
+    row("control step", format!("mean {} ns, max {} ns", ns("control_step_ns_mean"), ns("control_step_ns_max")));
+    if let Some(wall) = number("wall_time").filter(|w| !w.is_nan()) {
+        row("wall time", format!("{wall:.3} s ({}× real time)", shown("real_time_factor", &|x| format!("{x:.1}"))));
+    }
+    if let Some(source) = source {
+        row("summary", crate::error::printable(source).into_owned());
+    }
+    if let Some(Stop(Some(why))) = get("stopped") {
+        row("STOPPED EARLY", crate::error::printable(why).into_owned());
+    }
+    let name = match get("name") {
+        Some(Text(t)) => t,
+        _ => "",
+    };
+    // A name from a file: no raw control characters on the user's terminal.
+    let mut out = format!("{}\n", crate::error::printable(name));
+    for (k, v) in rows {
+        let _ = writeln!(out, "  {k:<28} {v}");
+    }
+    out
 }
 
 /// Runs `scenario` for `duration` s (default: the scenario's), recording samples at the log rate
@@ -506,4 +534,81 @@ fn run_inner(
     }
     progress(1.0);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn example() -> Summary {
+        Summary {
+            name: "carry\u{1b}".to_owned(),
+            steps: 150,
+            sim_time: 0.3,
+            wall_time: 0.25,
+            position_error_rms: 5.011e-6,
+            position_error_max: 6.657e-6,
+            rotation_error_rms: 2.165e-6,
+            rotation_error_max: 5.588e-6,
+            eps_error_rms: 4.347e-9,
+            eps_error_max: 1.059e-8,
+            grasp_drift_m: 1.658e-12,
+            grasp_drift_rad: 2.132e-12,
+            energy_balance_final: 3.331e-11,
+            energy_balance_max: 3.331e-11,
+            work: 0.724,
+            torque_peaks: vec![(28.0, 0.19), (29.04, 0.6)],
+            steps_over_limit: 2,
+            torque_ratio_max: 0.6,
+            friction_margin_min: Some(-0.5),
+            optimal_infeasible_steps: 3,
+            control_step_ns_mean: 4778.4,
+            control_step_ns_max: 8263.6,
+            stopped: Some(RunStop::Interrupted { step: 150, time: 0.3 }),
+        }
+    }
+
+    #[test]
+    fn the_summary_table_of_a_run() {
+        let text = example().to_string();
+        let expected = "\
+carry\\u{1b}
+  simulated                    0.300 s in 150 control steps
+  tracking error, position     RMS 5.011e-6 m, max 6.657e-6 m
+  tracking error, rotation     RMS 2.165e-6 rad, max 5.588e-6 rad
+  internal force error ‖ε−ε_d‖ RMS 4.347e-9, max 1.059e-8
+  max grasp drift              1.658e-12 m, 2.132e-12 rad
+  energy balance E−E₀−∫τᵀq̇    final 3.331e-11 J, max |…| 3.331e-11 J (work 0.724 J)
+  torque peak, arm 1           28.00 N·m (19 % of its limit)
+  torque peak, arm 2           29.04 N·m (60 % of its limit)
+  steps over a torque limit    2
+  worst torque ratio           60 % of a limit
+  smallest friction margin     -0.50 N (would slip)
+  optimal ε infeasible         3 steps (kept the previous ε_d)
+  control step                 mean 4778 ns, max 8264 ns
+  wall time                    0.250 s (1.2× real time)
+  STOPPED EARLY                interrupted at step 150 (t = 0.300 s)
+";
+        assert_eq!(text, expected);
+        assert_eq!(summary_table(&example().fields(), None), expected, "Display is the table of the fields");
+    }
+
+    #[test]
+    fn a_table_of_fields_that_are_not_known_says_so() {
+        let s = example();
+        // A summary recomputed from a log: no step count, no wall time, and where it comes from.
+        let fields: Vec<_> = s
+            .fields()
+            .into_iter()
+            .filter(|(name, _)| !["steps", "position_error_max"].contains(name))
+            .map(|(name, v)| if name == "wall_time" { (name, SummaryValue::Number(f64::NAN)) } else { (name, v) })
+            .collect();
+        let text = summary_table(&fields, Some("recomputed from the logged samples"));
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[1], "  simulated                    0.300 s");
+        assert_eq!(lines[2], "  tracking error, position     RMS 5.011e-6 m, max n/a m");
+        assert!(!text.contains("wall time"), "{text}");
+        assert_eq!(lines[lines.len() - 2], "  summary                      recomputed from the logged samples");
+        assert_eq!(lines.len(), example().to_string().lines().count(), "one row less, one more");
+    }
 }
