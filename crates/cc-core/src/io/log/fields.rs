@@ -87,6 +87,10 @@ pub struct GraspScalar {
     pub value: fn(total: &[f64], internal: &[f64]) -> f64,
 }
 
+const fn grasp(suffix: &'static str, description: &'static str, value: fn(&[f64], &[f64]) -> f64) -> GraspScalar {
+    GraspScalar { suffix, description, value }
+}
+
 const fn field(key: &'static str, form: FieldForm, description: &'static str) -> LogField {
     LogField { key, form, description, joint_state: None, optional: false }
 }
@@ -210,56 +214,16 @@ pub const OWN_TOPICS: [&LogTopic; 4] = [&JOINT_STATES_TOPIC, &OBJECT_TOPIC, &WRE
 
 /// Per-grasp scalars of `/wrenches`, in the order they are written for each grasp.
 pub const GRASP_SCALARS: [GraspScalar; 10] = [
-    GraspScalar {
-        suffix: "force_x",
-        description: "x of the total force on the object at this grasp, N, world axes",
-        value: |w, _| w[0],
-    },
-    GraspScalar {
-        suffix: "force_y",
-        description: "y of the total force on the object at this grasp, N",
-        value: |w, _| w[1],
-    },
-    GraspScalar {
-        suffix: "force_z",
-        description: "z of the total force on the object at this grasp, N",
-        value: |w, _| w[2],
-    },
-    GraspScalar {
-        suffix: "moment_x",
-        description: "x of the total moment at this tool point, N·m",
-        value: |w, _| w[3],
-    },
-    GraspScalar {
-        suffix: "moment_y",
-        description: "y of the total moment at this tool point, N·m",
-        value: |w, _| w[4],
-    },
-    GraspScalar {
-        suffix: "moment_z",
-        description: "z of the total moment at this tool point, N·m",
-        value: |w, _| w[5],
-    },
-    GraspScalar {
-        suffix: "force_norm",
-        description: "‖f‖ of the total wrench at this grasp, N",
-        value: |w, _| norm3(&w[..3]),
-    },
-    GraspScalar {
-        suffix: "moment_norm",
-        description: "‖n‖ of the total wrench at this grasp, N·m",
-        value: |w, _| norm3(&w[3..]),
-    },
-    GraspScalar {
-        suffix: "internal_force_norm",
-        description: "‖f‖ of the internal part at this grasp, N",
-        value: |_, wi| norm3(&wi[..3]),
-    },
-    GraspScalar {
-        suffix: "internal_moment_norm",
-        description: "‖n‖ of the internal part at this grasp, N·m",
-        value: |_, wi| norm3(&wi[3..]),
-    },
+    grasp("force_x", "x of the total force on the object at this grasp, N, world axes", |w, _| w[0]),
+    grasp("force_y", "y of the total force on the object at this grasp, N", |w, _| w[1]),
+    grasp("force_z", "z of the total force on the object at this grasp, N", |w, _| w[2]),
+    grasp("moment_x", "x of the total moment at this tool point, N·m", |w, _| w[3]),
+    grasp("moment_y", "y of the total moment at this tool point, N·m", |w, _| w[4]),
+    grasp("moment_z", "z of the total moment at this tool point, N·m", |w, _| w[5]),
+    grasp("force_norm", "‖f‖ of the total wrench at this grasp, N", |w, _| norm3(&w[..3])),
+    grasp("moment_norm", "‖n‖ of the total wrench at this grasp, N·m", |w, _| norm3(&w[3..])),
+    grasp("internal_force_norm", "‖f‖ of the internal part at this grasp, N", |_, wi| norm3(&wi[..3])),
+    grasp("internal_moment_norm", "‖n‖ of the internal part at this grasp, N·m", |_, wi| norm3(&wi[3..])),
 ];
 
 /// The keys `grasp{i}_<suffix>` of `k` grasps (`i` 1-based), grasp by grasp, each with its
