@@ -39,7 +39,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from closedchain._native import SUMMARY_FIELDS, Scenario, load_scenario_string
+from closedchain._native import LOG_FIELDS, SIGNALS, SUMMARY_FIELDS, Scenario, load_scenario_string
 from closedchain._simulation import SimulationResult, summary_table
 
 __all__ = ["LogIncompleteWarning", "read_log", "scenario_from_log"]
@@ -49,17 +49,8 @@ class LogIncompleteWarning(UserWarning):
     """An MCAP log was not finished (no summary or footer): only its complete chunks were read."""
 
 
-_TOPICS = ("/joint_states", "/object", "/wrenches", "/diagnostics")
-_DIAGNOSTICS = (
-    "grasp_error_m",
-    "grasp_error_rad",
-    "a_qdot_norm",
-    "energy_balance",
-    "energy",
-    "schur_condition",
-    "control_step_ns",
-    "torque_ratio",
-)
+#: The topics read back, in the core's order (``/joint_states`` first: it holds the joint names).
+_TOPICS = tuple(dict.fromkeys(topic for topic, *_ in LOG_FIELDS))
 
 
 def _reader_module() -> Any:
@@ -190,13 +181,22 @@ def scenario_from_log(path: Union[str, "os.PathLike[str]"]) -> Scenario:
     return _scenario(text, attachments)
 
 
-def _xyzw(q: Dict[str, float]) -> List[float]:
-    return [q["x"], q["y"], q["z"], q["w"]]
-
-
-def _stack(rows: List[Any], width: int) -> np.ndarray:
-    a = np.array(rows, dtype=np.float64)
-    return a.reshape(len(rows), width)
+def _column(messages: List[Dict[str, Any]], key: str, kind: str, optional: bool) -> np.ndarray:
+    """One signal from field ``key`` of a topic's messages (``LOG_FIELDS``' ``kind``); a log
+    written before an ``optional`` field existed lacks it: NaN, 0 or empty rows."""
+    absent: Any = {"number": math.nan, "count": 0, "row": [], "per_arm": []}.get(kind)
+    if optional:
+        values = [m.get(key, absent) for m in messages]
+    else:
+        values = [m[key] for m in messages]
+    if kind == "count":
+        return np.array(values, dtype=np.int64)
+    if kind == "number":
+        return np.array(values, dtype=np.float64)
+    if kind == "quaternion":
+        values = [[q["x"], q["y"], q["z"], q["w"]] for q in values]
+    a = np.array(values, dtype=np.float64).reshape(len(values), len(values[0]) if values else 0)
+    return a.reshape(len(values), -1, 6) if kind == "per_arm" else a
 
 
 def _summary(r: Dict[str, np.ndarray], name: str, scenario: Optional[Scenario], stopped: Optional[str]) -> Dict[str, Any]:
@@ -307,46 +307,21 @@ def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenari
         except Exception:
             scenario = None
 
-    js = [m for _, m in messages["/joint_states"][:n]]
-    ob = [m for _, m in messages["/object"][:n]]
-    wr = [m for _, m in messages["/wrenches"][:n]]
-    dg = [m for _, m in messages["/diagnostics"][:n]]
-    dof = len(js[0]["position"])
-    w = len(wr[0]["total"])
-    k = w // 6
-    c = len(wr[0]["eps"])
-
+    rows = {topic: [m for _, m in messages[topic][:n]] for topic in _TOPICS}
     r: Dict[str, np.ndarray] = {}
     r["t"] = np.array([lt for lt, _ in messages["/joint_states"][:n]], dtype=np.float64) * 1e-9
-    r["q"] = _stack([m["position"] for m in js], dof)
-    r["qd"] = _stack([m["velocity"] for m in js], dof)
-    r["tau_commanded"] = _stack([m["effort_commanded"] for m in js], dof)
-    r["tau_applied"] = _stack([m["effort_applied"] for m in js], dof)
-    r["object_position"] = _stack([m["position"] for m in ob], 3)
-    r["object_orientation"] = _stack([_xyzw(m["orientation"]) for m in ob], 4)
-    r["object_twist"] = _stack([m["twist"] for m in ob], 6)
-    r["desired_position"] = _stack([m["desired_position"] for m in ob], 3)
-    r["desired_orientation"] = _stack([_xyzw(m["desired_orientation"]) for m in ob], 4)
-    r["desired_twist"] = _stack([m["desired_twist"] for m in ob], 6)
+    for topic, key, signal, kind, optional in LOG_FIELDS:
+        r[signal] = _column(rows[topic], key, kind, optional)
+    # Not logged: the reference's acceleration, from the rebuilt scenario's trajectory.
     acc = np.full((n, 6), np.nan)
     if scenario is not None:
         path_ = scenario.trajectory
         for i, t in enumerate(r["t"]):
             acc[i] = np.asarray(path_.sample(float(t))[2])
     r["desired_acceleration"] = acc
-    r["pose_error"] = _stack([m["pose_error"] for m in ob], 6)
-    r["wrenches"] = _stack([m["total"] for m in wr], w).reshape(n, k, 6)
-    r["motion_wrenches"] = _stack([m["motion"] for m in wr], w).reshape(n, k, 6)
-    r["internal_wrenches"] = _stack([m["internal"] for m in wr], w).reshape(n, k, 6)
-    r["eps"] = _stack([m["eps"] for m in wr], c)
-    r["eps_desired"] = _stack([m["eps_desired"] for m in wr], c)
-    m_contacts = len(dg[0].get("friction_margins", []))
-    r["friction_margins"] = _stack([m.get("friction_margins", []) for m in dg], m_contacts)
-    for name in _DIAGNOSTICS:
-        # A log written before a signal existed lacks it: NaN (torque_ratio).
-        r[name] = np.array([m.get(name, math.nan) for m in dg], dtype=np.float64)
-    r["torque_limit_violations"] = np.array([m["torque_limit_violations"] for m in dg], dtype=np.int64)
-    r["optimal_infeasible_steps"] = np.array([m.get("optimal_infeasible_steps", 0) for m in dg], dtype=np.int64)
+    missing = [name for name in SIGNALS if name not in r]
+    if missing:  # pragma: no cover - the core's tables and SIGNALS disagree (a bug)
+        raise RuntimeError(f"read_log: signals without a log field: {missing}")
     for a in r.values():
         a.setflags(write=False)
 
@@ -356,7 +331,7 @@ def read_log(path: Union[str, "os.PathLike[str]"], *, scenario: Optional[Scenari
         **r,
         summary=summary,
         summary_text=summary_table(summary),
-        joint_names=list(js[0]["name"]),
+        joint_names=list(rows["/joint_states"][0]["name"]),
         log=path,
         scenario=scenario,
         incomplete=incomplete,

@@ -33,6 +33,7 @@ __all__ = [
     "Scenario",
     "SimulationError",
     "Simulator",
+    "LOG_FIELDS",
     "SIGNALS",
     "SUMMARY_FIELDS",
     "__version__",
@@ -40,6 +41,7 @@ __all__ = [
     "load_scenario_string",
     "_simulate",
     "_simulate_many",
+    "_summary_table",
 ]
 
 __version__: str
@@ -47,6 +49,12 @@ SIGNALS: Tuple[str, ...]
 """The recorded signals' names, in order (``SimulationResult``'s arrays; one list, in the core)."""
 SUMMARY_FIELDS: Tuple[str, ...]
 """The run summary's field names, in order (``SimulationResult.summary``'s keys; one list, in the core)."""
+LOG_FIELDS: Tuple[Tuple[str, str, str, str, bool], ...]
+"""The MCAP log's fields that hold a signal, ``(topic, key, signal, kind, optional)``, topic by
+topic: the core's field tables the log is written from, which ``read_log`` reads back. ``kind``:
+``number`` (T,), ``count`` (T,) integers, ``row`` (T, width), ``per_arm`` (T, k, 6) or
+``quaternion`` (``{x, y, z, w}`` → (T, 4)); ``optional``: logs written before the field existed
+lack it (read as NaN, 0 or an empty row)."""
 
 _ArrayLike = npt.ArrayLike
 _Vector = npt.NDArray[np.float64]
@@ -1245,6 +1253,10 @@ def _simulate(
     """The native half of ``closedchain.simulate``: (signals, summary, summary table, the
     exception that stopped the run from Python or None, and why the run stopped early as
     ``(step, time, reason)`` or None)."""
+
+def _summary_table(summary: Mapping[str, Any]) -> str:
+    """The core's summary table (what ``closedchain simulate`` prints) of a summary dict
+    (``SimulationResult.summary``); a missing field reads ``n/a``, a ``source`` gets a row."""
 
 def _simulate_many(
     scenarios: Sequence[Scenario],

@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from closedchain._native import SIGNALS as _NATIVE_SIGNALS
-from closedchain._native import Scenario, SimulationError, _simulate
+from closedchain._native import Scenario, SimulationError, _simulate, _summary_table
 
 __all__ = ["SimulationResult", "simulate", "summary_table"]
 
@@ -225,45 +225,11 @@ class SimulationResult:
 
 
 def summary_table(summary: Dict[str, Any]) -> str:
-    """A plain-text table of a run summary (the fields of :attr:`SimulationResult.summary`)."""
-
-    def f(key: str, fmt: str, unit: str = "") -> str:
-        v = summary.get(key)
-        return "n/a" if v is None else f"{v:{fmt}}{unit}"
-
-    rows = [
-        ("scenario", str(summary.get("name", ""))),
-        ("simulated time", f("sim_time", ".3f", " s")),
-        (
-            "tracking error, position",
-            f"RMS {f('position_error_rms', '.3e')} m, max {f('position_error_max', '.3e')} m",
-        ),
-        (
-            "tracking error, rotation",
-            f"RMS {f('rotation_error_rms', '.3e')} rad, max {f('rotation_error_max', '.3e')} rad",
-        ),
-        ("internal force error ‖ε − ε_d‖", f"RMS {f('eps_error_rms', '.3e')}, max {f('eps_error_max', '.3e')}"),
-        ("grasp drift", f"{f('grasp_drift_m', '.3e')} m, {f('grasp_drift_rad', '.3e')} rad"),
-        (
-            "energy balance",
-            f"final {f('energy_balance_final', '.3e')} J, max |·| {f('energy_balance_max', '.3e')} J",
-        ),
-    ]
-    for i, (peak, ratio) in enumerate(summary.get("torque_peaks") or []):
-        rows.append((f"torque peak, arm {i + 1}", f"{peak:.2f} N·m ({100.0 * ratio:.0f} % of its limit)"))
-    if summary.get("torque_ratio_max") is not None:
-        rows.append(("worst torque ratio", f"{100.0 * summary['torque_ratio_max']:.0f} % of a limit"))
-    margin = summary.get("friction_margin_min")
-    if margin is not None:
-        rows.append(("smallest friction margin", f"{margin:.2f} N ({'would slip' if margin < 0 else 'holds'})"))
-    if summary.get("optimal_infeasible_steps"):
-        rows.append(("optimal ε infeasible", f"{summary['optimal_infeasible_steps']} steps (kept the previous ε_d)"))
-    if summary.get("source"):
-        rows.append(("summary", str(summary["source"])))
-    if summary.get("stopped"):
-        rows.append(("stopped", str(summary["stopped"])))
-    width = max(len(r[0]) for r in rows)
-    return "\n".join(f"{a:<{width}}  {b}" for a, b in rows)
+    """A plain-text table of a run summary (the fields of :attr:`SimulationResult.summary`):
+    the core's one table, the one ``closedchain simulate`` prints and ``summary_text`` holds.
+    A field that is missing (or None) reads ``n/a``; a ``source`` (a summary recomputed from a
+    log) gets a row of its own."""
+    return _summary_table(summary)
 
 
 def _progress_callback(progress: Union[bool, Callable[[float], None]]) -> Optional[Callable[[float], None]]:

@@ -5,6 +5,7 @@ summary recomputed from the logged samples."""
 
 from __future__ import annotations
 
+import json
 import os
 import pickle
 import subprocess
@@ -15,7 +16,7 @@ import numpy as np
 import pytest
 
 import closedchain as cc
-from closedchain._simulation import SIGNALS
+from closedchain._simulation import SIGNALS, summary_table
 
 from conftest import REPO_ROOT
 
@@ -97,6 +98,51 @@ def test_read_log_recomputes_the_summary_from_the_logged_samples(logged):
     for (peak, ratio), (rpeak, rratio) in zip(s["torque_peaks"], r.summary["torque_peaks"]):
         assert 0.0 < peak <= rpeak * (1 + 1e-12) and 0.0 < ratio <= rratio * (1 + 1e-12)
     assert "recomputed from the logged samples" in cc.read_log(path).summary_text
+
+
+def test_the_summary_table_is_the_cores_one_for_a_run_and_for_its_log(logged):
+    """One summary table (cc-core's ``io::run::summary_table``): a run's ``summary_text`` (what
+    the command-line program prints) is ``summary_table`` of its summary, and a log's recomputed
+    summary is tabled by the same function: the same rows but the wall time (not known), no step
+    count (not logged), and a row that says where its numbers come from."""
+    r, path = logged
+    assert summary_table(r.summary) == r.summary_text
+    assert summary_table(dict(r.summary)) == r.summary_text
+    back = cc.read_log(path)
+    assert back.summary_text == summary_table(back.summary)
+
+    def labels(text: str) -> list:
+        return [line[:31].strip() for line in text.splitlines()[1:]]
+
+    assert back.summary_text.splitlines()[0] == r.summary_text.splitlines()[0] == r.summary["name"]
+    assert [x for x in labels(r.summary_text) if x != "wall time"] == [x for x in labels(back.summary_text) if x != "summary"]
+    assert back.summary_text.splitlines()[1] == f"  simulated                    {DURATION:.3f} s"
+    assert back.summary_text.splitlines()[-1] == "  summary                      recomputed from the logged samples"
+    # A partial summary: what is missing reads n/a.
+    partial = summary_table({"name": "partial", "sim_time": 1.0})
+    assert partial.splitlines()[:3] == ["partial", "  simulated                    1.000 s", "  tracking error, position     RMS n/a m, max n/a m"]
+
+
+def test_the_log_fields_are_the_cores_tables_and_read_log_reads_each(logged):
+    """The log's fields that hold a signal are one table per topic in the core
+    (``_native.LOG_FIELDS``), from which the log is written and by which ``read_log`` reads it:
+    every message has each of its topic's keys, and every signal but the log time and the
+    reference's acceleration is one field."""
+    from mcap.reader import make_reader
+
+    _, path = logged
+    fields = cc._native.LOG_FIELDS
+    topics = {topic for topic, *_ in fields}
+    assert topics == {"/joint_states", "/object", "/wrenches", "/diagnostics"}
+    first = {}
+    with open(path, "rb") as f:
+        for _, channel, message in make_reader(f).iter_messages(topics=sorted(topics)):
+            first.setdefault(channel.topic, json.loads(message.data))
+    for topic, key, signal, kind, optional in fields:
+        assert key in first[topic], (topic, key)
+        assert kind in ("number", "count", "row", "per_arm", "quaternion") and isinstance(optional, bool)
+    signals = [signal for _, _, signal, _, _ in fields]
+    assert sorted(signals) == sorted(set(SIGNALS) - {"t", "desired_acceleration"})
 
 
 def cli_binary():

@@ -52,6 +52,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario::load_scenario_string, m)?)?;
     m.add_function(wrap_pyfunction!(run::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(run::simulate_many, m)?)?;
+    m.add_function(wrap_pyfunction!(run::summary_table_of, m)?)?;
     m.add("ClosedChainError", py.get_type::<errors::ClosedChainError>())?;
     m.add("ModelError", py.get_type::<errors::ModelError>())?;
     m.add("DynamicsError", py.get_type::<errors::DynamicsError>())?;
@@ -67,5 +68,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SUMMARY_FIELDS", pyo3::types::PyTuple::new(py, run::summary_fields())?)?;
     // The recorded signals' names, in order (cc-core's `io::signals::SIGNALS`).
     m.add("SIGNALS", pyo3::types::PyTuple::new(py, run::signal_names())?)?;
+    // The log's fields that hold a signal: `(topic, key, signal, kind, optional)` (cc-core's
+    // `io::log::fields`, from which the log is written): what `read_log` reads.
+    m.add("LOG_FIELDS", pyo3::types::PyTuple::new(py, run::log_fields())?)?;
     Ok(())
 }

@@ -23,8 +23,9 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use cc_core::ClosedChainModel;
+use cc_core::io::log::fields::read_back_fields;
 use cc_core::io::log::{LogError, McapLog};
-use cc_core::io::run::{RunStop, Summary, SummaryValue, run};
+use cc_core::io::run::{RunStop, Summary, SummaryValue, run, summary_table};
 use cc_core::io::sample::{Sample, SampleSink};
 use cc_core::io::scenario::Scenario as CoreScenario;
 use cc_core::io::signals::SIGNALS;
@@ -126,6 +127,69 @@ fn summary_dict<'py>(py: Python<'py>, s: &Summary) -> PyResult<Bound<'py, PyDict
 /// The names of a run summary's fields, in order ([`Summary::fields`]): `_native.SUMMARY_FIELDS`.
 pub(crate) fn summary_fields() -> Vec<&'static str> {
     Summary::default().fields().iter().map(|(name, _)| *name).collect()
+}
+
+/// The fields of the log's own topics that hold a signal ([`read_back_fields`]):
+/// `_native.LOG_FIELDS`, `(topic, key, signal, kind, optional)` each.
+pub(crate) fn log_fields() -> Vec<(&'static str, &'static str, &'static str, &'static str, bool)> {
+    read_back_fields().into_iter().map(|f| (f.topic, f.key, f.signal, f.kind, f.optional)).collect()
+}
+
+/// One summary field's value read from Python, owned (what a [`SummaryValue`] borrows).
+enum Owned {
+    Text(String),
+    Count(usize),
+    Number(f64),
+    Maybe(Option<f64>),
+    Peaks(Vec<(f64, f64)>),
+    Stop(Option<String>),
+}
+
+impl Owned {
+    fn value(&self) -> SummaryValue<'_> {
+        match self {
+            Owned::Text(t) => SummaryValue::Text(t),
+            Owned::Count(n) => SummaryValue::Count(*n),
+            Owned::Number(x) => SummaryValue::Number(*x),
+            Owned::Maybe(x) => SummaryValue::Maybe(*x),
+            Owned::Peaks(p) => SummaryValue::Peaks(p),
+            Owned::Stop(s) => SummaryValue::Stop(s.clone()),
+        }
+    }
+}
+
+/// `_native._summary_table(summary)`: the core's summary table ([`summary_table`]) of a summary
+/// dict (`SimulationResult.summary`: a run's, or one recomputed from a log with its `source`).
+/// Each field is read as [`Summary::fields`] types it; a missing one (or None where a value is
+/// required) reads `n/a`.
+#[pyfunction]
+#[pyo3(name = "_summary_table")]
+pub(crate) fn summary_table_of(summary: &Bound<'_, PyAny>) -> PyResult<String> {
+    let item = |name: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
+        match summary.get_item(name) {
+            Ok(v) if v.is_none() => Ok(None),
+            Ok(v) => Ok(Some(v)),
+            Err(e) if e.is_instance_of::<pyo3::exceptions::PyKeyError>(summary.py()) => Ok(None),
+            Err(e) => Err(e),
+        }
+    };
+    let mut owned = Vec::new();
+    for (name, template) in Summary::default().fields() {
+        let v = item(name)?;
+        let value = match (template, v) {
+            (SummaryValue::Maybe(_), v) => Owned::Maybe(v.map(|v| v.extract()).transpose()?),
+            (SummaryValue::Stop(_), v) => Owned::Stop(v.map(|v| v.str().map(|s| s.to_string())).transpose()?),
+            (_, None) => continue,
+            (SummaryValue::Text(_), Some(v)) => Owned::Text(v.str()?.to_string()),
+            (SummaryValue::Count(_), Some(v)) => Owned::Count(v.extract()?),
+            (SummaryValue::Number(_), Some(v)) => Owned::Number(v.extract()?),
+            (SummaryValue::Peaks(_), Some(v)) => Owned::Peaks(v.extract()?),
+        };
+        owned.push((name, value));
+    }
+    let source = item("source")?.map(|v| v.str().map(|s| s.to_string())).transpose()?;
+    let fields: Vec<_> = owned.iter().map(|(name, v)| (*name, v.value())).collect();
+    Ok(summary_table(&fields, source.as_deref()))
 }
 
 /// Checks a `duration` argument (s): finite and > 0, or None for the scenario's own.
