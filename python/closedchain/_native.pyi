@@ -966,30 +966,31 @@ class Controller:
     def reset(self) -> None:
         """Clears the integral of the force servo and the null-space basis (a new run)."""
     @property
-    def tau_p(self) -> _Vector:
+    def tau_p(self) -> Optional[_Vector]:
         """τ_pˢ of the last step, (p,), p = N − 6(k−1): the pseudo-acceleration command of
-        eq. (68), [object [a; α]; self-motion]. Zero before the first step."""
+        eq. (68), [object [a; α]; self-motion]. Zero before the first step; None after a step
+        that raised (as every value of the last step below: it has none)."""
     @property
-    def tau_f(self) -> _Vector:
+    def tau_f(self) -> Optional[_Vector]:
         """τ_fˢ of the last step, (6(k−1),): the internal-force command of eq. (69)."""
     @property
     def optimal_infeasible_steps(self) -> int:
         """Steps with ``optimal=True`` whose program was infeasible (previous ε_d kept), since
         the controller was built or reset."""
     @property
-    def eps_desired(self) -> _Vector:
+    def eps_desired(self) -> Optional[_Vector]:
         """ε_d of the last step, (6(k−1),)."""
     @property
-    def eps_measured(self) -> _Vector:
+    def eps_measured(self) -> Optional[_Vector]:
         """ε_m = M f_m of the last step's measured wrenches, (6(k−1),); zero without them."""
     @property
-    def pose_error(self) -> _Vector:
+    def pose_error(self) -> Optional[_Vector]:
         """[p_d − p; log(R_d Rᵀ)] of the last step, (6,), m and rad, world axes."""
     @property
-    def limit_violations(self) -> int:
+    def limit_violations(self) -> Optional[int]:
         """Joints whose torque exceeded the URDF effort limit at the last step."""
     @property
-    def max_effort_ratio(self) -> float:
+    def max_effort_ratio(self) -> Optional[float]:
         """The largest |τ_i| / effort_i of the last step."""
     @property
     def gains(self) -> Gains:

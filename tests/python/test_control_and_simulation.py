@@ -279,6 +279,23 @@ def test_controller_step_rejects_bad_arguments(chain, states, change, match):
         cc.Controller(chain).step(**args)
 
 
+def test_after_a_step_that_raised_the_last_steps_values_are_none(chain, states):
+    """A step that raises (here at the UR5's wrist singularity, found half-way) leaves no value
+    of a last step, never one of two states; the next step that succeeds has them all."""
+    q, qd = states[0]
+    ctrl = cc.Controller(chain)
+    ctrl.step(q, qd, nominal_object_pose())
+    names = ("tau_p", "tau_f", "eps_desired", "eps_measured", "pose_error", "limit_violations", "max_effort_ratio")
+    assert all(getattr(ctrl, name) is not None for name in names)
+    singular = np.array(q, dtype=float)
+    singular[4] = 0.0
+    with pytest.raises(cc.DynamicsError, match="singular"):
+        ctrl.step(singular, qd, nominal_object_pose())
+    assert [name for name in names if getattr(ctrl, name) is not None] == []
+    ctrl.step(q, qd, nominal_object_pose())
+    assert ctrl.tau_p.shape == (7,) and ctrl.limit_violations is not None
+
+
 def test_controller_properties(chain):
     ctrl = cc.Controller(chain, posture=np.zeros(13))
     assert (ctrl.dof, ctrl.k) == (13, 2)

@@ -48,18 +48,18 @@ fn perfect_model_decouples_exactly() {
                 let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
                 let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
                 let truth = forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
-                let red = ctrl.reduced_data();
+                let red = ctrl.reduced_data().unwrap();
                 let nu_dot = red.b() * truth.qdd() + red.bdot_qdot();
                 assert_close(
                     &format!("{names:?}: ν̇ = τ_pˢ (eq. 68)"),
                     nu_dot.as_slice(),
-                    ctrl.tau_p().as_slice(),
+                    ctrl.tau_p().unwrap().as_slice(),
                     1e-9,
                 );
                 assert_close(
                     &format!("{names:?}: ε = τ_fˢ (eq. 69)"),
                     truth.eps().as_slice(),
-                    ctrl.tau_f().as_slice(),
+                    ctrl.tau_f().unwrap().as_slice(),
                     1e-9,
                 );
             }
@@ -158,7 +158,7 @@ fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
             let chain = &full;
             let mut want = ReducedData::new(&model);
             reduced_after_model(&model, chain, &mut pv, &mut want, &qd).unwrap();
-            let got = ctrl.reduced_data();
+            let got = ctrl.reduced_data().unwrap();
             let what = format!("{names:?} {:?}, state {k}", model.distribution().phi);
             for (x, a, b) in [
                 ("B", got.b().as_slice(), want.b.as_slice()),
@@ -171,9 +171,9 @@ fn the_control_law_equals_eq_66_67_with_the_formed_gamma() {
             }
             // The built-in pseudovelocities apply Γ and Υ without forming them: not reachable.
             assert!(got.gamma().is_none() && got.upsilon().is_none());
-            let w = &want.gamma * ctrl.tau_p() - &want.bias;
+            let w = &want.gamma * ctrl.tau_p().unwrap() - &want.bias;
             let js = chain.joint_space().unwrap();
-            let expected = js.c() + js.hv() + js.hm_qdot() + js.d() * w + js.a().transpose() * ctrl.tau_f();
+            let expected = js.c() + js.hv() + js.hm_qdot() + js.d() * w + js.a().transpose() * ctrl.tau_f().unwrap();
             assert_close(&format!("{what}: τ (eq. 66–67)"), tau.as_slice(), expected.as_slice(), 1e-10);
         }
     }
@@ -230,12 +230,12 @@ fn a_user_pseudovelocity_takes_the_general_route_to_the_same_torque() {
                 assert_close(&format!("{what}, {route}: τ"), got.as_slice(), want.as_slice(), 1e-9);
                 assert_close(
                     &format!("{what}, {route}: ν"),
-                    ctrl.reduced_data().nu().as_slice(),
-                    built_in.reduced_data().nu().as_slice(),
+                    ctrl.reduced_data().unwrap().nu().as_slice(),
+                    built_in.reduced_data().unwrap().nu().as_slice(),
                     1e-10,
                 );
                 // A user's B goes through the default path, which forms Γ and Υ: BΓ = I.
-                let red = ctrl.reduced_data();
+                let red = ctrl.reduced_data().unwrap();
                 let b_gamma = red.b() * red.gamma().expect("Γ formed for a user's B");
                 assert!((b_gamma - DMatrix::<f64>::identity(red.nu().len(), red.nu().len())).amax() < 1e-9);
             }
@@ -267,10 +267,10 @@ fn a_user_pseudovelocity_decouples_the_closed_loop() {
         let eps_d = rng.vector(model.constraint_dim(), -10.0, 10.0);
         let tau = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
         let truth = forward_dynamics(&model, &mut truth, &q, &qd, tau.as_slice()).unwrap();
-        let red = ctrl.reduced_data();
+        let red = ctrl.reduced_data().unwrap();
         let nu_dot = red.b() * truth.qdd() + red.bdot_qdot();
-        assert_close("ν̇ = τ_pˢ (eq. 68)", nu_dot.as_slice(), ctrl.tau_p().as_slice(), 1e-9);
-        assert_close("ε = τ_fˢ (eq. 69)", truth.eps().as_slice(), ctrl.tau_f().as_slice(), 1e-8);
+        assert_close("ν̇ = τ_pˢ (eq. 68)", nu_dot.as_slice(), ctrl.tau_p().unwrap().as_slice(), 1e-9);
+        assert_close("ε = τ_fˢ (eq. 69)", truth.eps().as_slice(), ctrl.tau_f().unwrap().as_slice(), 1e-8);
     }
 }
 
@@ -314,8 +314,8 @@ fn run(
         // The wrist sensors read the true wrenches at this state and torque.
         wrenches.copy_from(sim.evaluate(tau.as_slice()).unwrap().wrenches());
         if t > t_end - 0.2 {
-            track = track.max(ctrl.report().pose_error.amax());
-            let eps_true = ctrl.eps_measured();
+            track = track.max(ctrl.report().unwrap().pose_error.amax());
+            let eps_true = ctrl.eps_measured().unwrap();
             let e: f64 = eps_true.iter().zip(eps_d).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             force = force.max(e);
         }
@@ -521,4 +521,55 @@ fn a_singular_arm_jacobian_is_reported_by_the_controller() {
     let err = ctrl.step(&q, &qd, &reference, &eps_d, None, 1e-3).unwrap_err();
     assert!(matches!(err, cc_core::DynamicsError::SingularJacobian { arm: 0 }), "{err:?}");
     assert!(err.to_string().contains("arm 0") && err.to_string().contains("singular"), "{err}");
+}
+
+/// A step that returns an error leaves no output, never one of two states: refused for the
+/// length of q, at arm 1's wrist singularity (found after the arms' terms are updated) and with
+/// a non-finite torque (found last), every accessor of the step's values is None and the
+/// workspace has neither per-arm terms nor a joint-space model, until a step succeeds again —
+/// which then gives what it gave before.
+#[test]
+fn after_a_step_that_fails_the_accessors_give_none() {
+    let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
+    let mut ctrl = Controller::new(model.clone(), ControllerOptions::default()).unwrap();
+    let reference = ObjectReference {
+        pose: nominal_object_pose(),
+        twist: nalgebra::Vector6::zeros(),
+        acceleration: nalgebra::Vector6::zeros(),
+    };
+    let (n, c) = (model.dof(), model.constraint_dim());
+    let nominal = nominal_configuration(&model);
+    let (qd, eps_d) = (vec![0.0; n], vec![0.5; c]);
+    let tau = ctrl.step(&nominal, &qd, &reference, &eps_d, None, 1e-3).unwrap().clone();
+    let tau_p = ctrl.tau_p().unwrap().clone();
+
+    let none_of_the_step = |ctrl: &Controller, why: &str| {
+        assert!(ctrl.tau_p().is_none() && ctrl.tau_f().is_none(), "{why}: τ_p, τ_f");
+        assert!(ctrl.eps_desired().is_none() && ctrl.eps_measured().is_none(), "{why}: ε_d, ε_m");
+        assert!(ctrl.qdd_desired().is_none() && ctrl.tau_unsaturated().is_none(), "{why}: q̈_d, τ");
+        assert!(ctrl.report().is_none() && ctrl.reduced_data().is_none(), "{why}: report, reduced terms");
+        let data = ctrl.chain_data();
+        assert!(data.arms().is_none() && data.joint_space().is_none(), "{why}: the workspace");
+    };
+    assert!(ctrl.step(&nominal[..n - 1], &qd, &reference, &eps_d, None, 1e-3).is_err());
+    none_of_the_step(&ctrl, "after a step refused for the length of q");
+    assert!(ctrl.step(&nominal, &qd, &reference, &eps_d, None, 1e-3).is_ok());
+    assert_eq!(ctrl.tau_p(), Some(&tau_p));
+
+    let mut singular = nominal.clone();
+    singular[4] = 0.0;
+    assert!(ctrl.step(&singular, &qd, &reference, &eps_d, None, 1e-3).is_err());
+    none_of_the_step(&ctrl, "after a singular Jacobian");
+
+    let mut diverging = reference;
+    diverging.acceleration[0] = f64::NAN;
+    let err = ctrl.step(&nominal, &qd, &diverging, &eps_d, None, 1e-3).unwrap_err();
+    assert!(matches!(err, cc_core::DynamicsError::NonFiniteResult { .. }), "{err:?}");
+    none_of_the_step(&ctrl, "after a non-finite torque");
+
+    // The next step that succeeds has every value again: a fresh controller's at that state.
+    assert_eq!(ctrl.step(&nominal, &qd, &reference, &eps_d, None, 1e-3).unwrap(), &tau);
+    assert_eq!(ctrl.tau_p(), Some(&tau_p));
+    assert_eq!(ctrl.eps_desired().map(|e| e.as_slice()), Some(eps_d.as_slice()));
+    assert!(ctrl.reduced_data().is_some() && ctrl.chain_data().arms().is_some());
 }

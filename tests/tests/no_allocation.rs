@@ -316,7 +316,7 @@ fn an_optimal_control_step_allocates_nothing() {
     let mut infeasible = 0;
     let count = allocations_during(|| {
         ctrl.step_with(&sc.q0, &qd, &reference, InternalForceReference::Optimal, Some(&f), 1e-3).unwrap();
-        infeasible += usize::from(ctrl.report().optimal_infeasible);
+        infeasible += usize::from(ctrl.report().unwrap().optimal_infeasible);
     });
     assert_eq!(infeasible, 0);
     assert_eq!(count, 0, "{count} allocations in 100 optimal control steps (none expected)");

@@ -221,18 +221,23 @@ fn the_controller_tracks_the_optimal_eps_of_a_direct_solve_at_its_commanded_moti
         let qd = cc_tests::chain::consistent_velocity(&model, &mut scratch, &sc.q0, &mut rng, 0.3);
         let tau =
             ctrl.step_with(&sc.q0, &qd, &reference, InternalForceReference::Optimal, None, sc.sim.dt).unwrap().clone();
-        assert!(!ctrl.report().optimal_infeasible, "step {i}");
-        let qdd = ctrl.qdd_desired().clone();
+        assert!(!ctrl.report().unwrap().optimal_infeasible, "step {i}");
+        let qdd = ctrl.qdd_desired().unwrap().clone();
         let r = direct.solve(&model, &sc.q0, &qd, qdd.as_slice()).unwrap();
         assert_eq!(r.status, OptimalStatus::Optimal);
-        assert_close(&format!("step {i}: ε_d"), ctrl.eps_desired().as_slice(), r.eps.as_slice(), 1e-9);
+        assert_close(&format!("step {i}: ε_d"), ctrl.eps_desired().unwrap().as_slice(), r.eps.as_slice(), 1e-9);
         // q̈_d is consistent with the grasps and gives the commanded object acceleration.
         let mut data = ClosedChainData::new(&model);
         let js = joint_space_model(&model, &mut data, &sc.q0, &qd).unwrap();
         let residual = js.a() * &qdd + js.adot_qdot();
         assert!(residual.amax() < 1e-8, "step {i}: A q̈_d + Ȧq̇ = {residual}");
         let acc = js.phi_t_j() * &qdd + js.object_bias();
-        assert_close(&format!("step {i}: object acceleration"), acc.as_slice(), &ctrl.tau_p().as_slice()[..6], 1e-8);
+        assert_close(
+            &format!("step {i}: object acceleration"),
+            acc.as_slice(),
+            &ctrl.tau_p().unwrap().as_slice()[..6],
+            1e-8,
+        );
         // With the controller's own model and no force feedback, its torque is the program's.
         assert_close(&format!("step {i}: τ"), tau.as_slice(), r.tau.as_slice(), 1e-7);
     }
@@ -249,26 +254,26 @@ fn infeasible_steps_keep_the_previous_eps_and_are_counted() {
     let reference = sc.trajectory.sample(0.0);
     let step = |ctrl: &mut cc_core::control::Controller| {
         ctrl.step_with(&sc.q0, &qd, &reference, InternalForceReference::Optimal, None, sc.sim.dt).unwrap();
-        ctrl.eps_desired().clone()
+        ctrl.eps_desired().unwrap().clone()
     };
     // Before any feasible step the previous ε_d is zero.
     let mut ctrl = controller_at(&sc, Some(impossible.clone()));
     assert_eq!(step(&mut ctrl), DVector::zeros(6));
-    assert!(ctrl.report().optimal_infeasible);
+    assert!(ctrl.report().unwrap().optimal_infeasible);
     assert_eq!(ctrl.optimal_infeasible_steps(), 1);
     // After a feasible one, its ε_d is held through infeasible steps.
     let mut ctrl = controller_at(&sc, Some(feasible.clone()));
     let eps1 = step(&mut ctrl);
-    assert!(eps1.norm() > 10.0 && !ctrl.report().optimal_infeasible);
+    assert!(eps1.norm() > 10.0 && !ctrl.report().unwrap().optimal_infeasible);
     ctrl.set_optimal(impossible).unwrap();
     for k in 1..=3 {
         assert_eq!(step(&mut ctrl), eps1);
-        assert!(ctrl.report().optimal_infeasible);
+        assert!(ctrl.report().unwrap().optimal_infeasible);
         assert_eq!(ctrl.optimal_infeasible_steps(), k);
     }
     ctrl.set_optimal(feasible).unwrap();
     step(&mut ctrl);
-    assert!(!ctrl.report().optimal_infeasible && ctrl.optimal_infeasible_steps() == 3);
+    assert!(!ctrl.report().unwrap().optimal_infeasible && ctrl.optimal_infeasible_steps() == 3);
     ctrl.reset();
     assert_eq!(ctrl.optimal_infeasible_steps(), 0);
     // The other kinds never count; asking for `Optimal` without a problem is an error.

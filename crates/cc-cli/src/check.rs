@@ -138,11 +138,10 @@ fn describe(sc: &Scenario, init: &Initial, label: &str) -> String {
     if let Some(w) = sc.run_length(None).ok().and_then(|l| l.warning()) {
         warnings.push(w);
     }
-    if init.controller.report().limit_violations > 0 {
-        warnings.push(format!(
-            "{} joint(s) need more torque than their effort limit just to hold the object",
-            init.controller.report().limit_violations
-        ));
+    // The initial step succeeded (`init` holds its torque): it has a report.
+    let over = init.controller.report().map_or(0, |r| r.limit_violations);
+    if over > 0 {
+        warnings.push(format!("{over} joint(s) need more torque than their effort limit just to hold the object"));
     }
     if warnings.is_empty() {
         let _ = writeln!(out, "warnings none");

@@ -7,7 +7,7 @@
 
 use std::sync::{Mutex, MutexGuard};
 
-use nalgebra::Vector6;
+use nalgebra::{DVector, Vector6};
 use numpy::PyArray1;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -220,9 +220,14 @@ impl Controller {
         self.inner.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
     }
 
-    fn vector_of<'py>(&self, py: Python<'py>, f: impl Fn(&core::Controller) -> Vec<f64>) -> Bound<'py, PyArray1<f64>> {
-        let v = f(&self.inner());
-        to_py_vector(py, &v)
+    /// One of the last step's vectors as an array; None after a step that failed.
+    fn vector_of<'py>(
+        &self,
+        py: Python<'py>,
+        f: impl Fn(&core::Controller) -> Option<&DVector<f64>>,
+    ) -> Option<Bound<'py, PyArray1<f64>>> {
+        let v = f(&self.inner()).map(|v| v.as_slice().to_vec());
+        v.map(|v| to_py_vector(py, &v))
     }
 }
 
@@ -322,16 +327,17 @@ impl Controller {
     }
 
     /// τ_pˢ of the last step, (p,) with p = N − 6(k−1): the pseudo-acceleration command of
-    /// eq. (68) — [object acceleration [a; α]; self-motion command]. Zero before the first step.
+    /// eq. (68) — [object acceleration [a; α]; self-motion command]. Zero before the first step;
+    /// None after a step that raised (as every value of the last step: it has none).
     #[getter]
-    fn tau_p<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.vector_of(py, |c| c.tau_p().as_slice().to_vec())
+    fn tau_p<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.vector_of(py, |c| c.tau_p())
     }
 
     /// τ_fˢ of the last step, (6(k−1),): the internal-force command of eq. (69).
     #[getter]
-    fn tau_f<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.vector_of(py, |c| c.tau_f().as_slice().to_vec())
+    fn tau_f<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.vector_of(py, |c| c.tau_f())
     }
 
     /// Steps with `optimal=True` whose program was infeasible (they kept the previous ε_d),
@@ -343,33 +349,34 @@ impl Controller {
 
     /// ε_d of the last step, (6(k−1),), in the controller's coordinates (ε = M f, eq. 9).
     #[getter]
-    fn eps_desired<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.vector_of(py, |c| c.eps_desired().as_slice().to_vec())
+    fn eps_desired<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.vector_of(py, |c| c.eps_desired())
     }
 
     /// ε_m = M f_m of the last step's measured wrenches, (6(k−1),); zero without measurement.
     #[getter]
-    fn eps_measured<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.vector_of(py, |c| c.eps_measured().as_slice().to_vec())
+    fn eps_measured<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        self.vector_of(py, |c| c.eps_measured())
     }
 
     /// The object pose error of the last step, [p_d − p; log(R_d Rᵀ)], (6,), m and rad, world
     /// axes.
     #[getter]
-    fn pose_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        self.vector_of(py, |c| c.report().pose_error.as_slice().to_vec())
+    fn pose_error<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
+        let e = self.inner().report().map(|r| r.pose_error);
+        e.map(|e| to_py_vector(py, e.as_slice()))
     }
 
     /// Joints whose torque exceeded the URDF effort limit at the last step.
     #[getter]
-    fn limit_violations(&self) -> usize {
-        self.inner().report().limit_violations
+    fn limit_violations(&self) -> Option<usize> {
+        self.inner().report().map(|r| r.limit_violations)
     }
 
     /// The largest |τ_i| / effort_i of the last step.
     #[getter]
-    fn max_effort_ratio(&self) -> f64 {
-        self.inner().report().max_effort_ratio
+    fn max_effort_ratio(&self) -> Option<f64> {
+        self.inner().report().map(|r| r.max_effort_ratio)
     }
 
     /// The servo gains.

@@ -133,6 +133,9 @@ pub struct Controller<P: Pseudovelocity = ObjectTwist> {
     report: ControlReport,
     optimal: Option<OptimalDistribution>,
     optimal_infeasible_steps: usize,
+    /// The last step returned an error: its workspaces and outputs may be of no one state, and
+    /// the accessors give None.
+    failed: bool,
 }
 
 impl Controller {
@@ -169,6 +172,7 @@ impl<P: Pseudovelocity> Controller<P> {
             report: ControlReport::default(),
             optimal: None,
             optimal_infeasible_steps: 0,
+            failed: false,
             model,
             options,
         })
@@ -204,9 +208,14 @@ impl<P: Pseudovelocity> Controller<P> {
     }
 
     /// The optimal distribution's answer at the last [`InternalForceReference::Optimal`] step
-    /// (None before one).
+    /// (None before one, and after a step that failed).
     pub fn optimal_result(&self) -> Option<&OptimalResult> {
-        self.optimal.as_ref().filter(|o| o.result().cost.is_finite()).map(OptimalDistribution::result)
+        self.optimal.as_ref().filter(|o| !self.failed && o.result().cost.is_finite()).map(OptimalDistribution::result)
+    }
+
+    /// The value of the last step, or None when that step failed (see [`Controller::step`]).
+    fn of_last_step<T>(&self, value: T) -> Option<T> {
+        (!self.failed).then_some(value)
     }
 
     /// Steps of [`InternalForceReference::Optimal`] whose program was infeasible (or unsolved)
@@ -217,15 +226,20 @@ impl<P: Pseudovelocity> Controller<P> {
 
     /// `q̈_d = Γτ_pˢ − (ΥȦ + ΓḂ)q̇` of the last step (N): the joint acceleration the law
     /// commands, at which [`InternalForceReference::Optimal`] solves.
-    pub fn qdd_desired(&self) -> &DVector<f64> {
-        &self.w
+    ///
+    /// This and every other output of a step ([`Controller::reduced_data`], `τ_pˢ`, `τ_fˢ`,
+    /// `ε_m`, `ε_d`, the unsaturated torque, the report) is zero before the first step and None
+    /// after a step that failed: such a step leaves its workspaces half-way between two states.
+    pub fn qdd_desired(&self) -> Option<&DVector<f64>> {
+        self.of_last_step(&self.w)
     }
     /// The closed-chain workspace of the last step. The law applies `D` as
     /// `blockdiag(D_i) + JᵀΦΛΦᵀJ` (eq. 43) from its terms; with the built-in pseudovelocities
     /// ([`Pseudovelocity::lean_control`]) it does not form `D` (nor, for load shares with Ψ of
     /// eq. 13, `Φ`, `Ψ` or their rates), so [`ClosedChainData::joint_space`] is `None` then and
     /// only [`ClosedChainData::arms`] is current; with a user's `P` the whole joint-space model
-    /// is. After a run lent the per-arm workspaces to the simulator, neither is.
+    /// is. After a run lent the per-arm workspaces to the simulator, and after a step that
+    /// failed, neither is.
     pub fn chain_data(&self) -> &ClosedChainData {
         &self.chain
     }
@@ -241,38 +255,45 @@ impl<P: Pseudovelocity> Controller<P> {
     /// by arm (through the Cholesky factor of `J_iwJ_iwᵀ`) without forming them (`None`); a
     /// user's `P` forms them by default. [`crate::reduced::reduced_after_model`] after
     /// [`crate::chain::joint_space_model`] gives them for any state.
-    pub fn reduced_data(&self) -> ReducedTerms<'_> {
-        ReducedTerms { red: &self.red }
+    /// None after a step that failed.
+    pub fn reduced_data(&self) -> Option<ReducedTerms<'_>> {
+        self.of_last_step(ReducedTerms { red: &self.red })
     }
-    /// `τ_pˢ` of the last step (pseudo-acceleration command, eq. 68).
-    pub fn tau_p(&self) -> &DVector<f64> {
-        &self.tau_p
+    /// `τ_pˢ` of the last step (pseudo-acceleration command, eq. 68); None after a failed step.
+    pub fn tau_p(&self) -> Option<&DVector<f64>> {
+        self.of_last_step(&self.tau_p)
     }
-    /// `τ_fˢ` of the last step (internal-force command, eq. 69).
-    pub fn tau_f(&self) -> &DVector<f64> {
-        &self.tau_f
+    /// `τ_fˢ` of the last step (internal-force command, eq. 69); None after a failed step.
+    pub fn tau_f(&self) -> Option<&DVector<f64>> {
+        self.of_last_step(&self.tau_f)
     }
-    /// `ε_m = M f_m` of the measured wrenches at the last step (zero without measurement).
-    pub fn eps_measured(&self) -> &DVector<f64> {
-        &self.eps_measured
+    /// `ε_m = M f_m` of the measured wrenches at the last step (zero without measurement); None
+    /// after a failed step.
+    pub fn eps_measured(&self) -> Option<&DVector<f64>> {
+        self.of_last_step(&self.eps_measured)
     }
-    /// `ε_d` of the last step (6(k−1)).
-    pub fn eps_desired(&self) -> &DVector<f64> {
-        &self.eps_desired
+    /// `ε_d` of the last step (6(k−1)); None after a failed step.
+    pub fn eps_desired(&self) -> Option<&DVector<f64>> {
+        self.of_last_step(&self.eps_desired)
     }
     /// The torque of the last step before saturation (equal to the returned one without
-    /// `saturate`).
-    pub fn tau_unsaturated(&self) -> &DVector<f64> {
-        &self.tau_unsaturated
+    /// `saturate`); None after a failed step.
+    pub fn tau_unsaturated(&self) -> Option<&DVector<f64>> {
+        self.of_last_step(&self.tau_unsaturated)
     }
-    /// The last step's report.
-    pub fn report(&self) -> &ControlReport {
-        &self.report
+    /// The last step's report; None after a failed step.
+    pub fn report(&self) -> Option<&ControlReport> {
+        self.of_last_step(&self.report)
     }
 
     /// One control step at state `(q, q̇)`: object reference, internal-force reference `ε_d`
     /// (6(k−1)), measured contact wrenches `f_m` (6k, `[f; n]` per grasp, for the force PI), and
     /// the control period `dt` (for the integral). Returns the joint torques (N).
+    ///
+    /// A step that returns an error leaves no output — it may have stopped half-way (a
+    /// singular matrix, a non-finite torque), or been refused for its arguments: until the next
+    /// step that succeeds, the accessors of the step's values give None and
+    /// [`Controller::chain_data`] has neither per-arm terms nor a joint-space model.
     pub fn step(
         &mut self,
         q: &[f64],
@@ -295,6 +316,29 @@ impl<P: Pseudovelocity> Controller<P> {
         measured_wrenches: Option<&[f64]>,
         dt: f64,
     ) -> Result<&DVector<f64>, DynamicsError> {
+        self.failed = true;
+        match self.compute(q, qd, reference, internal, measured_wrenches, dt) {
+            Ok(()) => {
+                self.failed = false;
+                Ok(&self.tau)
+            }
+            Err(e) => {
+                self.chain.current = Default::default();
+                Err(e)
+            }
+        }
+    }
+
+    /// The step; on an error the workspaces may be half-way.
+    fn compute(
+        &mut self,
+        q: &[f64],
+        qd: &[f64],
+        reference: &ObjectReference,
+        internal: InternalForceReference<'_>,
+        measured_wrenches: Option<&[f64]>,
+        dt: f64,
+    ) -> Result<(), DynamicsError> {
         let (n, c) = (self.model.dof(), self.model.constraint_dim());
         match internal {
             InternalForceReference::Eps(e) => check_vector("eps_d", e, c)?,
@@ -391,6 +435,6 @@ impl<P: Pseudovelocity> Controller<P> {
         if !self.tau.iter().all(|x| x.is_finite()) {
             return Err(DynamicsError::NonFiniteResult { what: "the controller torque" });
         }
-        Ok(&self.tau)
+        Ok(())
     }
 }

@@ -440,11 +440,15 @@ fn run_inner(
             sim.evaluate_sharing(tau.as_slice(), arms).map_err(|source| RunStop::Dynamics { step, time: t, source })?;
         measured.copy_from(truth_now.wrenches());
         have_measurement = true;
-        let m = ctrl.reduced_data().m();
-        eps_true.gemv(1.0, m, &measured, 0.0);
-        let eps_err =
-            eps_true.iter().zip(ctrl.eps_desired().iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-        let pe = ctrl.report().pose_error;
+        // The step succeeded: it has every output.
+        let (Some(red), Some(eps_desired), Some(report), Some(tau_commanded)) =
+            (ctrl.reduced_data(), ctrl.eps_desired(), ctrl.report(), ctrl.tau_unsaturated())
+        else {
+            return Err(RunStop::Internal("a control step that succeeded left no output".to_owned()));
+        };
+        eps_true.gemv(1.0, red.m(), &measured, 0.0);
+        let eps_err = eps_true.iter().zip(eps_desired.iter()).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        let pe = report.pose_error;
         let (ep, er) = (pe.fixed_rows::<3>(0).norm(), pe.fixed_rows::<3>(3).norm());
         let grasp = truth_now.grasp_error();
         let (balance, energy) = truth_now.energy_balance();
@@ -461,7 +465,7 @@ fn run_inner(
         out.energy_balance_max = out.energy_balance_max.max(balance.abs());
         out.energy_balance_final = balance;
         out.control_step_ns_max = out.control_step_ns_max.max(step_ns);
-        if ctrl.report().limit_violations > 0 {
+        if report.limit_violations > 0 {
             out.steps_over_limit += 1;
         }
         // Friction margins at the log rate (a small SOCP per grasp with contacts), with a sink
@@ -496,13 +500,13 @@ fn run_inner(
                 time: t,
                 q: q.as_slice(),
                 qd: qd.as_slice(),
-                tau_commanded: ctrl.tau_unsaturated().as_slice(),
+                tau_commanded: tau_commanded.as_slice(),
                 tau_applied: tau.as_slice(),
                 truth: truth_now.state(),
                 reference: &reference,
                 pose_error: pe,
                 eps: eps_true.as_slice(),
-                eps_desired: ctrl.eps_desired().as_slice(),
+                eps_desired: eps_desired.as_slice(),
                 diagnostics: Diagnostics {
                     grasp_error_m: grasp.translation,
                     grasp_error_rad: grasp.rotation,
@@ -511,7 +515,7 @@ fn run_inner(
                     energy,
                     schur_condition: truth_now.schur_condition_estimate(),
                     control_step_ns: step_ns,
-                    torque_limit_violations: ctrl.report().limit_violations,
+                    torque_limit_violations: report.limit_violations,
                     torque_ratio,
                     optimal_infeasible_steps: ctrl.optimal_infeasible_steps(),
                 },
