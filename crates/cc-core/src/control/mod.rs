@@ -316,29 +316,10 @@ impl<P: Pseudovelocity> Controller<P> {
         measured_wrenches: Option<&[f64]>,
         dt: f64,
     ) -> Result<&DVector<f64>, DynamicsError> {
+        // No output until the step succeeds (it may stop half-way): the joint-space model is
+        // made current only once it is complete, and undone if a later part fails.
         self.failed = true;
-        match self.compute(q, qd, reference, internal, measured_wrenches, dt) {
-            Ok(()) => {
-                self.failed = false;
-                Ok(&self.tau)
-            }
-            Err(e) => {
-                self.chain.current = Default::default();
-                Err(e)
-            }
-        }
-    }
-
-    /// The step; on an error the workspaces may be half-way.
-    fn compute(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        reference: &ObjectReference,
-        internal: InternalForceReference<'_>,
-        measured_wrenches: Option<&[f64]>,
-        dt: f64,
-    ) -> Result<(), DynamicsError> {
+        self.chain.current = Default::default();
         let (n, c) = (self.model.dof(), self.model.constraint_dim());
         match internal {
             InternalForceReference::Eps(e) => check_vector("eps_d", e, c)?,
@@ -357,7 +338,9 @@ impl<P: Pseudovelocity> Controller<P> {
             joint_space_model(&self.model, &mut self.chain, q, qd)?;
         }
         self.red.gamma_current = false;
-        self.pv.for_control(&self.model, &self.chain, qd, &mut self.red)?;
+        if let Err(e) = self.pv.for_control(&self.model, &self.chain, qd, &mut self.red) {
+            return Err(self.stopped_half_way(e));
+        }
 
         // Object servo: PD in SE(3) with feedforward.
         let g = &self.options.gains;
@@ -433,8 +416,16 @@ impl<P: Pseudovelocity> Controller<P> {
         self.report.limit_violations = violations;
         self.report.max_effort_ratio = ratio;
         if !self.tau.iter().all(|x| x.is_finite()) {
-            return Err(DynamicsError::NonFiniteResult { what: "the controller torque" });
+            return Err(self.stopped_half_way(DynamicsError::NonFiniteResult { what: "the controller torque" }));
         }
-        Ok(())
+        self.failed = false;
+        Ok(&self.tau)
+    }
+
+    /// `e`, after undoing the currency of the joint-space model that a step made before it
+    /// failed.
+    fn stopped_half_way(&mut self, e: DynamicsError) -> DynamicsError {
+        self.chain.current = Default::default();
+        e
     }
 }
