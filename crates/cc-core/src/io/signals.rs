@@ -1,7 +1,8 @@
 //! The signals of a run: one row per recorded instant ([`Sample`]), by name. This is the one
 //! list of their names, row widths and how each row is read from a sample; Python's
-//! `SimulationResult` arrays are recorded by it (`crates/cc-py/src/run.rs`), and the names are
-//! `closedchain._native.SIGNALS`.
+//! `SimulationResult` arrays are recorded by it (`crates/cc-py/src/run.rs`), the MCAP log copies
+//! each instant by it and writes its own topics from these rows (`io::log::fields`),
+//! and the names are `closedchain._native.SIGNALS`.
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion};
 
@@ -66,6 +67,7 @@ impl Width {
 /// The index in [`SIGNALS`] of the signal called `name`. It is evaluated in constants (the
 /// log's field tables), where a name that is not a signal's is a compile error.
 #[allow(clippy::panic)] // only in constant evaluation: the build fails, never a run
+#[cfg_attr(not(feature = "mcap"), allow(dead_code))] // the log's tables use it
 pub(crate) const fn signal_index(name: &str) -> usize {
     let mut i = 0;
     while i < SIGNALS.len() {
@@ -77,6 +79,7 @@ pub(crate) const fn signal_index(name: &str) -> usize {
     panic!("no signal of this name in SIGNALS");
 }
 
+#[cfg_attr(not(feature = "mcap"), allow(dead_code))]
 const fn const_str_eq(a: &str, b: &str) -> bool {
     let (a, b) = (a.as_bytes(), b.as_bytes());
     if a.len() != b.len() {
