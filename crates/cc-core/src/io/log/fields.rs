@@ -3,7 +3,9 @@
 //! [`SIGNALS`], or a number computed from them), its description. The encoder writes the
 //! messages from these tables, the JSON schemas are made from them, and Python's `read_log`
 //! maps each topic back to the signals of a `SimulationResult` by them (`_native.LOG_FIELDS`,
-//! [`read_back_fields`]). Adding a field is one entry here.
+//! [`read_back_fields`]). Adding a field is one entry here (and, for the reader of the docs,
+//! its row in the topic table of the [module documentation](super), which a test checks; the
+//! golden log `tests/golden/mcap_log.txt` shows the new bytes).
 
 use nalgebra::Vector3;
 
