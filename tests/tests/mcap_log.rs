@@ -774,6 +774,74 @@ fn golden_text(bytes: &[u8]) -> String {
 /// are exactly `tests/golden/mcap_log.txt`. A deliberate change of the log (a new field) or of
 /// the fixture's numbers rewrites it with `CC_BLESS=1 cargo test -p cc-tests --test mcap_log`;
 /// review the diff.
+/// Two lines of the golden text are the same when their text outside numbers is, and each pair
+/// of numbers is written alike (a point, an exponent, the same sign) and equal to 1e-9
+/// relative, or both within 1e-12 of zero: a change of the last digits from rounding elsewhere (an IK answer moved by
+/// 1e-14) is not a change of the log; a field, its order or its format is.
+fn same_but_rounding(a: &str, b: &str) -> bool {
+    fn tokens(s: &str) -> Vec<(bool, &str)> {
+        let bytes = s.as_bytes();
+        let (mut out, mut start, mut i) = (Vec::new(), 0, 0);
+        while i < bytes.len() {
+            let starts_number =
+                bytes[i].is_ascii_digit() || (bytes[i] == b'-' && bytes.get(i + 1).is_some_and(|c| c.is_ascii_digit()));
+            if starts_number {
+                if start < i {
+                    out.push((false, &s[start..i]));
+                }
+                let mut j = i + 1;
+                while j < bytes.len()
+                    && (bytes[j].is_ascii_digit()
+                        || bytes[j] == b'.'
+                        || bytes[j] == b'e'
+                        || ((bytes[j] == b'-' || bytes[j] == b'+') && bytes[j - 1] == b'e'))
+                {
+                    j += 1;
+                }
+                out.push((true, &s[i..j]));
+                start = j;
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+        if start < bytes.len() {
+            out.push((false, &s[start..]));
+        }
+        out
+    }
+    let (ta, tb) = (tokens(a), tokens(b));
+    ta.len() == tb.len()
+        && ta.iter().zip(&tb).all(|(&(na, x), &(nb, y))| {
+            if x == y {
+                return true;
+            }
+            if !(na && nb) {
+                return false;
+            }
+            let shape = |t: &str| (t.contains('.'), t.contains('e'), t.starts_with('-'));
+            match (x.parse::<f64>(), y.parse::<f64>()) {
+                // Rounding noise about zero (a component of 1e-16 or 0.0) in either format.
+                (Ok(u), Ok(v)) if u.abs().max(v.abs()) <= 1e-12 => true,
+                (Ok(u), Ok(v)) => shape(x) == shape(y) && (u - v).abs() <= 1e-9 * u.abs().max(v.abs()),
+                _ => false,
+            }
+        })
+}
+
+#[test]
+fn golden_lines_differ_only_by_rounding() {
+    assert!(same_but_rounding(r#"{"x":1.0000000000000002,"y":-3}"#, r#"{"x":1.0,"y":-3}"#));
+    assert!(!same_but_rounding(r#"{"x":1.0,"y":-3}"#, r#"{"x":1,"y":-3}"#), "format of a number");
+    assert!(!same_but_rounding(r#"{"x":1.0}"#, r#"{"x":1.001}"#), "a value");
+    assert!(!same_but_rounding(r#"{"x":1.0}"#, r#"{"z":1.0}"#), "a key");
+    assert!(!same_but_rounding(r#"{"x":1.0,"y":2.0}"#, r#"{"x":1.0}"#), "a field");
+    assert!(same_but_rounding("message /tf at 20000000 ns: 13556 bytes", "message /tf at 20000000 ns: 13556 bytes"));
+    assert!(!same_but_rounding("13556 bytes", "13557 bytes"), "sizes are integers: exact to 1e-9");
+    assert!(same_but_rounding(r#"{"y":-1.1102230246251565e-16}"#, r#"{"y":0.0}"#), "noise about zero");
+    assert!(!same_but_rounding(r#"{"y":1e-6}"#, r#"{"y":0.0}"#), "a small value is a value");
+}
+
 #[test]
 fn schemas_and_messages_are_the_golden_ones() {
     let path = tmp("golden");
@@ -786,7 +854,9 @@ fn schemas_and_messages_are_the_golden_ones() {
         std::fs::write(&golden, &text).unwrap();
     }
     let expected = std::fs::read_to_string(&golden).unwrap();
-    if let Some((i, (got, want))) = text.lines().zip(expected.lines()).enumerate().find(|(_, (a, b))| a != b) {
+    if let Some((i, (got, want))) =
+        text.lines().zip(expected.lines()).enumerate().find(|(_, (a, b))| !same_but_rounding(a, b))
+    {
         panic!("line {} of the log's text differs from {}:\n got: {got}\nwant: {want}", i + 1, golden.display());
     }
     assert_eq!(text.lines().count(), expected.lines().count(), "lines of the log's text vs {}", golden.display());
