@@ -428,3 +428,62 @@ fn dense_solver_and_clarabel_agree_on_random_problems() {
     );
     assert!(infeasible >= 30 && dense >= 150 && friction >= 30, "{total} {dense} {friction} {infeasible}");
 }
+
+/// Warm and cold answers agree as the dense solver's answers and clarabel's do in
+/// `dense_solver_and_clarabel_agree_on_random_problems`: the status, the cost to 1e-9 relative
+/// (plus the absolute gap tolerance 1e-10), and τ, ε to 1e-7 relative (1e-5 with a second-order
+/// cone active, where a 1e-10 gap leaves τ that loose); returns τ's relative difference.
+fn assert_same_answer(a: &cc_core::chain::optimal::OptimalResult, b: &cc_core::chain::optimal::OptimalResult) -> f64 {
+    assert_eq!(a.status, b.status);
+    assert!((a.cost - b.cost).abs() <= 1e-9 * b.cost.abs() + 1e-10, "cost {} vs {}", a.cost, b.cost);
+    let tol = if cone_active(a) || cone_active(b) { 1e-5 } else { 1e-7 };
+    let (e_tau, e_eps) = (rel_err(a.tau.as_slice(), b.tau.as_slice()), rel_err(a.eps.as_slice(), b.eps.as_slice()));
+    assert!(e_tau <= tol && e_eps <= tol, "τ {e_tau:e}, ε {e_eps:e}: {} vs {}", a.tau, b.tau);
+    e_tau
+}
+
+/// Warm starts along the pads scenario's closed-loop run (`io::run::run_states`: the nearby
+/// programs a 500 Hz controller solves, here every 12th of the 6 s run so that the friction cones and
+/// normal-force bounds change activity) give the cold answers, with an infeasible program (500×
+/// the acceleration) in between and after `reset_warm_start`: every solve after an optimal one
+/// starts warm and converges so, the one after an infeasible one or a reset starts cold, and the
+/// warm starts take fewer iterations in total.
+#[test]
+fn warm_starts_along_a_controlled_run_give_the_cold_answers() {
+    let sc = cc_core::io::scenario::Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml"))
+        .unwrap();
+    let model = &sc.truth;
+    let problem = sc.internal_force.optimal_problem().unwrap().clone();
+    let states: Vec<_> = cc_core::io::run::run_states(&sc, 3000).unwrap().into_iter().step_by(12).collect();
+    let mut warm = OptimalDistribution::new(model, problem.clone()).unwrap();
+    let mut cold = OptimalDistribution::new(model, problem).unwrap();
+    cold.set_warm_start(false);
+    let (mut it_warm, mut it_cold, mut changes, mut worst) = (0, 0, 0, 0.0f64);
+    let mut previous: Option<cc_core::chain::optimal::OptimalResult> = None;
+    for (k, s) in states.iter().enumerate() {
+        let infeasible = k == 100;
+        let qdd: Vec<f64> = s.qdd.iter().map(|v| if infeasible { 500.0 * v } else { *v }).collect();
+        if k == 180 {
+            warm.reset_warm_start();
+        }
+        let a = warm.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
+        let b = cold.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
+        worst = worst.max(assert_same_answer(&a, &b));
+        assert_eq!(a.status == OptimalStatus::Infeasible, infeasible, "step {k}");
+        let after_optimal = previous.as_ref().is_some_and(|p| p.status == OptimalStatus::Optimal) && k != 180;
+        assert_eq!(a.warm_started, after_optimal && !infeasible, "step {k}");
+        assert!(!b.warm_started);
+        if let Some(p) = &previous {
+            changes += usize::from(p.active != a.active);
+        }
+        it_warm += a.iterations;
+        it_cold += b.iterations;
+        previous = Some(a);
+    }
+    eprintln!(
+        "{} solves: {it_warm} iterations warm, {it_cold} cold; {changes} active-set changes; τ at most {worst:.1e} apart",
+        states.len()
+    );
+    assert!(changes >= 5, "{changes} active-set changes");
+    assert!(2 * it_warm < 2 * it_cold - it_cold / 4, "{it_warm} iterations warm against {it_cold} cold");
+}

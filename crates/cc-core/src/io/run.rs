@@ -507,3 +507,46 @@ fn run_inner(
     progress(1.0);
     Ok(())
 }
+
+/// One instant of a closed-loop run: the state and the truth's joint acceleration under the
+/// commanded torque.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunState {
+    /// Joint positions.
+    pub q: Vec<f64>,
+    /// Joint velocities.
+    pub qd: Vec<f64>,
+    /// The truth's `q̈` at `(q, q̇)` under the controller's torque (consistent with the grasps).
+    pub qdd: Vec<f64>,
+}
+
+/// The first `steps` control instants of `scenario`'s closed-loop run, as [`run`] steps them
+/// (its controller with the measured wrenches fed back, its simulator), without logging: the
+/// smooth sequence of nearby states a controller sees, e.g. to time or test a warm-started solve
+/// along it.
+pub fn run_states(scenario: &Scenario, steps: usize) -> Result<Vec<RunState>, RunStop> {
+    let truth = &scenario.truth;
+    let n = truth.dof();
+    let mut sim = Simulator::new(truth, &scenario.q0, &vec![0.0; n], scenario.sim).map_err(RunStop::Refused)?;
+    let mut ctrl = scenario.new_controller().map_err(RunStop::Refused)?;
+    let points_obj = truth.grasp_points_in_object();
+    let mut f_internal = DVector::zeros(6 * truth.k());
+    let mut measured: Option<DVector<f64>> = None;
+    let mut out = Vec::with_capacity(steps);
+    for step in 0..steps {
+        let t = sim.time();
+        let reference = scenario.trajectory.sample(t);
+        let internal =
+            scenario.internal_force.reference_at(&reference.pose.rotation, &points_obj, f_internal.as_mut_slice());
+        let (q, qd) = (sim.q().as_slice().to_vec(), sim.qd().as_slice().to_vec());
+        let tau = ctrl
+            .step_with(&q, &qd, &reference, internal, measured.as_ref().map(|m| m.as_slice()), scenario.sim.dt)
+            .map_err(|source| RunStop::Controller { step, time: t, source })?
+            .clone_owned();
+        let now = sim.evaluate(tau.as_slice()).map_err(|source| RunStop::Dynamics { step, time: t, source })?;
+        measured = Some(now.wrenches().clone_owned());
+        out.push(RunState { q, qd, qdd: now.qdd().as_slice().to_vec() });
+        sim.step(tau.as_slice()).map_err(RunStop::Simulation)?;
+    }
+    Ok(out)
+}

@@ -56,6 +56,10 @@ const STEP_FRACTION: f64 = 0.99;
 const MIN_STEP: f64 = 1e-10;
 /// Iterative refinement steps of each Newton solve (at most; they stop at roundoff).
 const REFINEMENT_STEPS: usize = 2;
+/// The weight `β` of the previous answer in a warm start (the rest is the cold start's): 0.99
+/// took the fewest iterations along the pads scenario's run (11.3 per solve against 17.4 cold;
+/// 0.97: 12.6, 0.98: 11.7, 0.995: 16.1, 0.999: 12.9).
+const WARM_WEIGHT: f64 = 0.99;
 /// The largest second-order cone handled (the programs here have 3 and 4).
 const MAX_CONE_DIM: usize = 8;
 /// Relative gap below which each Newton solve is refined.
@@ -129,9 +133,16 @@ pub(crate) struct Dense {
     d: Vec<f64>,
     /// The primal answer.
     pub z: Vec<f64>,
-    /// The last iterate within the acceptable tolerances, and its iteration.
+    /// The last iterate within the acceptable tolerances (all four parts: the answer, and the
+    /// point the next warm start blends), and its iteration.
     z_best: Vec<f64>,
+    y_best: Vec<f64>,
+    s_best: Vec<f64>,
+    lam_best: Vec<f64>,
     best_iteration: Option<u32>,
+    /// Whether `*_best` hold the answer of the last solve (it was [`Outcome::Solved`]), so that
+    /// the next solve may start from them.
+    warm_ready: bool,
     y: Vec<f64>,
     s: Vec<f64>,
     lam: Vec<f64>,
@@ -165,8 +176,10 @@ pub(crate) struct Dense {
     dl0: Vec<f64>,
     wm: Vec<f64>,
     wm2: Vec<f64>,
-    /// Iterations of the last solve.
+    /// Iterations of the last solve (a failed warm attempt's included).
     pub iterations: u32,
+    /// Whether the last solve's answer came from the warm start.
+    pub warm_started: bool,
 }
 
 impl Dense {
@@ -289,7 +302,11 @@ impl Dense {
             d: vec![0.0; p],
             z: vec![0.0; n],
             z_best: vec![0.0; n],
+            y_best: vec![0.0; p],
+            s_best: vec![0.0; mi],
+            lam_best: vec![0.0; mi],
             best_iteration: None,
+            warm_ready: false,
             y: vec![0.0; p],
             s: vec![0.0; mi],
             lam: vec![0.0; mi],
@@ -322,6 +339,7 @@ impl Dense {
             wm: vec![0.0; mi],
             wm2: vec![0.0; mi],
             iterations: 0,
+            warm_started: false,
         })
     }
 
@@ -765,9 +783,65 @@ impl Dense {
         }
     }
 
-    /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`].
-    pub fn solve(&mut self, program: &Program) -> Outcome {
+    /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`]. With `warm`
+    /// and the previous solve's answer at hand (it was solved, on this layout), the iteration
+    /// starts from that answer blended with the cold start ([`Dense::blend_warm_point`]); if that
+    /// does not converge, the cold solve runs as without `warm` (its iterations are added).
+    pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
+        let blend = warm && self.warm_ready;
+        self.warm_ready = false;
+        self.warm_started = false;
+        let mut spent = 0;
+        if blend {
+            if self.run(program, true) == Outcome::Solved {
+                self.warm_started = true;
+                self.warm_ready = true;
+                return Outcome::Solved;
+            }
+            spent = self.iterations;
+        }
+        let outcome = self.run(program, false);
+        self.iterations += spent;
+        self.warm_ready = outcome == Outcome::Solved;
+        outcome
+    }
+
+    /// Forgets the last answer: the next solve starts cold.
+    pub fn forget_warm_point(&mut self) {
+        self.warm_ready = false;
+    }
+
+    /// Copies the iterate into `*_best`.
+    fn save_best(&mut self) {
+        self.z_best.copy_from_slice(&self.z);
+        self.y_best.copy_from_slice(&self.y);
+        self.s_best.copy_from_slice(&self.s);
+        self.lam_best.copy_from_slice(&self.lam);
+        self.best_iteration = Some(self.iterations);
+    }
+
+    /// The warm start: `v ← β v* + (1 − β) v_c` for each of `z, y, s, λ`, `v*` the previous
+    /// answer (in `*_best`), `v_c` the cold start just computed (Skajaa, Andersen & Ye 2013, who
+    /// warm-start the homogeneous interior point so). Convex in each cone, so `s, λ` stay
+    /// strictly inside; `1 − β` keeps the complementarity off the boundary (`sᵀλ ≈ (1 − β)·
+    /// (s*ᵀλ_c + s_cᵀλ*)`, centred enough for Mehrotra's steps) while the residuals of the new
+    /// data stay small.
+    fn blend_warm_point(&mut self) {
+        for (v, b) in [
+            (&mut self.z, &self.z_best),
+            (&mut self.y, &self.y_best),
+            (&mut self.s, &self.s_best),
+            (&mut self.lam, &self.lam_best),
+        ] {
+            for (x, xb) in v.iter_mut().zip(b.iter()) {
+                *x = WARM_WEIGHT * xb + (1.0 - WARM_WEIGHT) * *x;
+            }
+        }
+    }
+
+    /// One interior-point run from the cold start (blended with the last answer with `warm`).
+    fn run(&mut self, program: &Program, warm: bool) -> Outcome {
         self.iterations = 0;
         self.best_iteration = None;
         let (pm, q) = (&program.p, program.q.as_slice());
@@ -800,6 +874,9 @@ impl Dense {
         }
         shift_inside(&self.cones, &mut self.s);
         shift_inside(&self.cones, &mut self.lam);
+        if warm {
+            self.blend_warm_point();
+        }
 
         let cert_scale = 1.0 + inf_norm(&self.h).max(inf_norm(&self.d));
         let mut stalls = 0;
@@ -820,11 +897,11 @@ impl Dense {
                 pres <= tol_feas && dres <= tol_feas && (gap <= tol_gap || gap <= tol_gap * objective)
             };
             if within(TOL_TARGET, TOL_TARGET) {
+                self.save_best();
                 return Outcome::Solved;
             }
             if within(TOL_FEAS, TOL_GAP) {
-                self.z_best.copy_from_slice(&self.z);
-                self.best_iteration = Some(self.iterations);
+                self.save_best();
             } else if self.best_iteration.is_some() {
                 // Past an acceptable iterate the residuals grew: roundoff has the upper hand.
                 return self.best_or("");

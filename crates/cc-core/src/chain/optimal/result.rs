@@ -49,6 +49,10 @@ pub struct OptimalResult {
     /// Interior-point iterations: the dense solver's, plus clarabel's (all phases) when it
     /// answered.
     pub iterations: u32,
+    /// Whether the answer came from an iteration started at the previous answer (the dense
+    /// solver's warm start, [`OptimalDistribution::set_warm_start`](super::OptimalDistribution::set_warm_start));
+    /// `false` for a cold start, a warm start that fell back to the cold one, and clarabel.
+    pub warm_started: bool,
     /// Wall time of the solve (assembly + solver), seconds.
     pub solve_time: f64,
 }
@@ -67,6 +71,7 @@ impl OptimalResult {
             cost: f64::NAN,
             violation: 0.0,
             iterations: 0,
+            warm_started: false,
             solve_time: 0.0,
         }
     }

@@ -35,6 +35,8 @@ pub struct OptimalDistribution {
     dense: Option<Dense>,
     /// Only clarabel (the dense solver skipped), for comparisons.
     clarabel_only: bool,
+    /// Whether a solve may start from the previous answer ([`OptimalDistribution::set_warm_start`]).
+    warm_start: bool,
     /// Which solver gave the last answer.
     answered_by: Backend,
     result: OptimalResult,
@@ -56,6 +58,7 @@ impl Clone for OptimalDistribution {
             solver: None,
             dense: self.dense.clone(),
             clarabel_only: self.clarabel_only,
+            warm_start: self.warm_start,
             answered_by: self.answered_by,
             result: self.result.clone(),
         }
@@ -116,6 +119,7 @@ impl OptimalDistribution {
             solver: None,
             dense,
             clarabel_only: false,
+            warm_start: true,
             answered_by: Backend::Dense,
             result,
         })
@@ -125,6 +129,24 @@ impl OptimalDistribution {
     /// usual (`false`, the default): the comparison of the two in the tests.
     pub fn use_clarabel_only(&mut self, on: bool) {
         self.clarabel_only = on;
+    }
+
+    /// Lets each solve start from the previous answer when there is one (`true`, the default),
+    /// or makes every solve start cold (`false`). A warm start is tried only when the previous
+    /// solve was answered by the dense solver (so it is an optimum of a program of this
+    /// workspace's layout, the one fixed by [`OptimalDistribution::new`]); when the warm-started
+    /// iteration does not converge, the cold one runs, so the answer is the same optimum to the
+    /// solver's tolerances either way ([`OptimalResult::warm_started`] says which start gave
+    /// it, [`OptimalResult::iterations`] counts both).
+    pub fn set_warm_start(&mut self, on: bool) {
+        self.warm_start = on;
+    }
+
+    /// Forgets the previous answer: the next solve starts cold (then warm starts resume).
+    pub fn reset_warm_start(&mut self) {
+        if let Some(d) = self.dense.as_mut() {
+            d.forget_warm_point();
+        }
     }
 
     /// Which solver gave the last answer.
@@ -201,13 +223,19 @@ impl OptimalDistribution {
         // The dense solver answers every program it converges on; clarabel the rest (it
         // certifies infeasibility and computes the least-violating answer).
         let dense_outcome = match (&mut self.dense, self.clarabel_only) {
-            (Some(d), false) => d.solve(&self.program),
+            (Some(d), false) => d.solve(&self.program, self.warm_start),
+            (Some(d), true) => {
+                d.forget_warm_point();
+                Outcome::NotSolved("dense solver not used")
+            }
             _ => Outcome::NotSolved("dense solver not used"),
         };
+        let mut warm_started = false;
         let z: Vec<f64>;
         let (zs, iterations, violation, st) = match (dense_outcome, &self.dense) {
             (Outcome::Solved, Some(d)) => {
                 self.answered_by = Backend::Dense;
+                warm_started = d.warm_started;
                 (d.z.as_slice(), d.iterations, 0.0, OptimalStatus::Optimal)
             }
             _ => {
@@ -238,6 +266,7 @@ impl OptimalDistribution {
         let c = self.program.c;
         res.status = st;
         res.iterations = iterations;
+        res.warm_started = warm_started;
         res.violation = violation;
         res.eps.as_mut_slice().copy_from_slice(&zs[..c]);
         psi.mul_to(&res.eps, &mut res.wrenches);
