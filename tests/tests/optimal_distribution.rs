@@ -487,3 +487,35 @@ fn warm_starts_along_a_controlled_run_give_the_cold_answers() {
     assert!(changes >= 5, "{changes} active-set changes");
     assert!(2 * it_warm < 2 * it_cold - it_cold / 4, "{it_warm} iterations warm against {it_cold} cold");
 }
+
+/// A warm start from an unrelated program (random states of the 2- and 3-arm chains one after
+/// the other, pads with torque limits) still gives the cold answer: it converges from there or
+/// falls back to the cold solve (`warm_started` false, both runs' iterations counted), and
+/// the warm starts cost no more iterations in total.
+#[test]
+fn warm_starts_between_unrelated_states_give_the_cold_answers() {
+    for model in chains() {
+        let mut problem = OptimalProblem::new(&model);
+        problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(&model));
+        problem.grasps = vec![GraspModel::Contacts(pads(0.5, 1.0)); model.k()];
+        let mut warm = OptimalDistribution::new(&model, problem.clone()).unwrap();
+        let mut cold = OptimalDistribution::new(&model, problem).unwrap();
+        cold.set_warm_start(false);
+        let (mut started, mut it_warm, mut it_cold) = (0, 0, 0);
+        let list = states(&model, 40, 7);
+        for (q, qd, qdd) in &list {
+            let a = warm.solve(&model, q, qd, qdd).unwrap().clone();
+            let b = cold.solve(&model, q, qd, qdd).unwrap().clone();
+            assert_same_answer(&a, &b);
+            started += usize::from(a.warm_started);
+            it_warm += a.iterations;
+            it_cold += b.iterations;
+        }
+        eprintln!(
+            "{} arms: {started} of {} converged warm; {it_warm} iterations against {it_cold} cold",
+            model.k(),
+            list.len()
+        );
+        assert!(it_warm <= it_cold, "{it_warm} iterations warm against {it_cold} cold");
+    }
+}

@@ -56,10 +56,11 @@ const STEP_FRACTION: f64 = 0.99;
 const MIN_STEP: f64 = 1e-10;
 /// Iterative refinement steps of each Newton solve (at most; they stop at roundoff).
 const REFINEMENT_STEPS: usize = 2;
-/// The weight `β` of the previous answer in a warm start (the rest is the cold start's): 0.99
-/// took the fewest iterations along the pads scenario's run (11.3 per solve against 17.4 cold;
-/// 0.97: 12.6, 0.98: 11.7, 0.995: 16.1, 0.999: 12.9).
-const WARM_WEIGHT: f64 = 0.99;
+/// The shift `θ` of a warm start ([`Dense::warm_point`]), relative to the previous answer's
+/// mean `s₀` and `λ₀`. Along the pads scenario's run (consecutive 2 ms steps) 10⁻³ takes 8.6
+/// iterations per solve against 17.6 cold (10⁻¹: 9.6, 10⁻²: 9.2, 10⁻⁴: 8.2; 10⁻⁵ let some warm
+/// starts fail, back to the cold solve); 10⁻³ keeps that margin.
+const WARM_SHIFT: f64 = 1e-3;
 /// The largest second-order cone handled (the programs here have 3 and 4).
 const MAX_CONE_DIM: usize = 8;
 /// Relative gap below which each Newton solve is refined.
@@ -134,12 +135,14 @@ pub(crate) struct Dense {
     /// The primal answer.
     pub z: Vec<f64>,
     /// The last iterate within the acceptable tolerances (all four parts: the answer, and the
-    /// point the next warm start blends), and its iteration.
+    /// point the next warm start starts from), and its iteration.
     z_best: Vec<f64>,
     y_best: Vec<f64>,
     s_best: Vec<f64>,
     lam_best: Vec<f64>,
     best_iteration: Option<u32>,
+    /// `max(1, min(|primal|, |dual objective|))` at that iterate (the gap test's scale).
+    best_objective: f64,
     /// Whether `*_best` hold the answer of the last solve (it was [`Outcome::Solved`]), so that
     /// the next solve may start from them.
     warm_ready: bool,
@@ -306,6 +309,7 @@ impl Dense {
             s_best: vec![0.0; mi],
             lam_best: vec![0.0; mi],
             best_iteration: None,
+            best_objective: 1.0,
             warm_ready: false,
             y: vec![0.0; p],
             s: vec![0.0; mi],
@@ -785,15 +789,15 @@ impl Dense {
 
     /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`]. With `warm`
     /// and the previous solve's answer at hand (it was solved, on this layout), the iteration
-    /// starts from that answer blended with the cold start ([`Dense::blend_warm_point`]); if that
+    /// starts from that answer pushed back inside its cones ([`Dense::warm_point`]); if that
     /// does not converge, the cold solve runs as without `warm` (its iterations are added).
     pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
-        let blend = warm && self.warm_ready;
+        let from_last = warm && self.warm_ready;
         self.warm_ready = false;
         self.warm_started = false;
         let mut spent = 0;
-        if blend {
+        if from_last {
             if self.run(program, true) == Outcome::Solved {
                 self.warm_started = true;
                 self.warm_ready = true;
@@ -812,8 +816,9 @@ impl Dense {
         self.warm_ready = false;
     }
 
-    /// Copies the iterate into `*_best`.
-    fn save_best(&mut self) {
+    /// Copies the iterate into `*_best`, with the objective scale of the gap test.
+    fn save_best(&mut self, objective: f64) {
+        self.best_objective = objective;
         self.z_best.copy_from_slice(&self.z);
         self.y_best.copy_from_slice(&self.y);
         self.s_best.copy_from_slice(&self.s);
@@ -821,37 +826,43 @@ impl Dense {
         self.best_iteration = Some(self.iterations);
     }
 
-    /// The warm start: `v ← β v* + (1 − β) v_c` for each of `z, y, s, λ`, `v*` the previous
-    /// answer (in `*_best`), `v_c` the cold start just computed (Skajaa, Andersen & Ye 2013, who
-    /// warm-start the homogeneous interior point so). Convex in each cone, so `s, λ` stay
-    /// strictly inside; `1 − β` keeps the complementarity off the boundary (`sᵀλ ≈ (1 − β)·
-    /// (s*ᵀλ_c + s_cᵀλ*)`, centred enough for Mehrotra's steps) while the residuals of the new
-    /// data stay small.
-    fn blend_warm_point(&mut self) {
-        for (v, b) in [
-            (&mut self.z, &self.z_best),
-            (&mut self.y, &self.y_best),
-            (&mut self.s, &self.s_best),
-            (&mut self.lam, &self.lam_best),
-        ] {
-            for (x, xb) in v.iter_mut().zip(b.iter()) {
-                *x = WARM_WEIGHT * xb + (1.0 - WARM_WEIGHT) * *x;
-            }
+    /// The warm start from the previous answer `(z*, y*, s*, λ*)` (in `*_best`, an iterate, so
+    /// strictly inside its cones): `z = z*`, `y = y*`, and the cone parts pushed back inside
+    /// along the cones' identity `e` (1 for a nonneg row, `(1, 0, …)` for a cone),
+    ///
+    /// ```text
+    /// s = s* + θ s̄ e,   λ = λ* + θ λ̂ e,
+    /// s̄ = (1/K) Σ_k s*_k,0,   λ̂ = max((1/K) Σ_k λ*_k,0, f̄ / (K s̄))
+    /// ```
+    ///
+    /// (`K` cones, `θ` = [`WARM_SHIFT`], `f̄` the objective scale of the gap test at `z*`): on
+    /// each side a shift of the size of that side's own iterate, the dual one at least the dual
+    /// scale the objective implies (when no constraint binds, `λ* → 0` solve after solve and
+    /// would underflow), so that the start's gap `sᵀλ ≥ θ λ̂ Σ_k s*_k,0 ≥ θ f̄`: a modest
+    /// complementarity off the boundary, from which the new program's Mehrotra steps start (as
+    /// Gondzio's and Yildirim & Wright's warm starts push the previous optimum back into the
+    /// interior; a start on the boundary would stall the steps).
+    fn warm_point(&mut self) {
+        self.z.copy_from_slice(&self.z_best);
+        self.y.copy_from_slice(&self.y_best);
+        self.s.copy_from_slice(&self.s_best);
+        self.lam.copy_from_slice(&self.lam_best);
+        let k = self.cones.len().max(1) as f64;
+        let s_bar = self.cones.iter().map(|c| self.s[c.off]).sum::<f64>() / k;
+        let l_bar = self.cones.iter().map(|c| self.lam[c.off]).sum::<f64>() / k;
+        let l_hat = if s_bar > 0.0 { l_bar.max(self.best_objective / (k * s_bar)) } else { l_bar };
+        for cone in &self.cones {
+            self.s[cone.off] += WARM_SHIFT * s_bar;
+            self.lam[cone.off] += WARM_SHIFT * l_hat;
         }
     }
 
-    /// One interior-point run from the cold start (blended with the last answer with `warm`).
-    fn run(&mut self, program: &Program, warm: bool) -> Outcome {
-        self.iterations = 0;
-        self.best_iteration = None;
-        let (pm, q) = (&program.p, program.q.as_slice());
-        // Start: [P + GᵀG, Eᵀ; E, 0][z; y] = [−q + Gᵀh; d], s = h − Gz, λ = −s, shifted inside.
+    /// The cold start: `[P + GᵀG, Eᵀ; E, 0][z; y] = [−q + Gᵀh; d]`, `s = h − Gz`, `λ = −s`, both
+    /// shifted inside; `false` if that system's factorisation fails.
+    fn cold_point(&mut self, q: &[f64]) -> bool {
         self.identity_scaling();
-        if !self.p_definite {
-            return Outcome::NotSolved("P is not positive definite");
-        }
         if !self.factor() {
-            return Outcome::NotSolved("factorisation of the starting system failed");
+            return false;
         }
         for (r, qi) in self.r1.iter_mut().zip(q) {
             *r = -qi;
@@ -874,8 +885,21 @@ impl Dense {
         }
         shift_inside(&self.cones, &mut self.s);
         shift_inside(&self.cones, &mut self.lam);
+        true
+    }
+
+    /// One interior-point run from the cold start, or with `warm` from the last answer.
+    fn run(&mut self, program: &Program, warm: bool) -> Outcome {
+        self.iterations = 0;
+        self.best_iteration = None;
+        let (pm, q) = (&program.p, program.q.as_slice());
+        if !self.p_definite {
+            return Outcome::NotSolved("P is not positive definite");
+        }
         if warm {
-            self.blend_warm_point();
+            self.warm_point();
+        } else if !self.cold_point(q) {
+            return Outcome::NotSolved("factorisation of the starting system failed");
         }
 
         let cert_scale = 1.0 + inf_norm(&self.h).max(inf_norm(&self.d));
@@ -897,11 +921,11 @@ impl Dense {
                 pres <= tol_feas && dres <= tol_feas && (gap <= tol_gap || gap <= tol_gap * objective)
             };
             if within(TOL_TARGET, TOL_TARGET) {
-                self.save_best();
+                self.save_best(objective);
                 return Outcome::Solved;
             }
             if within(TOL_FEAS, TOL_GAP) {
-                self.save_best();
+                self.save_best(objective);
             } else if self.best_iteration.is_some() {
                 // Past an acceptable iterate the residuals grew: roundoff has the upper hand.
                 return self.best_or("");
@@ -1275,6 +1299,70 @@ fn axpy(f: f64, a: &[f64], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::optimal::problem::{Cost, GraspModel, OptimalProblem, parallel_jaw_pads};
+    use crate::chain::optimal::program::StateTerms;
+    use nalgebra::{DMatrix, DVector, Matrix3};
+
+    /// A two-grasp program (c = 6, eight joints with 30 N·m limits, parallel-jaw pads on both
+    /// grasps) at a synthetic state that moves with `t`: `H`, `τ_a` and the grasps' share of a
+    /// 10 N weight (`ΦY`) change smoothly, `Ψ = [I; −I]`.
+    fn program_at(program: &mut Program, t: f64) {
+        let h = DMatrix::from_fn(8, 6, |i, j| (((i + 1) * (j + 1)) as f64 * 0.7 + t).sin() * 0.5);
+        let tau_a = DVector::from_fn(8, |i, _| 5.0 * ((i as f64) + 2.0 * t).cos());
+        let mut psi = DMatrix::zeros(12, 6);
+        for i in 0..6 {
+            psi[(i, i)] = 1.0;
+            psi[(6 + i, i)] = -1.0;
+        }
+        let phi_y = DVector::from_fn(12, |i, _| match i {
+            2 | 8 => -5.0 + t,
+            0 => 1.0 + t.sin(),
+            _ => 0.0,
+        });
+        let r_tool = [Matrix3::identity(); 2];
+        program.fill(&StateTerms { h: &h, tau_a: &tau_a, psi: &psi, phi_y: &phi_y, r_tool: &r_tool });
+    }
+
+    fn pads_program() -> Program {
+        let problem = OptimalProblem {
+            cost: Cost::Torque { weights: None },
+            torque_limits: Some(vec![30.0; 8]),
+            grasps: vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); 2],
+            eps_lower: None,
+            eps_upper: None,
+        };
+        Program::new(&problem, vec![30.0; 8], vec![1.0 / 900.0; 8], 6, 2)
+    }
+
+    /// Along a sequence of nearby programs, the warm-started solve (from the previous answer)
+    /// gives the cold solve's `z` (ε, the only part with a unique optimum here, to 1e-7
+    /// relative) in fewer iterations; a reset or a failed solve makes the next start cold.
+    #[test]
+    fn warm_start_gives_the_cold_answer_in_fewer_iterations() {
+        let mut program = pads_program();
+        let mut warm = Dense::new(&program).unwrap();
+        let mut cold = warm.clone();
+        let (mut it_warm, mut it_cold) = (0, 0);
+        for step in 0..40 {
+            if step == 20 {
+                warm.forget_warm_point();
+            }
+            program_at(&mut program, 0.002 * step as f64);
+            assert_eq!(warm.solve(&program, true), Outcome::Solved);
+            assert_eq!(cold.solve(&program, false), Outcome::Solved);
+            assert_eq!(warm.warm_started, step != 0 && step != 20, "step {step}");
+            assert!(!cold.warm_started);
+            let (a, b) = (&warm.z[..6], &cold.z[..6]);
+            let diff = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+            let size = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1.0);
+            assert!(diff <= 1e-7 * size, "step {step}: ε {a:?} vs {b:?}");
+            if warm.warm_started {
+                it_warm += warm.iterations;
+                it_cold += cold.iterations;
+            }
+        }
+        assert!(2 * it_warm < it_cold + it_cold / 4, "{it_warm} iterations warm against {it_cold} cold");
+    }
 
     #[test]
     fn nt_scaling_maps_s_and_lambda_to_the_same_point() {
