@@ -14,7 +14,10 @@
 //!   simulator is put back at the initial state every [`SIM_RESET`] steps (and after a failed
 //!   step) so that a long bench cannot drift away from it; the clone this costs is counted, once
 //!   per `SIM_RESET` calls. `optimal_distribution` is one optimal load distribution (issue 14)
-//!   at the initial state: torque cost, URDF torque limits, parallel-jaw pads on every grasp.
+//!   at the initial state, started cold: torque cost, URDF torque limits, parallel-jaw pads on
+//!   every grasp; `optimal_distribution_warm` the same program along the scenario's closed-loop
+//!   run, each solve warm-started from the previous one (what the controller's `optimal`
+//!   reference pays per step).
 //! - `bench --urdf FILE --tip LINK` times, on random joint states from a fixed seed, the public
 //!   single-arm entry points of cc-core (each checks its inputs and runs forward kinematics
 //!   itself): `fk` (forward kinematics: body poses, motion subspaces, world inertias, tool pose),
@@ -64,7 +67,7 @@ pub struct BenchArgs {
     pub seed: u64,
     /// Print one JSON object on stdout and nothing else: for a scenario
     /// `{"forward_dynamics": {"min_ns": .., "median_ns": ..}, "control_step": .., "sim_step": ..,
-    /// "optimal_distribution": ..}`;
+    /// "optimal_distribution": .., "optimal_distribution_warm": ..}`;
     /// with --urdf `{"rnea": .., "crba": .., "jacobian": .., "jdot_qdot": .., "fk": ..}`.
     #[arg(long)]
     pub json: bool,
@@ -84,6 +87,9 @@ const ARM_ITERATIONS: u64 = 200_000;
 
 /// Default `--iterations` for a scenario (its calls are 10–100× longer).
 const SCENARIO_ITERATIONS: u64 = 20_000;
+
+/// Control instants of the run that `optimal_distribution_warm` solves along (1 s at 500 Hz).
+const WARM_STATES: usize = 500;
 
 /// `sim_step` puts the simulator back at the initial state every this many steps.
 pub const SIM_RESET: usize = 1000;
@@ -177,27 +183,48 @@ fn time_closed_chain(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Vec<(
         });
         out.push(("forward_dynamics_derivatives", d));
     }
-    out.push(("optimal_distribution", time_optimal_distribution(plan, sc, init)?));
+    let [cold, warm] = time_optimal_distribution(plan, sc, init)?;
+    out.push(("optimal_distribution", cold));
+    out.push(("optimal_distribution_warm", warm));
     Ok(out)
 }
 
 /// One optimal load distribution (issue 14) at the initial state with the truth's `q̈`: torque
 /// cost, the URDF torque limits, every grasp a pair of parallel-jaw pads (8 contacts, μ = 0.5,
-/// ≥ 1 N each). Checked once (it must solve, feasible or not) before it is timed.
-fn time_optimal_distribution(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Stats, Failure> {
+/// ≥ 1 N each), started cold at every call (`optimal_distribution`); and the same program along
+/// the first [`WARM_STATES`] control instants of the scenario's closed-loop run
+/// (`io::run::run_states`), each solve warm-started from the previous one, as the controller's
+/// are (`optimal_distribution_warm`; the run is walked forward and back so that consecutive
+/// solves are always neighbours). Each checked once (it must solve, feasible or not) before it
+/// is timed.
+fn time_optimal_distribution(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<[Stats; 2], Failure> {
     use cc_core::chain::optimal::{GraspModel, OptimalDistribution, OptimalProblem, parallel_jaw_pads};
+    let failure = |e: &dyn std::fmt::Display| Failure(format!("optimal distribution: {e}"));
     let model = &sc.truth;
     let (q0, qd0, qdd) = (sc.q0.as_slice(), init.qd0.as_slice(), init.truth.qdd.as_slice());
     let mut problem = OptimalProblem::new(model);
     problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(model));
     problem.grasps = vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); model.k()];
-    let mut opt =
-        OptimalDistribution::new(model, problem).map_err(|e| Failure(format!("optimal distribution: {e}")))?;
-    opt.solve(model, q0, qd0, qdd).map_err(|e| Failure(format!("optimal distribution: {e}")))?;
-    Ok(timing::measure(plan, |_| {
+    let mut opt = OptimalDistribution::new(model, problem).map_err(|e| failure(&e))?;
+    let mut warm = opt.clone();
+    opt.set_warm_start(false);
+    opt.solve(model, q0, qd0, qdd).map_err(|e| failure(&e))?;
+    let cold = timing::measure(plan, |_| {
         let r = opt.solve(model, black_box(q0), black_box(qd0), black_box(qdd));
         black_box(r.map(|r| r.tau[0]).is_ok());
-    }))
+    });
+    let states = cc_core::io::run::run_states(sc, WARM_STATES).map_err(|e| failure(&e))?;
+    for s in &states {
+        warm.solve(model, &s.q, &s.qd, &s.qdd).map_err(|e| failure(&e))?;
+    }
+    let period = 2 * states.len().max(2) - 2;
+    let along = timing::measure(plan, |k| {
+        let i = k % period;
+        let s = &states[if i < states.len() { i } else { period - i }];
+        let r = warm.solve(model, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd));
+        black_box(r.map(|r| r.tau[0]).is_ok());
+    });
+    Ok([cold, along])
 }
 
 fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)]) -> String {
@@ -221,9 +248,9 @@ fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)])
         plan.batches,
         plan.batch
     );
-    out.push_str(&format!("{:<18} {:>10} {:>10}\n", "call", "min", "median"));
+    out.push_str(&format!("{:<26} {:>10} {:>10}\n", "call", "min", "median"));
     for (name, s) in results {
-        out.push_str(&format!("{name:<18} {:>10.1} {:>10.1}\n", s.min_ns, s.median_ns));
+        out.push_str(&format!("{name:<26} {:>10.1} {:>10.1}\n", s.min_ns, s.median_ns));
     }
     out
 }

@@ -440,7 +440,14 @@ fn bench_json_for_a_scenario_has_the_four_calls() {
     keys.sort_unstable();
     assert_eq!(
         keys,
-        ["control_step", "forward_dynamics", "forward_dynamics_derivatives", "optimal_distribution", "sim_step"]
+        [
+            "control_step",
+            "forward_dynamics",
+            "forward_dynamics_derivatives",
+            "optimal_distribution",
+            "optimal_distribution_warm",
+            "sim_step"
+        ]
     );
     for (name, v) in obj {
         let min = v["min_ns"].as_f64().unwrap_or(f64::NAN);
@@ -454,7 +461,7 @@ fn bench_json_for_a_scenario_has_the_four_calls() {
     let out = closedchain(&["bench", &path_str(&scenario), "--iterations", "20"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = stdout(&out);
-    for call in ["forward_dynamics", "control_step", "sim_step", "optimal_distribution"] {
+    for call in ["forward_dynamics", "control_step", "sim_step", "optimal_distribution", "optimal_distribution_warm"] {
         assert!(text.lines().any(|l| l.starts_with(call)), "no {call} row in:\n{text}");
     }
 }

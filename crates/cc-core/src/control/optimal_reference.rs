@@ -18,6 +18,11 @@
 //! keeps the previous `ε_d` (zero before the first feasible step) and is counted
 //! ([`crate::control::Controller::optimal_infeasible_steps`]).
 //!
+//! **Warm start.** The workspace lives in the controller, so each step's solve starts from the
+//! previous step's answer ([`OptimalDistribution::set_warm_start`]; after an infeasible step,
+//! and after [`crate::control::Controller::set_optimal`] builds a new workspace, the next
+//! starts cold): along the pads scenario's run ≈ 8.6 iterations per step against ≈ 17.6 cold.
+//!
 //! **Allocation.** A step of this kind runs the full joint-space model once more inside the
 //! solve; with the dense solver's answer (every feasible program it converges on) the step
 //! allocates nothing (`tests/tests/no_allocation.rs`). A step handed to clarabel allocates (see

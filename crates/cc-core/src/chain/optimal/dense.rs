@@ -24,9 +24,23 @@
 //! ```
 //!
 //! (`∘` the Jordan product, `μ = sᵀλ / degree`, `σ = (1 − α_a)³` from the affine step `a`), and
-//! steps 0.99 of the way to the cone boundary. The start is the least-squares point
+//! steps 0.99 of the way to the cone boundary. The cold start is the least-squares point
 //! `min ½zᵀPz + qᵀz + ½‖Gz − h‖²` s.t. `Ez = d` with `s = h − Gz`, `λ = −s`, both shifted into
 //! the cone.
+//!
+//! **Warm start.** A controller solves a sequence of nearby programs of one layout (500 Hz
+//! along a smooth motion). After a solved program the answer `(z*, y*, s*, λ*)` is kept, and the
+//! next solve (`solve(program, warm = true)`) starts from it pushed back into the interior:
+//! `z = z*`, `y = y*`, `s = s* + θ s̄ e`, `λ = λ* + θ λ̂ e` (`e` each cone's identity, `s̄` the mean
+//! `s*_k,0`, `λ̂ = max(mean λ*_k,0, f̄/(K s̄))`, `θ = 10⁻³`; [`Dense::warm_point`]), a start with
+//! small residuals for the new data and a gap `≥ θ f̄` off the boundary, as Gondzio's and
+//! Yildirim & Wright's warm starts do. No factorisation for the start. The iteration, its
+//! stops and tolerances are the cold one's; if it does not converge, the **cold solve runs**
+//! (the proven path; the iterations of both are counted) and only an answer from the warm
+//! iteration sets `warm_started`. A failed or infeasible solve forgets the answer (the next
+//! starts cold), as does [`Dense::forget_warm_point`]. Along the pads scenario's run (2 ms
+//! steps) a warm solve takes 8.6 iterations against 17.6 cold, and from an unrelated random
+//! state still ~7 against ~13 (`tests/tests/optimal_distribution.rs`).
 //!
 //! **Stops.** Solved when the relative residuals are ≤ 10⁻¹⁰ and the gap `sᵀλ` ≤ 10⁻¹⁰
 //! (absolute, or relative to the objective) — clarabel's tolerances in this crate. Otherwise

@@ -48,7 +48,17 @@
 //! its KKT factorisation; one allocation per later call, in its timer bookkeeping), and an
 //! infeasible one builds two fresh solvers for the relaxed programs and allocates freely.
 //!
-//! Warm start: none. Both interior points start from their own central point.
+//! **Warm start.** [`OptimalDistribution::solve`] starts the dense solver from the previous
+//! answer when the previous solve was answered by it (an optimum of this workspace's program
+//! layout): the point pushed back into the cone interior with a modest complementarity
+//! ([`dense`](self) module docs), the cold start as the fallback when that iteration does not
+//! converge, so the answer is the same optimum to the solver's tolerances.
+//! [`OptimalResult::warm_started`] says which start gave it, [`OptimalResult::iterations`]
+//! counts both; [`OptimalDistribution::set_warm_start`]`(false)` makes every solve start cold
+//! and [`OptimalDistribution::reset_warm_start`] the next one. Clarabel always starts from its
+//! own central point. Tests: warm against cold along the pads scenario's closed-loop run
+//! (across active-set changes, an infeasible program and a reset) and between unrelated
+//! states (`tests/tests/optimal_distribution.rs`), and on a synthetic sequence (dense.rs).
 
 mod dense;
 mod error;
