@@ -519,3 +519,36 @@ fn warm_starts_between_unrelated_states_give_the_cold_answers() {
         assert!(it_warm <= it_cold, "{it_warm} iterations warm against {it_cold} cold");
     }
 }
+
+/// The controller's solves start warm from its previous step's answer, and a layout-changing
+/// call (`Controller::set_optimal` with rigid grasps instead of the pads: another program
+/// layout, a new workspace) makes the next one start cold, with the same answer as a cold solve.
+#[test]
+fn the_controller_warm_starts_and_a_new_layout_starts_cold() {
+    use cc_core::control::InternalForceReference;
+    let sc = cc_core::io::scenario::Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml"))
+        .unwrap();
+    let mut ctrl = sc.new_controller().unwrap();
+    let qd = vec![0.0; sc.truth.dof()];
+    let reference = sc.trajectory.sample(0.5);
+    let mut started = Vec::new();
+    let step = |ctrl: &mut cc_core::control::Controller| {
+        ctrl.step_with(&sc.q0, &qd, &reference, InternalForceReference::Optimal, None, 2e-3).unwrap();
+        ctrl.optimal_result().unwrap().clone()
+    };
+    for _ in 0..3 {
+        started.push(step(&mut ctrl).warm_started);
+    }
+    let mut rigid = sc.internal_force.optimal_problem().unwrap().clone();
+    rigid.grasps = vec![GraspModel::rigid(); sc.truth.k()];
+    ctrl.set_optimal(rigid.clone()).unwrap();
+    let after = step(&mut ctrl);
+    started.push(after.warm_started);
+    started.push(step(&mut ctrl).warm_started);
+    assert_eq!(started, [false, true, true, false, true]);
+    // Another new workspace of that layout at the same state: the same cold solve, bit for bit.
+    ctrl.set_optimal(rigid).unwrap();
+    let again = step(&mut ctrl);
+    assert_eq!(again.eps, after.eps);
+    assert!(!again.warm_started);
+}

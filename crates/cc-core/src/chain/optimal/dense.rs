@@ -1354,7 +1354,7 @@ mod tests {
     #[test]
     fn warm_start_gives_the_cold_answer_in_fewer_iterations() {
         let mut program = pads_program();
-        let mut warm = Dense::new(&program).unwrap();
+        let mut warm = Dense::new(&program).expect("the program splits into its groups");
         let mut cold = warm.clone();
         let (mut it_warm, mut it_cold) = (0, 0);
         for step in 0..40 {
