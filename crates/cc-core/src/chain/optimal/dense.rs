@@ -24,9 +24,23 @@
 //! ```
 //!
 //! (`∘` the Jordan product, `μ = sᵀλ / degree`, `σ = (1 − α_a)³` from the affine step `a`), and
-//! steps 0.99 of the way to the cone boundary. The start is the least-squares point
+//! steps 0.99 of the way to the cone boundary. The cold start is the least-squares point
 //! `min ½zᵀPz + qᵀz + ½‖Gz − h‖²` s.t. `Ez = d` with `s = h − Gz`, `λ = −s`, both shifted into
 //! the cone.
+//!
+//! **Warm start.** A controller solves a sequence of nearby programs of one layout (500 Hz
+//! along a smooth motion). After a solved program the answer `(z*, y*, s*, λ*)` is kept, and the
+//! next solve (`solve(program, warm = true)`) starts from it pushed back into the interior:
+//! `z = z*`, `y = y*`, `s = s* + θ s̄ e`, `λ = λ* + θ λ̂ e` (`e` each cone's identity, `s̄` the mean
+//! `s*_k,0`, `λ̂ = max(mean λ*_k,0, f̄/(K s̄))`, `θ = 10⁻³`; [`Dense::warm_point`]), a start with
+//! small residuals for the new data and a gap `≥ θ f̄` off the boundary, as Gondzio's and
+//! Yildirim & Wright's warm starts do. No factorisation for the start. The iteration, its
+//! stops and tolerances are the cold one's; if it does not converge, the **cold solve runs**
+//! (the proven path; the iterations of both are counted) and only an answer from the warm
+//! iteration sets `warm_started`. A failed or infeasible solve forgets the answer (the next
+//! starts cold), as does [`Dense::forget_warm_point`]. Along the pads scenario's run (2 ms
+//! steps) a warm solve takes 8.6 iterations against 17.6 cold, and from an unrelated random
+//! state still ~7 against ~13 (`tests/tests/optimal_distribution.rs`).
 //!
 //! **Stops.** Solved when the relative residuals are ≤ 10⁻¹⁰ and the gap `sᵀλ` ≤ 10⁻¹⁰
 //! (absolute, or relative to the objective) — clarabel's tolerances in this crate. Otherwise
@@ -56,6 +70,11 @@ const STEP_FRACTION: f64 = 0.99;
 const MIN_STEP: f64 = 1e-10;
 /// Iterative refinement steps of each Newton solve (at most; they stop at roundoff).
 const REFINEMENT_STEPS: usize = 2;
+/// The shift `θ` of a warm start ([`Dense::warm_point`]), relative to the previous answer's
+/// mean `s₀` and `λ₀`. Along the pads scenario's run (consecutive 2 ms steps) 10⁻³ takes 8.6
+/// iterations per solve against 17.6 cold (10⁻¹: 9.6, 10⁻²: 9.2, 10⁻⁴: 8.2; 10⁻⁵ let some warm
+/// starts fail, back to the cold solve); 10⁻³ keeps that margin.
+const WARM_SHIFT: f64 = 1e-3;
 /// The largest second-order cone handled (the programs here have 3 and 4).
 const MAX_CONE_DIM: usize = 8;
 /// Relative gap below which each Newton solve is refined.
@@ -129,9 +148,18 @@ pub(crate) struct Dense {
     d: Vec<f64>,
     /// The primal answer.
     pub z: Vec<f64>,
-    /// The last iterate within the acceptable tolerances, and its iteration.
+    /// The last iterate within the acceptable tolerances (all four parts: the answer, and the
+    /// point the next warm start starts from), and its iteration.
     z_best: Vec<f64>,
+    y_best: Vec<f64>,
+    s_best: Vec<f64>,
+    lam_best: Vec<f64>,
     best_iteration: Option<u32>,
+    /// `max(1, min(|primal|, |dual objective|))` at that iterate (the gap test's scale).
+    best_objective: f64,
+    /// Whether `*_best` hold the answer of the last solve (it was [`Outcome::Solved`]), so that
+    /// the next solve may start from them.
+    warm_ready: bool,
     y: Vec<f64>,
     s: Vec<f64>,
     lam: Vec<f64>,
@@ -165,8 +193,10 @@ pub(crate) struct Dense {
     dl0: Vec<f64>,
     wm: Vec<f64>,
     wm2: Vec<f64>,
-    /// Iterations of the last solve.
+    /// Iterations of the last solve (a failed warm attempt's included).
     pub iterations: u32,
+    /// Whether the last solve's answer came from the warm start.
+    pub warm_started: bool,
 }
 
 impl Dense {
@@ -289,7 +319,12 @@ impl Dense {
             d: vec![0.0; p],
             z: vec![0.0; n],
             z_best: vec![0.0; n],
+            y_best: vec![0.0; p],
+            s_best: vec![0.0; mi],
+            lam_best: vec![0.0; mi],
             best_iteration: None,
+            best_objective: 1.0,
+            warm_ready: false,
             y: vec![0.0; p],
             s: vec![0.0; mi],
             lam: vec![0.0; mi],
@@ -322,6 +357,7 @@ impl Dense {
             wm: vec![0.0; mi],
             wm2: vec![0.0; mi],
             iterations: 0,
+            warm_started: false,
         })
     }
 
@@ -765,19 +801,82 @@ impl Dense {
         }
     }
 
-    /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`].
-    pub fn solve(&mut self, program: &Program) -> Outcome {
+    /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`]. With `warm`
+    /// and the previous solve's answer at hand (it was solved, on this layout), the iteration
+    /// starts from that answer pushed back inside its cones ([`Dense::warm_point`]); if that
+    /// does not converge, the cold solve runs as without `warm` (its iterations are added).
+    pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
-        self.iterations = 0;
-        self.best_iteration = None;
-        let (pm, q) = (&program.p, program.q.as_slice());
-        // Start: [P + GᵀG, Eᵀ; E, 0][z; y] = [−q + Gᵀh; d], s = h − Gz, λ = −s, shifted inside.
-        self.identity_scaling();
-        if !self.p_definite {
-            return Outcome::NotSolved("P is not positive definite");
+        let from_last = warm && self.warm_ready;
+        self.warm_ready = false;
+        self.warm_started = false;
+        let mut spent = 0;
+        if from_last {
+            if self.run(program, true) == Outcome::Solved {
+                self.warm_started = true;
+                self.warm_ready = true;
+                return Outcome::Solved;
+            }
+            spent = self.iterations;
         }
+        let outcome = self.run(program, false);
+        self.iterations += spent;
+        self.warm_ready = outcome == Outcome::Solved;
+        outcome
+    }
+
+    /// Forgets the last answer: the next solve starts cold.
+    pub fn forget_warm_point(&mut self) {
+        self.warm_ready = false;
+    }
+
+    /// Copies the iterate into `*_best`, with the objective scale of the gap test.
+    fn save_best(&mut self, objective: f64) {
+        self.best_objective = objective;
+        self.z_best.copy_from_slice(&self.z);
+        self.y_best.copy_from_slice(&self.y);
+        self.s_best.copy_from_slice(&self.s);
+        self.lam_best.copy_from_slice(&self.lam);
+        self.best_iteration = Some(self.iterations);
+    }
+
+    /// The warm start from the previous answer `(z*, y*, s*, λ*)` (in `*_best`, an iterate, so
+    /// strictly inside its cones): `z = z*`, `y = y*`, and the cone parts pushed back inside
+    /// along the cones' identity `e` (1 for a nonneg row, `(1, 0, …)` for a cone),
+    ///
+    /// ```text
+    /// s = s* + θ s̄ e,   λ = λ* + θ λ̂ e,
+    /// s̄ = (1/K) Σ_k s*_k,0,   λ̂ = max((1/K) Σ_k λ*_k,0, f̄ / (K s̄))
+    /// ```
+    ///
+    /// (`K` cones, `θ` = [`WARM_SHIFT`], `f̄` the objective scale of the gap test at `z*`): on
+    /// each side a shift of the size of that side's own iterate, the dual one at least the dual
+    /// scale the objective implies (when no constraint binds, `λ* → 0` solve after solve and
+    /// would underflow), so that the start's gap `sᵀλ ≥ θ λ̂ Σ_k s*_k,0 ≥ θ f̄`: a modest
+    /// complementarity off the boundary, from which the new program's Mehrotra steps start (as
+    /// Gondzio's and Yildirim & Wright's warm starts push the previous optimum back into the
+    /// interior; a start on the boundary would stall the steps).
+    fn warm_point(&mut self) {
+        self.z.copy_from_slice(&self.z_best);
+        self.y.copy_from_slice(&self.y_best);
+        self.s.copy_from_slice(&self.s_best);
+        self.lam.copy_from_slice(&self.lam_best);
+        let k = self.cones.len().max(1) as f64;
+        let s_bar = self.cones.iter().map(|c| self.s[c.off]).sum::<f64>() / k;
+        let l_bar = self.cones.iter().map(|c| self.lam[c.off]).sum::<f64>() / k;
+        let l_hat = if s_bar > 0.0 { l_bar.max(self.best_objective / (k * s_bar)) } else { l_bar };
+        for cone in &self.cones {
+            self.s[cone.off] += WARM_SHIFT * s_bar;
+            self.lam[cone.off] += WARM_SHIFT * l_hat;
+        }
+    }
+
+    /// The cold start: `[P + GᵀG, Eᵀ; E, 0][z; y] = [−q + Gᵀh; d]`, `s = h − Gz`, `λ = −s`, both
+    /// shifted inside; `false` if that system's factorisation fails.
+    fn cold_point(&mut self, q: &[f64]) -> bool {
+        self.identity_scaling();
         if !self.factor() {
-            return Outcome::NotSolved("factorisation of the starting system failed");
+            return false;
         }
         for (r, qi) in self.r1.iter_mut().zip(q) {
             *r = -qi;
@@ -800,6 +899,22 @@ impl Dense {
         }
         shift_inside(&self.cones, &mut self.s);
         shift_inside(&self.cones, &mut self.lam);
+        true
+    }
+
+    /// One interior-point run from the cold start, or with `warm` from the last answer.
+    fn run(&mut self, program: &Program, warm: bool) -> Outcome {
+        self.iterations = 0;
+        self.best_iteration = None;
+        let (pm, q) = (&program.p, program.q.as_slice());
+        if !self.p_definite {
+            return Outcome::NotSolved("P is not positive definite");
+        }
+        if warm {
+            self.warm_point();
+        } else if !self.cold_point(q) {
+            return Outcome::NotSolved("factorisation of the starting system failed");
+        }
 
         let cert_scale = 1.0 + inf_norm(&self.h).max(inf_norm(&self.d));
         let mut stalls = 0;
@@ -820,11 +935,11 @@ impl Dense {
                 pres <= tol_feas && dres <= tol_feas && (gap <= tol_gap || gap <= tol_gap * objective)
             };
             if within(TOL_TARGET, TOL_TARGET) {
+                self.save_best(objective);
                 return Outcome::Solved;
             }
             if within(TOL_FEAS, TOL_GAP) {
-                self.z_best.copy_from_slice(&self.z);
-                self.best_iteration = Some(self.iterations);
+                self.save_best(objective);
             } else if self.best_iteration.is_some() {
                 // Past an acceptable iterate the residuals grew: roundoff has the upper hand.
                 return self.best_or("");
@@ -1198,6 +1313,70 @@ fn axpy(f: f64, a: &[f64], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chain::optimal::problem::{Cost, GraspModel, OptimalProblem, parallel_jaw_pads};
+    use crate::chain::optimal::program::StateTerms;
+    use nalgebra::{DMatrix, DVector, Matrix3};
+
+    /// A two-grasp program (c = 6, eight joints with 30 N·m limits, parallel-jaw pads on both
+    /// grasps) at a synthetic state that moves with `t`: `H`, `τ_a` and the grasps' share of a
+    /// 10 N weight (`ΦY`) change smoothly, `Ψ = [I; −I]`.
+    fn program_at(program: &mut Program, t: f64) {
+        let h = DMatrix::from_fn(8, 6, |i, j| (((i + 1) * (j + 1)) as f64 * 0.7 + t).sin() * 0.5);
+        let tau_a = DVector::from_fn(8, |i, _| 5.0 * ((i as f64) + 2.0 * t).cos());
+        let mut psi = DMatrix::zeros(12, 6);
+        for i in 0..6 {
+            psi[(i, i)] = 1.0;
+            psi[(6 + i, i)] = -1.0;
+        }
+        let phi_y = DVector::from_fn(12, |i, _| match i {
+            2 | 8 => -5.0 + t,
+            0 => 1.0 + t.sin(),
+            _ => 0.0,
+        });
+        let r_tool = [Matrix3::identity(); 2];
+        program.fill(&StateTerms { h: &h, tau_a: &tau_a, psi: &psi, phi_y: &phi_y, r_tool: &r_tool });
+    }
+
+    fn pads_program() -> Program {
+        let problem = OptimalProblem {
+            cost: Cost::Torque { weights: None },
+            torque_limits: Some(vec![30.0; 8]),
+            grasps: vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); 2],
+            eps_lower: None,
+            eps_upper: None,
+        };
+        Program::new(&problem, vec![30.0; 8], vec![1.0 / 900.0; 8], 6, 2)
+    }
+
+    /// Along a sequence of nearby programs, the warm-started solve (from the previous answer)
+    /// gives the cold solve's `z` (ε, the only part with a unique optimum here, to 1e-7
+    /// relative) in fewer iterations; a reset or a failed solve makes the next start cold.
+    #[test]
+    fn warm_start_gives_the_cold_answer_in_fewer_iterations() {
+        let mut program = pads_program();
+        let mut warm = Dense::new(&program).expect("the program splits into its groups");
+        let mut cold = warm.clone();
+        let (mut it_warm, mut it_cold) = (0, 0);
+        for step in 0..40 {
+            if step == 20 {
+                warm.forget_warm_point();
+            }
+            program_at(&mut program, 0.002 * step as f64);
+            assert_eq!(warm.solve(&program, true), Outcome::Solved);
+            assert_eq!(cold.solve(&program, false), Outcome::Solved);
+            assert_eq!(warm.warm_started, step != 0 && step != 20, "step {step}");
+            assert!(!cold.warm_started);
+            let (a, b) = (&warm.z[..6], &cold.z[..6]);
+            let diff = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+            let size = b.iter().map(|y| y * y).sum::<f64>().sqrt().max(1.0);
+            assert!(diff <= 1e-7 * size, "step {step}: ε {a:?} vs {b:?}");
+            if warm.warm_started {
+                it_warm += warm.iterations;
+                it_cold += cold.iterations;
+            }
+        }
+        assert!(2 * it_warm < it_cold + it_cold / 4, "{it_warm} iterations warm against {it_cold} cold");
+    }
 
     #[test]
     fn nt_scaling_maps_s_and_lambda_to_the_same_point() {
