@@ -9,7 +9,10 @@
 //! (`solve`: [`solve_after_model`] alone, on joint-space models computed beforehand), and
 //! `PAIR/forward_dynamics_example1` (Example 1 with Ψ of eq. 13: the arm-by-arm strategy),
 //! `PAIR/forward_dynamics{,_derivatives}_example{2,3}` with Example 2's equal shares and
-//! Moore–Penrose (`PAIR/forward_dynamics_derivatives` is Example 2's).
+//! Moore–Penrose (`PAIR/forward_dynamics_derivatives` is Example 2's), and
+//! `pads/optimal_{warm,cold}`: the optimal load distribution of `scenarios/heavy_box_pads.toml`
+//! along its first 500 control instants (forward and back), warm-started from the previous solve
+//! as the controller's are, or cold at every solve.
 //! With `--time` it prints the minimum and median ns per call over batches of 100 calls (the
 //! minimum is what a loaded machine disturbs least); `--json` prints them as
 //! `{"call": .., "min_ns": .., "median_ns": ..}` (benches/pinocchio/run.sh).
@@ -42,6 +45,10 @@ fn main() {
         eprintln!("'{call}': expected ARM/CALL or PAIR/CALL");
         std::process::exit(2);
     };
+    if who == "pads" {
+        optimal_along_pads_run(call, what, time, json, count);
+        return;
+    }
     if let Some((a, b)) = who.split_once('+') {
         let model = chain([a, b]).expect("the benchmark pair builds");
         let p = pair::pool(&model);
@@ -152,4 +159,36 @@ fn report(call: &str, time: bool, json: bool, count: usize, run: &mut dyn FnMut(
             run(k);
         }
     }
+}
+
+/// `pads/optimal_{warm,cold}`: the scenario's own optimal program (its cost, limits, contacts)
+/// along its closed-loop run.
+fn optimal_along_pads_run(call: &str, what: &str, time: bool, json: bool, count: usize) {
+    use cc_core::chain::optimal::OptimalDistribution;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/heavy_box_pads.toml");
+    let sc = cc_core::io::scenario::Scenario::from_file(path).expect("the pads scenario loads");
+    let warm = match what {
+        "optimal_warm" => true,
+        "optimal_cold" => false,
+        other => {
+            eprintln!("unknown pads call '{other}'");
+            std::process::exit(2);
+        }
+    };
+    let problem = sc.internal_force.optimal_problem().expect("the pads scenario's internal force is optimal").clone();
+    let model = &sc.truth;
+    let states = cc_core::io::run::run_states(&sc, 500).expect("the pads run");
+    let mut opt = OptimalDistribution::new(model, problem).expect("problem");
+    opt.set_warm_start(warm);
+    for s in &states {
+        opt.solve(model, &s.q, &s.qd, &s.qdd).expect("solves");
+    }
+    let period = 2 * states.len() - 2;
+    let mut k = 0usize;
+    let mut run = |_| {
+        k = (k + 1) % period;
+        let s = &states[if k < states.len() { k } else { period - k }];
+        black_box(opt.solve(model, black_box(&s.q), &s.qd, &s.qdd).map(|r| r.tau[0]).is_ok());
+    };
+    report(call, time, json, count, &mut run);
 }
