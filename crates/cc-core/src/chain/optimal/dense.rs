@@ -68,7 +68,14 @@ const TOL_INFEASIBLE: f64 = 1e-9;
 const STEP_FRACTION: f64 = 0.99;
 /// Steps shorter than this count as a stall.
 const MIN_STEP: f64 = 1e-10;
-/// Iterative refinement steps of each Newton solve (at most; they stop at roundoff).
+/// Iterative refinement steps of the corrector's Newton solve in the late iterations (below
+/// [`REFINE_BELOW`]; at most, they stop at roundoff). Along the pads scenario's run
+/// (`profile_calls pads/optimal_warm`) two steps take 8.1 iterations per warm solve; one takes
+/// 7.4, but where a friction cone binds its answers drift from the cold solve's to 1.4·10⁻⁶
+/// (relative τ, against 2.6·10⁻⁷ with two); none ~26 (the warm iteration loses accuracy and the
+/// cold solve runs). The predictor's direction is not refined: only its step length and its
+/// second-order term enter the corrector, and refining it changed no iteration count while
+/// costing a fifth of the solve's instructions.
 const REFINEMENT_STEPS: usize = 2;
 /// The shift `θ` of a warm start ([`Dense::warm_point`]), relative to the previous answer's
 /// mean `s₀` and `λ₀`. Along the pads scenario's run (consecutive 2 ms steps) 10⁻³ takes 8.6
@@ -89,27 +96,22 @@ pub(crate) enum Outcome {
     NotSolved(&'static str),
 }
 
-/// One inequality cone: rows of `G` in the program, its slice of `s` and `λ`, its columns.
+/// One second-order cone: its slice of `s` and `λ` (after the nonneg rows), its group, its
+/// block of `G`.
 #[derive(Debug, Clone, Copy)]
 struct Cone {
-    soc: bool,
-    /// First row in the program.
-    row: usize,
     /// Offset in `s`, `λ`, `h`.
     off: usize,
     dim: usize,
-    /// First column of its footprint and their number (inside one group).
-    col0: usize,
-    ncols: usize,
     group: usize,
-    /// Offset of its `dim×ncols` block of `G` (row-major) in `gbuf`.
+    /// Offset of its `dim×len` block of `G` (row-major, its group's columns) in `gbuf`.
     g_off: usize,
     /// First row of its part of its group's `B_g`.
     q_row: usize,
 }
 
 /// A group of variables and its blocks.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct Group {
     start: usize,
     len: usize,
@@ -121,9 +123,28 @@ struct Group {
     /// Offset of its `ne×len` block of `E` (row-major) in `ebuf`, and of `X_g = L_g⁻¹E_gᵀ`
     /// (`len×ne`, column-major) in `xbuf`.
     e_off: usize,
-    /// Its stacked square root `B_g` (`M_g = B_gᵀB_g`, `rows×len`, column-major) in `qbuf`.
+    /// Its stacked square root `B_g` (`M_g = B_gᵀB_g`, `rows×len`, column-major) in `qbuf`:
+    /// `L_Pᵀ` (the `ε` group), its nonneg rows, its cones' rows.
     q_off: usize,
     rows: usize,
+    /// Its nonneg rows `s[nn_off..nn_off + nn_rows]`, their `nn_rows×len` block of `G`
+    /// (row-major) at `nn_g` in `gbuf`, from row `nn_q` of `B_g`.
+    nn_off: usize,
+    nn_rows: usize,
+    nn_g: usize,
+    nn_q: usize,
+    /// Its cones' rows `s[soc_off..soc_off + soc_rows]` and their block of `G` at `soc_g`.
+    soc_off: usize,
+    soc_rows: usize,
+    soc_g: usize,
+}
+
+impl Group {
+    /// Its two runs of inequality rows: `(offset in s, rows, offset in gbuf)`.
+    #[inline]
+    fn segments(&self) -> [(usize, usize, usize); 2] {
+        [(self.nn_off, self.nn_rows, self.nn_g), (self.soc_off, self.soc_rows, self.soc_g)]
+    }
 }
 
 /// The dense solver's layout and every buffer, sized once.
@@ -132,6 +153,11 @@ pub(crate) struct Dense {
     c: usize,
     /// Equality rows (their program rows, in order).
     eq_rows: Vec<usize>,
+    /// The program row of each inequality row `s[r]`: the nonneg rows first (`s[..nn]`, group
+    /// by group), then the cones' (group by group), so that each group's rows of either kind
+    /// are one run and the nonneg part is one vector.
+    row_of: Vec<usize>,
+    nn: usize,
     degree: usize,
     groups: Vec<Group>,
     cones: Vec<Cone>,
@@ -207,21 +233,12 @@ impl Dense {
         let mut groups = Vec::new();
         let mut col_group = vec![0usize; n];
         if c > 0 {
-            groups.push(Group { start: 0, len: c, m_off: 0, e0: 0, ne: 0, e_off: 0, q_off: 0, rows: c });
+            groups.push(Group { start: 0, len: c, rows: c, nn_q: c, ..Group::default() });
         }
         for (i, x0) in program.x_offset.iter().enumerate() {
             if let Some(x0) = *x0 {
                 for j in 0..program.contacts(i).len() {
-                    groups.push(Group {
-                        start: x0 + 3 * j,
-                        len: 3,
-                        m_off: 0,
-                        e0: 0,
-                        ne: 0,
-                        e_off: 0,
-                        q_off: 0,
-                        rows: 0,
-                    });
+                    groups.push(Group { start: x0 + 3 * j, len: 3, ..Group::default() });
                 }
             }
         }
@@ -241,43 +258,72 @@ impl Dense {
                 row_hi[r] = row_hi[r].max(col);
             }
         }
+        // The group of rows lo..hi (a row that touches no column: the first group's, as zeros).
+        let group_of = |lo: usize, hi: usize| -> Option<usize> {
+            let (a, b) = (lo..hi).fold((usize::MAX, 0), |(a, b), r| (a.min(row_lo[r]), b.max(row_hi[r])));
+            if a == usize::MAX {
+                Some(0)
+            } else if col_group[a] == col_group[b] {
+                Some(col_group[a])
+            } else {
+                None
+            }
+        };
+        if groups.is_empty() {
+            return None;
+        }
         let mut eq_rows = Vec::new();
-        let mut cones = Vec::new();
-        let (mut mi, mut degree, mut g_len) = (0, 0, 0);
+        // (group, program row) of each nonneg row; (group, first row, dim) of each cone.
+        let mut nn_rows = Vec::new();
+        let mut soc_blocks = Vec::new();
         for blk in &program.blocks {
             match blk.kind {
                 ConeKind::Zero => eq_rows.extend(blk.start..blk.start + blk.len),
-                ConeKind::Nonneg | ConeKind::Soc => {
-                    let soc = blk.kind == ConeKind::Soc;
-                    if soc && blk.len > MAX_CONE_DIM {
+                ConeKind::Nonneg => {
+                    for row in blk.start..blk.start + blk.len {
+                        nn_rows.push((group_of(row, row + 1)?, row));
+                    }
+                }
+                ConeKind::Soc => {
+                    if blk.len > MAX_CONE_DIM {
                         return None;
                     }
-                    // Nonneg blocks are single rows; take each row as its own cone.
-                    let pieces = if soc { 1 } else { blk.len };
-                    let dim = if soc { blk.len } else { 1 };
-                    for piece in 0..pieces {
-                        let row = blk.start + piece;
-                        let (lo, hi) = (row..row + dim)
-                            .fold((usize::MAX, 0), |(lo, hi), r| (lo.min(row_lo[r]), hi.max(row_hi[r])));
-                        let (col0, ncols, group) = if lo == usize::MAX {
-                            (0, 0, 0)
-                        } else if col_group[lo] == col_group[hi] {
-                            (lo, hi + 1 - lo, col_group[lo])
-                        } else {
-                            return None;
-                        };
-                        let q_row = groups.get(group).map_or(0, |g| g.rows);
-                        if let Some(g) = groups.get_mut(group) {
-                            g.rows += dim;
-                        }
-                        cones.push(Cone { soc, row, off: mi, dim, col0, ncols, group, g_off: g_len, q_row });
-                        g_len += dim * ncols;
-                        mi += dim;
-                        degree += 1;
-                    }
+                    soc_blocks.push((group_of(blk.start, blk.start + blk.len)?, blk.start, blk.len));
                 }
             }
         }
+        // Group by group (stable: the program's order inside a group).
+        nn_rows.sort_by_key(|&(g, _)| g);
+        soc_blocks.sort_by_key(|&(g, _, _)| g);
+        let nn = nn_rows.len();
+        let mut row_of: Vec<usize> = nn_rows.iter().map(|&(_, row)| row).collect();
+        for &(_, row, dim) in &soc_blocks {
+            row_of.extend(row..row + dim);
+        }
+        let mi = row_of.len();
+        let (mut g_len, mut soc_cursor) = (0, nn);
+        for (gi, g) in groups.iter_mut().enumerate() {
+            g.nn_off = nn_rows.iter().position(|&(h, _)| h == gi).unwrap_or(0);
+            g.nn_rows = nn_rows.iter().filter(|&&(h, _)| h == gi).count();
+            g.nn_q = g.rows;
+            g.soc_off = soc_cursor;
+            g.soc_rows = soc_blocks.iter().filter(|&&(h, _, _)| h == gi).map(|&(_, _, dim)| dim).sum();
+            soc_cursor += g.soc_rows;
+            g.nn_g = g_len;
+            g.soc_g = g_len + g.nn_rows * g.len;
+            g_len += (g.nn_rows + g.soc_rows) * g.len;
+            g.rows += g.nn_rows + g.soc_rows;
+        }
+        let mut cones = Vec::new();
+        let mut off = nn;
+        for &(group, _, dim) in &soc_blocks {
+            let g = &groups[group];
+            let within = off - g.soc_off;
+            cones.push(Cone { off, dim, group, g_off: g.soc_g + within * g.len, q_row: g.nn_q + g.nn_rows + within });
+            off += dim;
+        }
+        let degree = nn + cones.len();
+        let n_cones = cones.len();
         let p = eq_rows.len();
         // Equality rows touching each group (a contiguous range: a grasp's six rows, or all).
         let (mut m_len, mut e_len, mut q_len) = (0, 0, 0);
@@ -304,6 +350,8 @@ impl Dense {
         Some(Self {
             c,
             eq_rows,
+            row_of,
+            nn,
             degree,
             groups,
             cones,
@@ -329,7 +377,7 @@ impl Dense {
             s: vec![0.0; mi],
             lam: vec![0.0; mi],
             w: vec![0.0; mi],
-            eta: vec![0.0; mi.max(1)],
+            eta: vec![0.0; n_cones.max(1)],
             lt: vec![0.0; mi],
             rx: vec![0.0; n],
             ry: vec![0.0; p],
@@ -364,11 +412,16 @@ impl Dense {
     /// Copies `G`, `h`, `E`, `d` and `GᵀJG` out of the filled program.
     fn load(&mut self, program: &Program) {
         let (a, b) = (&program.a, &program.b);
-        for cone in &self.cones {
-            for r in 0..cone.dim {
-                self.h[cone.off + r] = b[cone.row + r];
-                for j in 0..cone.ncols {
-                    self.gbuf[cone.g_off + r * cone.ncols + j] = a[(cone.row + r, cone.col0 + j)];
+        for (h, &row) in self.h.iter_mut().zip(&self.row_of) {
+            *h = b[row];
+        }
+        for g in &self.groups {
+            for (off, rows, g_off) in g.segments() {
+                for i in 0..rows {
+                    let row = self.row_of[off + i];
+                    for j in 0..g.len {
+                        self.gbuf[g_off + i * g.len + j] = a[(row, g.start + j)];
+                    }
                 }
             }
         }
@@ -392,23 +445,28 @@ impl Dense {
         self.p_definite = cholesky(&mut self.pfac, c);
     }
 
-    /// `out = G v` (inequality rows).
+    /// `out = G v` (inequality rows), group by group.
     fn g_mul(&self, v: &[f64], out: &mut [f64]) {
-        for cone in &self.cones {
-            for r in 0..cone.dim {
-                let row = &self.gbuf[cone.g_off + r * cone.ncols..cone.g_off + (r + 1) * cone.ncols];
-                out[cone.off + r] = dot(row, &v[cone.col0..cone.col0 + cone.ncols]);
+        for g in &self.groups {
+            let x = &v[g.start..g.start + g.len];
+            for (off, rows, g_off) in g.segments() {
+                let block = &self.gbuf[g_off..g_off + rows * g.len];
+                for (o, row) in out[off..off + rows].iter_mut().zip(block.chunks_exact(g.len)) {
+                    *o = dot(row, x);
+                }
             }
         }
     }
 
     /// `out += Gᵀ v`.
     fn gt_mul_add(&self, v: &[f64], out: &mut [f64]) {
-        for cone in &self.cones {
-            for r in 0..cone.dim {
-                let vr = v[cone.off + r];
-                let row = &self.gbuf[cone.g_off + r * cone.ncols..cone.g_off + (r + 1) * cone.ncols];
-                axpy(vr, row, &mut out[cone.col0..cone.col0 + cone.ncols]);
+        for g in &self.groups {
+            let x = &mut out[g.start..g.start + g.len];
+            for (off, rows, g_off) in g.segments() {
+                let block = &self.gbuf[g_off..g_off + rows * g.len];
+                for (&vr, row) in v[off..off + rows].iter().zip(block.chunks_exact(g.len)) {
+                    axpy(vr, row, x);
+                }
             }
         }
     }
@@ -417,9 +475,10 @@ impl Dense {
     fn e_mul(&self, v: &[f64], out: &mut [f64]) {
         out.fill(0.0);
         for g in &self.groups {
-            for e in 0..g.ne {
-                let row = &self.ebuf[g.e_off + e * g.len..g.e_off + (e + 1) * g.len];
-                out[g.e0 + e] += dot(row, &v[g.start..g.start + g.len]);
+            let x = &v[g.start..g.start + g.len];
+            let block = &self.ebuf[g.e_off..g.e_off + g.ne * g.len];
+            for (o, row) in out[g.e0..g.e0 + g.ne].iter_mut().zip(block.chunks_exact(g.len)) {
+                *o += dot(row, x);
             }
         }
     }
@@ -427,16 +486,17 @@ impl Dense {
     /// `out += Eᵀ v`.
     fn et_mul_add(&self, v: &[f64], out: &mut [f64]) {
         for g in &self.groups {
-            for e in 0..g.ne {
-                let ve = v[g.e0 + e];
-                let row = &self.ebuf[g.e_off + e * g.len..g.e_off + (e + 1) * g.len];
-                axpy(ve, row, &mut out[g.start..g.start + g.len]);
+            let x = &mut out[g.start..g.start + g.len];
+            let block = &self.ebuf[g.e_off..g.e_off + g.ne * g.len];
+            for (&ve, row) in v[g.e0..g.e0 + g.ne].iter().zip(block.chunks_exact(g.len)) {
+                axpy(ve, row, x);
             }
         }
     }
 
     /// Identity scaling (`W = I`), for the starting point.
     fn identity_scaling(&mut self) {
+        self.w[..self.nn].fill(1.0);
         for cone in &self.cones {
             self.w[cone.off] = 1.0;
             self.w[cone.off + 1..cone.off + cone.dim].fill(0.0);
@@ -446,17 +506,18 @@ impl Dense {
 
     /// Nesterov–Todd scaling at `(s, λ)` and `λ̃ = Wλ`; `false` if a point left its cone.
     fn nt_scaling(&mut self) -> bool {
+        let nn = self.nn;
+        for (((w, lt), &s), &l) in
+            self.w[..nn].iter_mut().zip(&mut self.lt[..nn]).zip(&self.s[..nn]).zip(&self.lam[..nn])
+        {
+            if !(s > 0.0 && l > 0.0) {
+                return false;
+            }
+            *w = (s / l).sqrt();
+            *lt = (s * l).sqrt();
+        }
         for (ci, cone) in self.cones.iter().enumerate() {
             let (o, dim) = (cone.off, cone.dim);
-            if !cone.soc {
-                let (s, l) = (self.s[o], self.lam[o]);
-                if !(s > 0.0 && l > 0.0) {
-                    return false;
-                }
-                self.w[o] = (s / l).sqrt();
-                self.lt[o] = (s * l).sqrt();
-                continue;
-            }
             let s = &self.s[o..o + dim];
             let l = &self.lam[o..o + dim];
             let sn2 = soc_det(s);
@@ -498,18 +559,20 @@ impl Dense {
                 }
             }
         }
+        for g in &self.groups {
+            let (k, rows) = (g.len, g.rows);
+            for i in 0..g.nn_rows {
+                let inv_w = 1.0 / self.w[g.nn_off + i];
+                let grow = &self.gbuf[g.nn_g + i * k..g.nn_g + (i + 1) * k];
+                for (j, gj) in grow.iter().enumerate() {
+                    self.qbuf[g.q_off + j * rows + g.nn_q + i] = inv_w * gj;
+                }
+            }
+        }
         for ci in 0..self.cones.len() {
             let cone = self.cones[ci];
             let g = self.groups[cone.group];
-            let (k, rows) = (cone.ncols, g.rows);
-            let col = cone.col0 - g.start;
-            if !cone.soc {
-                let inv_w = 1.0 / self.w[cone.off];
-                for j in 0..k {
-                    self.qbuf[g.q_off + (col + j) * rows + cone.q_row] = inv_w * self.gbuf[cone.g_off + j];
-                }
-                continue;
-            }
+            let (k, rows) = (g.len, g.rows);
             let dim = cone.dim;
             let mut v = [0.0; MAX_CONE_DIM];
             let mut out = [0.0; MAX_CONE_DIM];
@@ -517,8 +580,8 @@ impl Dense {
                 for (r, vr) in v[..dim].iter_mut().enumerate() {
                     *vr = self.gbuf[cone.g_off + r * k + j];
                 }
-                apply_w_inv(&self.w[cone.off..cone.off + dim], self.eta[ci], true, &v[..dim], &mut out[..dim]);
-                let start = g.q_off + (col + j) * rows + cone.q_row;
+                apply_w_inv(&self.w[cone.off..cone.off + dim], self.eta[ci], &v[..dim], &mut out[..dim]);
+                let start = g.q_off + j * rows + cone.q_row;
                 self.qbuf[start..start + dim].copy_from_slice(&out[..dim]);
             }
         }
@@ -655,17 +718,22 @@ impl Dense {
                 *r = o - *r - d;
             }
             self.bz = rc;
+            let nn = self.nn;
+            for (((u, &bu), &w), (&dl, &ds)) in self.u[..nn]
+                .iter_mut()
+                .zip(&self.bu[..nn])
+                .zip(&self.w[..nn])
+                .zip(self.dl[..nn].iter().zip(&self.ds[..nn]))
+            {
+                *u = bu - w * dl - ds / w;
+            }
             for (ci, cone) in self.cones.iter().enumerate() {
                 let (o, dim) = (cone.off, cone.dim);
                 let wv = &self.w[o..o + dim];
                 let mut a = [0.0; MAX_CONE_DIM];
                 let mut b = [0.0; MAX_CONE_DIM];
-                if cone.soc {
-                    apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut a[..dim]);
-                } else {
-                    a[0] = wv[0] * self.dl[o];
-                }
-                apply_w_inv(wv, self.eta[ci], cone.soc, &self.ds[o..o + dim], &mut b[..dim]);
+                apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut a[..dim]);
+                apply_w_inv(wv, self.eta[ci], &self.ds[o..o + dim], &mut b[..dim]);
                 for r in 0..dim {
                     self.u[o + r] = self.bu[o + r] - a[r] - b[r];
                 }
@@ -698,14 +766,18 @@ impl Dense {
     /// `Δz, Δy` from the saddle system with `r₁ = b_x + GᵀW⁻¹(W⁻¹b_z − u)`, `Δs = b_z − GΔz`,
     /// `Δλ = W⁻¹(u − W⁻¹Δs)`. Uses `r1`, `wp`, `wm`, `wm2`, `t` as scratch.
     fn newton(&mut self) {
+        let nn = self.nn;
+        for (((t, &w), &bz), &u) in self.t[..nn].iter_mut().zip(&self.w[..nn]).zip(&self.bz[..nn]).zip(&self.u[..nn]) {
+            *t = (bz / w - u) / w;
+        }
         for (ci, cone) in self.cones.iter().enumerate() {
             let (o, dim) = (cone.off, cone.dim);
             let wv = &self.w[o..o + dim];
-            apply_w_inv(wv, self.eta[ci], cone.soc, &self.bz[o..o + dim], &mut self.wm2[o..o + dim]);
+            apply_w_inv(wv, self.eta[ci], &self.bz[o..o + dim], &mut self.wm2[o..o + dim]);
             for r in 0..dim {
                 self.wm2[o + r] -= self.u[o + r];
             }
-            apply_w_inv(wv, self.eta[ci], cone.soc, &self.wm2[o..o + dim], &mut self.t[o..o + dim]);
+            apply_w_inv(wv, self.eta[ci], &self.wm2[o..o + dim], &mut self.t[o..o + dim]);
         }
         self.r1.copy_from_slice(&self.bx);
         let mut r1 = std::mem::take(&mut self.r1);
@@ -719,28 +791,34 @@ impl Dense {
             *d = b - *d;
         }
         self.ds = ds;
+        for (((dl, &w), &ds), &u) in self.dl[..nn].iter_mut().zip(&self.w[..nn]).zip(&self.ds[..nn]).zip(&self.u[..nn])
+        {
+            *dl = (u - ds / w) / w;
+        }
         for (ci, cone) in self.cones.iter().enumerate() {
             let (o, dim) = (cone.off, cone.dim);
             let wv = &self.w[o..o + dim];
-            apply_w_inv(wv, self.eta[ci], cone.soc, &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
+            apply_w_inv(wv, self.eta[ci], &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
             for r in 0..dim {
                 self.wm[o + r] = self.u[o + r] - self.wm[o + r];
             }
-            apply_w_inv(wv, self.eta[ci], cone.soc, &self.wm[o..o + dim], &mut self.dl[o..o + dim]);
+            apply_w_inv(wv, self.eta[ci], &self.wm[o..o + dim], &mut self.dl[o..o + dim]);
         }
     }
 
     /// The largest step `α ≤ 1` keeping `s + αΔs` and `λ + αΔλ` in their cones.
     fn max_step(&self) -> f64 {
         let mut alpha: f64 = 1.0;
-        for cone in &self.cones {
-            let (o, dim) = (cone.off, cone.dim);
-            for (x, dx) in [(&self.s, &self.ds), (&self.lam, &self.dl)] {
-                if cone.soc {
-                    alpha = alpha.min(soc_step(&x[o..o + dim], &dx[o..o + dim]));
-                } else if dx[o] < 0.0 {
-                    alpha = alpha.min(-x[o] / dx[o]);
+        let nn = self.nn;
+        for (x, dx) in [(&self.s, &self.ds), (&self.lam, &self.dl)] {
+            for (&x, &dx) in x[..nn].iter().zip(&dx[..nn]) {
+                if dx < 0.0 {
+                    alpha = alpha.min(-x / dx);
                 }
+            }
+            for cone in &self.cones {
+                let (o, dim) = (cone.off, cone.dim);
+                alpha = alpha.min(soc_step(&x[o..o + dim], &dx[o..o + dim]));
             }
         }
         alpha.max(0.0)
@@ -861,10 +939,16 @@ impl Dense {
         self.y.copy_from_slice(&self.y_best);
         self.s.copy_from_slice(&self.s_best);
         self.lam.copy_from_slice(&self.lam_best);
-        let k = self.cones.len().max(1) as f64;
-        let s_bar = self.cones.iter().map(|c| self.s[c.off]).sum::<f64>() / k;
-        let l_bar = self.cones.iter().map(|c| self.lam[c.off]).sum::<f64>() / k;
+        let nn = self.nn;
+        let k = (nn + self.cones.len()).max(1) as f64;
+        let first = |x: &[f64]| x[..nn].iter().sum::<f64>() + self.cones.iter().map(|c| x[c.off]).sum::<f64>();
+        let s_bar = first(&self.s) / k;
+        let l_bar = first(&self.lam) / k;
         let l_hat = if s_bar > 0.0 { l_bar.max(self.best_objective / (k * s_bar)) } else { l_bar };
+        for (s, l) in self.s[..nn].iter_mut().zip(&mut self.lam[..nn]) {
+            *s += WARM_SHIFT * s_bar;
+            *l += WARM_SHIFT * l_hat;
+        }
         for cone in &self.cones {
             self.s[cone.off] += WARM_SHIFT * s_bar;
             self.lam[cone.off] += WARM_SHIFT * l_hat;
@@ -897,8 +981,8 @@ impl Dense {
         for (l, s) in self.lam.iter_mut().zip(&self.s) {
             *l = -s;
         }
-        shift_inside(&self.cones, &mut self.s);
-        shift_inside(&self.cones, &mut self.lam);
+        shift_inside(self.nn, &self.cones, &mut self.s);
+        shift_inside(self.nn, &self.cones, &mut self.lam);
         true
     }
 
@@ -973,23 +1057,28 @@ impl Dense {
             let mu = if self.degree > 0 { gap / self.degree as f64 } else { 0.0 };
             // Refinement pays only late, where the scaling is far from the identity.
             let refine = gap <= REFINE_BELOW * objective;
-            // Predictor: u = −λ̃.
+            // Predictor: u = −λ̃ (not refined: see REFINEMENT_STEPS).
             for (u, l) in self.u.iter_mut().zip(&self.lt) {
                 *u = -l;
             }
-            self.direction(pm, refine);
+            self.direction(pm, false);
             let alpha_a = self.max_step();
             let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
             // Corrector: u = λ̃ \ (−λ̃∘λ̃ − (W⁻¹Δs_a)∘(WΔλ_a) + σμe).
+            let nn = self.nn;
+            for (((u, &lt), &w), (&ds, &dl)) in self.u[..nn]
+                .iter_mut()
+                .zip(&self.lt[..nn])
+                .zip(&self.w[..nn])
+                .zip(self.ds[..nn].iter().zip(&self.dl[..nn]))
+            {
+                *u = (-(lt * lt) - (ds / w) * (w * dl) + sigma * mu) / lt;
+            }
             for (ci, cone) in self.cones.iter().enumerate() {
                 let (o, dim) = (cone.off, cone.dim);
                 let wv = &self.w[o..o + dim];
-                apply_w_inv(wv, self.eta[ci], cone.soc, &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
-                if cone.soc {
-                    apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut self.wm2[o..o + dim]);
-                } else {
-                    self.wm2[o] = wv[0] * self.dl[o];
-                }
+                apply_w_inv(wv, self.eta[ci], &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
+                apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut self.wm2[o..o + dim]);
                 let lt = &self.lt[o..o + dim];
                 // b_s into t (scratch), then u = λ̃ \ b_s.
                 jordan(lt, lt, &mut self.t[o..o + dim]);
@@ -1051,13 +1140,10 @@ fn apply_w_impl(w: &[f64], eta: f64, v: &[f64], out: &mut [f64], dim: usize) {
     }
 }
 
-/// `out = W⁻¹ v`: `W̄⁻¹ = [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]`; a nonneg row `v/w`.
+/// `out = W⁻¹ v` of a cone: `W̄⁻¹ = [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]` (a nonneg row's is
+/// `v/w`, written out where it is used).
 #[inline]
-fn apply_w_inv(w: &[f64], eta: f64, soc: bool, v: &[f64], out: &mut [f64]) {
-    if !soc {
-        out[0] = v[0] / w[0];
-        return;
-    }
+fn apply_w_inv(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
     if w.len() == 3 {
         apply_w_inv_soc(&w[..3], eta, &v[..3], &mut out[..3], 3)
     } else {
@@ -1131,14 +1217,16 @@ fn soc_step(x: &[f64], d: &[f64]) -> f64 {
 }
 
 /// `x ← x + (1 + t)e` when `t = −min eigenvalue` shows `x` is not strictly inside.
-fn shift_inside(cones: &[Cone], x: &mut [f64]) {
-    let mut t = f64::NEG_INFINITY;
+fn shift_inside(nn: usize, cones: &[Cone], x: &mut [f64]) {
+    let mut t = x[..nn].iter().fold(f64::NEG_INFINITY, |t, &v| t.max(-v));
     for cone in cones {
         let o = cone.off;
-        let v = if cone.soc { (1..cone.dim).map(|r| x[o + r] * x[o + r]).sum::<f64>().sqrt() - x[o] } else { -x[o] };
-        t = t.max(v);
+        t = t.max((1..cone.dim).map(|r| x[o + r] * x[o + r]).sum::<f64>().sqrt() - x[o]);
     }
     if t >= -1e-8 * inf_norm(x).max(1.0) {
+        for v in &mut x[..nn] {
+            *v += 1.0 + t;
+        }
         for cone in cones {
             x[cone.off] += 1.0 + t;
         }
@@ -1394,14 +1482,14 @@ mod tests {
         let eta = (sn / ln).sqrt();
         let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
         apply_w(&w, eta, &l, &mut a);
-        apply_w_inv(&w, eta, true, &s, &mut b);
+        apply_w_inv(&w, eta, &s, &mut b);
         for r in 0..3 {
             assert!((a[r] - b[r]).abs() < 1e-14, "{a:?} vs {b:?}");
         }
         // W⁻¹W = I.
         let v = [0.3, -1.0, 2.0];
         apply_w(&w, eta, &v, &mut a);
-        apply_w_inv(&w, eta, true, &a, &mut b);
+        apply_w_inv(&w, eta, &a, &mut b);
         for r in 0..3 {
             assert!((b[r] - v[r]).abs() < 1e-13);
         }
