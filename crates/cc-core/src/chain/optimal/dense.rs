@@ -1362,16 +1362,30 @@ fn gram(b: &[f64], rows: usize, len: usize, m: &mut [f64]) {
     }
 }
 
-/// [`forward_impl`], with the size a constant for the 3×3 contact blocks.
-#[inline]
+/// [`forward_impl`], written out for the 3×3 contact blocks (the same operations in the same
+/// order).
+#[inline(always)]
 fn forward(l: &[f64], n: usize, v: &mut [f64]) {
-    if n == 3 { forward_impl(&l[..9], 3, &mut v[..3]) } else { forward_impl(l, n, v) }
+    if let (3, Ok(l), Ok(v)) = (n, <&[f64; 9]>::try_from(&l[..n * n]), <&mut [f64; 3]>::try_from(&mut v[..n])) {
+        v[0] /= l[0];
+        v[1] = (v[1] - l[1] * v[0]) / l[4];
+        v[2] = (v[2] - l[2] * v[0] - l[5] * v[1]) / l[8];
+    } else {
+        forward_impl(l, n, v)
+    }
 }
 
-/// [`backward_impl`], with the size a constant for the 3×3 contact blocks.
-#[inline]
+/// [`backward_impl`], written out for the 3×3 contact blocks (the same operations in the same
+/// order).
+#[inline(always)]
 fn backward(l: &[f64], n: usize, v: &mut [f64]) {
-    if n == 3 { backward_impl(&l[..9], 3, &mut v[..3]) } else { backward_impl(l, n, v) }
+    if let (3, Ok(l), Ok(v)) = (n, <&[f64; 9]>::try_from(&l[..n * n]), <&mut [f64; 3]>::try_from(&mut v[..n])) {
+        v[2] /= l[8];
+        v[1] = (v[1] - l[5] * v[2]) / l[4];
+        v[0] = (v[0] - l[1] * v[1] - l[2] * v[2]) / l[0];
+    } else {
+        backward_impl(l, n, v)
+    }
 }
 
 /// `aᵀb` (as `a.iter().zip(b)…sum()`), with the length a constant for a contact's 3 columns.
