@@ -189,9 +189,12 @@ pub(crate) struct Dense {
     y: Vec<f64>,
     s: Vec<f64>,
     lam: Vec<f64>,
-    /// Scaling: `√(s/λ)` per nonneg row, `w̄` per cone; `η` per cone.
+    /// Scaling: `√(s/λ)` per nonneg row, `w̄` per cone; `η` per cone; `1/w` of each nonneg row
+    /// and `1/η` (multiplied where `W⁻¹` is applied).
     w: Vec<f64>,
     eta: Vec<f64>,
+    w_inv: Vec<f64>,
+    eta_inv: Vec<f64>,
     /// `λ̃ = Wλ`.
     lt: Vec<f64>,
     rx: Vec<f64>,
@@ -378,6 +381,8 @@ impl Dense {
             lam: vec![0.0; mi],
             w: vec![0.0; mi],
             eta: vec![0.0; n_cones.max(1)],
+            w_inv: vec![0.0; nn],
+            eta_inv: vec![0.0; n_cones.max(1)],
             lt: vec![0.0; mi],
             rx: vec![0.0; n],
             ry: vec![0.0; p],
@@ -502,6 +507,8 @@ impl Dense {
             self.w[cone.off + 1..cone.off + cone.dim].fill(0.0);
         }
         self.eta.fill(1.0);
+        self.w_inv.fill(1.0);
+        self.eta_inv.fill(1.0);
     }
 
     /// Nesterov–Todd scaling at `(s, λ)` and `λ̃ = Wλ`; `false` if a point left its cone.
@@ -515,6 +522,9 @@ impl Dense {
             }
             *w = (s / l).sqrt();
             *lt = (s * l).sqrt();
+        }
+        for (wi, w) in self.w_inv.iter_mut().zip(&self.w[..nn]) {
+            *wi = 1.0 / w;
         }
         for (ci, cone) in self.cones.iter().enumerate() {
             let (o, dim) = (cone.off, cone.dim);
@@ -534,6 +544,7 @@ impl Dense {
                 w[r] = (s[r] / sn - l[r] / ln) / (2.0 * gamma);
             }
             self.eta[ci] = (sn / ln).sqrt();
+            self.eta_inv[ci] = 1.0 / self.eta[ci];
             let (wv, eta) = (&self.w[o..o + dim], self.eta[ci]);
             let (lt, lam) = (&mut self.lt[o..o + dim], &self.lam[o..o + dim]);
             apply_w(wv, eta, lam, lt);
@@ -562,7 +573,7 @@ impl Dense {
         for g in &self.groups {
             let (k, rows) = (g.len, g.rows);
             for i in 0..g.nn_rows {
-                let inv_w = 1.0 / self.w[g.nn_off + i];
+                let inv_w = self.w_inv[g.nn_off + i];
                 let grow = &self.gbuf[g.nn_g + i * k..g.nn_g + (i + 1) * k];
                 for (j, gj) in grow.iter().enumerate() {
                     self.qbuf[g.q_off + j * rows + g.nn_q + i] = inv_w * gj;
@@ -580,7 +591,7 @@ impl Dense {
                 for (r, vr) in v[..dim].iter_mut().enumerate() {
                     *vr = self.gbuf[cone.g_off + r * k + j];
                 }
-                apply_w_inv(&self.w[cone.off..cone.off + dim], self.eta[ci], &v[..dim], &mut out[..dim]);
+                apply_w_inv(&self.w[cone.off..cone.off + dim], self.eta_inv[ci], &v[..dim], &mut out[..dim]);
                 let start = g.q_off + j * rows + cone.q_row;
                 self.qbuf[start..start + dim].copy_from_slice(&out[..dim]);
             }
@@ -719,13 +730,13 @@ impl Dense {
             }
             self.bz = rc;
             let nn = self.nn;
-            for (((u, &bu), &w), (&dl, &ds)) in self.u[..nn]
+            for (((u, &bu), (&w, &wi)), (&dl, &ds)) in self.u[..nn]
                 .iter_mut()
                 .zip(&self.bu[..nn])
-                .zip(&self.w[..nn])
+                .zip(self.w[..nn].iter().zip(&self.w_inv))
                 .zip(self.dl[..nn].iter().zip(&self.ds[..nn]))
             {
-                *u = bu - w * dl - ds / w;
+                *u = bu - w * dl - ds * wi;
             }
             for (ci, cone) in self.cones.iter().enumerate() {
                 let (o, dim) = (cone.off, cone.dim);
@@ -733,7 +744,7 @@ impl Dense {
                 let mut a = [0.0; MAX_CONE_DIM];
                 let mut b = [0.0; MAX_CONE_DIM];
                 apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut a[..dim]);
-                apply_w_inv(wv, self.eta[ci], &self.ds[o..o + dim], &mut b[..dim]);
+                apply_w_inv(wv, self.eta_inv[ci], &self.ds[o..o + dim], &mut b[..dim]);
                 for r in 0..dim {
                     self.u[o + r] = self.bu[o + r] - a[r] - b[r];
                 }
@@ -767,17 +778,17 @@ impl Dense {
     /// `Δλ = W⁻¹(u − W⁻¹Δs)`. Uses `r1`, `wp`, `wm`, `wm2`, `t` as scratch.
     fn newton(&mut self) {
         let nn = self.nn;
-        for (((t, &w), &bz), &u) in self.t[..nn].iter_mut().zip(&self.w[..nn]).zip(&self.bz[..nn]).zip(&self.u[..nn]) {
-            *t = (bz / w - u) / w;
+        for (((t, &wi), &bz), &u) in self.t[..nn].iter_mut().zip(&self.w_inv).zip(&self.bz[..nn]).zip(&self.u[..nn]) {
+            *t = (bz * wi - u) * wi;
         }
         for (ci, cone) in self.cones.iter().enumerate() {
             let (o, dim) = (cone.off, cone.dim);
             let wv = &self.w[o..o + dim];
-            apply_w_inv(wv, self.eta[ci], &self.bz[o..o + dim], &mut self.wm2[o..o + dim]);
+            apply_w_inv(wv, self.eta_inv[ci], &self.bz[o..o + dim], &mut self.wm2[o..o + dim]);
             for r in 0..dim {
                 self.wm2[o + r] -= self.u[o + r];
             }
-            apply_w_inv(wv, self.eta[ci], &self.wm2[o..o + dim], &mut self.t[o..o + dim]);
+            apply_w_inv(wv, self.eta_inv[ci], &self.wm2[o..o + dim], &mut self.t[o..o + dim]);
         }
         self.r1.copy_from_slice(&self.bx);
         let mut r1 = std::mem::take(&mut self.r1);
@@ -791,18 +802,17 @@ impl Dense {
             *d = b - *d;
         }
         self.ds = ds;
-        for (((dl, &w), &ds), &u) in self.dl[..nn].iter_mut().zip(&self.w[..nn]).zip(&self.ds[..nn]).zip(&self.u[..nn])
-        {
-            *dl = (u - ds / w) / w;
+        for (((dl, &wi), &ds), &u) in self.dl[..nn].iter_mut().zip(&self.w_inv).zip(&self.ds[..nn]).zip(&self.u[..nn]) {
+            *dl = (u - ds * wi) * wi;
         }
         for (ci, cone) in self.cones.iter().enumerate() {
             let (o, dim) = (cone.off, cone.dim);
             let wv = &self.w[o..o + dim];
-            apply_w_inv(wv, self.eta[ci], &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
+            apply_w_inv(wv, self.eta_inv[ci], &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
             for r in 0..dim {
                 self.wm[o + r] = self.u[o + r] - self.wm[o + r];
             }
-            apply_w_inv(wv, self.eta[ci], &self.wm[o..o + dim], &mut self.dl[o..o + dim]);
+            apply_w_inv(wv, self.eta_inv[ci], &self.wm[o..o + dim], &mut self.dl[o..o + dim]);
         }
     }
 
@@ -1066,18 +1076,16 @@ impl Dense {
             let sigma = (1.0 - alpha_a).powi(3).clamp(0.0, 1.0);
             // Corrector: u = λ̃ \ (−λ̃∘λ̃ − (W⁻¹Δs_a)∘(WΔλ_a) + σμe).
             let nn = self.nn;
-            for (((u, &lt), &w), (&ds, &dl)) in self.u[..nn]
-                .iter_mut()
-                .zip(&self.lt[..nn])
-                .zip(&self.w[..nn])
-                .zip(self.ds[..nn].iter().zip(&self.dl[..nn]))
+            // A nonneg row's (W⁻¹Δs_a)(WΔλ_a) is Δs_aΔλ_a.
+            for ((u, &lt), (&ds, &dl)) in
+                self.u[..nn].iter_mut().zip(&self.lt[..nn]).zip(self.ds[..nn].iter().zip(&self.dl[..nn]))
             {
-                *u = (-(lt * lt) - (ds / w) * (w * dl) + sigma * mu) / lt;
+                *u = (-(lt * lt) - ds * dl + sigma * mu) / lt;
             }
             for (ci, cone) in self.cones.iter().enumerate() {
                 let (o, dim) = (cone.off, cone.dim);
                 let wv = &self.w[o..o + dim];
-                apply_w_inv(wv, self.eta[ci], &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
+                apply_w_inv(wv, self.eta_inv[ci], &self.ds[o..o + dim], &mut self.wm[o..o + dim]);
                 apply_w(wv, self.eta[ci], &self.dl[o..o + dim], &mut self.wm2[o..o + dim]);
                 let lt = &self.lt[o..o + dim];
                 // b_s into t (scratch), then u = λ̃ \ b_s.
@@ -1143,21 +1151,21 @@ fn apply_w_impl(w: &[f64], eta: f64, v: &[f64], out: &mut [f64], dim: usize) {
 /// `out = W⁻¹ v` of a cone: `W̄⁻¹ = [w̄₀ −w̄₁ᵀ; −w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]` (a nonneg row's is
 /// `v/w`, written out where it is used).
 #[inline]
-fn apply_w_inv(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
+fn apply_w_inv(w: &[f64], eta_inv: f64, v: &[f64], out: &mut [f64]) {
     if w.len() == 3 {
-        apply_w_inv_soc(&w[..3], eta, &v[..3], &mut out[..3], 3)
+        apply_w_inv_soc(&w[..3], eta_inv, &v[..3], &mut out[..3], 3)
     } else {
-        apply_w_inv_soc(w, eta, v, out, w.len())
+        apply_w_inv_soc(w, eta_inv, v, out, w.len())
     }
 }
 
 #[inline(always)]
-fn apply_w_inv_soc(w: &[f64], eta: f64, v: &[f64], out: &mut [f64], dim: usize) {
+fn apply_w_inv_soc(w: &[f64], eta_inv: f64, v: &[f64], out: &mut [f64], dim: usize) {
     let w1v1: f64 = (1..dim).map(|r| w[r] * v[r]).sum();
-    out[0] = (w[0] * v[0] - w1v1) / eta;
+    out[0] = (w[0] * v[0] - w1v1) * eta_inv;
     let coef = -v[0] + w1v1 / (1.0 + w[0]);
     for r in 1..dim {
-        out[r] = (v[r] + coef * w[r]) / eta;
+        out[r] = (v[r] + coef * w[r]) * eta_inv;
     }
 }
 
@@ -1496,14 +1504,14 @@ mod tests {
         let eta = (sn / ln).sqrt();
         let (mut a, mut b) = ([0.0; 3], [0.0; 3]);
         apply_w(&w, eta, &l, &mut a);
-        apply_w_inv(&w, eta, &s, &mut b);
+        apply_w_inv(&w, 1.0 / eta, &s, &mut b);
         for r in 0..3 {
             assert!((a[r] - b[r]).abs() < 1e-14, "{a:?} vs {b:?}");
         }
         // W⁻¹W = I.
         let v = [0.3, -1.0, 2.0];
         apply_w(&w, eta, &v, &mut a);
-        apply_w_inv(&w, eta, &a, &mut b);
+        apply_w_inv(&w, 1.0 / eta, &a, &mut b);
         for r in 0..3 {
             assert!((b[r] - v[r]).abs() < 1e-13);
         }
