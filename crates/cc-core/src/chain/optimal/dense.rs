@@ -9,7 +9,11 @@
 //! So `M = P + GᵀW⁻²G` is block diagonal (one `c×c` block, one `3×3` per contact) and the
 //! Newton system `[M Eᵀ; E 0][Δz; Δy] = [r₁; r₂]` is solved by the Cholesky factors `M_g = L_gL_gᵀ`
 //! and the small Schur complement `S = E M⁻¹ Eᵀ = Σ_g X_gᵀX_g`, `X_g = L_g⁻¹E_gᵀ` (6 rows per
-//! contact grasp). [`Dense::new`] refuses a program whose rows do not split so.
+//! contact grasp). [`Dense::new`] refuses a program whose rows do not split so. The solver
+//! orders the inequality rows its own way: every nonneg row first (one vector: its scaling,
+//! steps and Jordan algebra are elementwise), then the cones, each kind group by group, so that
+//! `G` is one dense row-major block per group and kind and its products are plain
+//! matrix–vector loops (`Dense::row_of` maps them back to the program's rows).
 //!
 //! **Method** (infeasible-start, as CVXOPT's `coneqp` and ECOS): Nesterov–Todd scaling `W`
 //! (`Wλ = W⁻¹s = λ̃`; for a cone `W = η W̄`, `W̄ = [w̄₀ w̄₁ᵀ; w̄₁ I + w̄₁w̄₁ᵀ/(1+w̄₀)]`,
