@@ -12,7 +12,8 @@
 //! Moore–Penrose (`PAIR/forward_dynamics_derivatives` is Example 2's), and
 //! `pads/optimal_{warm,cold}`: the optimal load distribution of `scenarios/heavy_box_pads.toml`
 //! along its first 500 control instants (forward and back), warm-started from the previous solve
-//! as the controller's are, or cold at every solve.
+//! as the controller's are, or cold at every solve; `pads/optimal_rigid_{warm,cold}` the same
+//! with rigid grasps and torque limits a third of the URDF's (the active-set route when warm).
 //! With `--time` it prints the minimum and median ns per call over batches of 100 calls (the
 //! minimum is what a loaded machine disturbs least); `--json` prints them as
 //! `{"call": .., "min_ns": .., "median_ns": ..}` (benches/pinocchio/run.sh).
@@ -167,16 +168,25 @@ fn optimal_along_pads_run(call: &str, what: &str, time: bool, json: bool, count:
     use cc_core::chain::optimal::OptimalDistribution;
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/heavy_box_pads.toml");
     let sc = cc_core::io::scenario::Scenario::from_file(path).expect("the pads scenario loads");
-    let warm = match what {
-        "optimal_warm" => true,
-        "optimal_cold" => false,
+    let (warm, rigid) = match what {
+        "optimal_warm" => (true, false),
+        "optimal_cold" => (false, false),
+        "optimal_rigid_warm" => (true, true),
+        "optimal_rigid_cold" => (false, true),
         other => {
             eprintln!("unknown pads call '{other}'");
             std::process::exit(2);
         }
     };
-    let problem = sc.internal_force.optimal_problem().expect("the pads scenario's internal force is optimal").clone();
+    let mut problem =
+        sc.internal_force.optimal_problem().expect("the pads scenario's internal force is optimal").clone();
     let model = &sc.truth;
+    if rigid {
+        // Rigid grasps, torque limits a third of the URDF's (they bind along the run).
+        problem.grasps = vec![cc_core::chain::optimal::GraspModel::rigid(); model.k()];
+        let limits = cc_core::chain::optimal::OptimalProblem::urdf_torque_limits(model);
+        problem.torque_limits = Some(limits.iter().map(|l| 0.33 * l).collect());
+    }
     let states = cc_core::io::run::run_states(&sc, 500).expect("the pads run");
     let mut opt = OptimalDistribution::new(model, problem).expect("problem");
     opt.set_warm_start(warm);

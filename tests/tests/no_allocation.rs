@@ -300,6 +300,35 @@ fn allocations_per_solve_after_warm_up() {
     assert_eq!(count, 0, "{count} allocations in 100 solves (none expected)");
 }
 
+/// The dense solver's active-set route (rigid grasps: a QP in ε alone, warm-started from the
+/// previous answer's active set) allocates nothing either, also where rows join and leave the
+/// active set: 100 passes over a stretch of the pads scenario's run with torque limits low
+/// enough to bind, there and back (the jump from its end to its start changes the active set).
+#[test]
+fn the_active_set_route_allocates_nothing() {
+    use cc_core::io::scenario::Scenario;
+    let sc = Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml")).unwrap();
+    let model = &sc.truth;
+    let mut problem = sc.internal_force.optimal_problem().unwrap().clone();
+    problem.grasps = vec![GraspModel::rigid(); model.k()];
+    problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(model).iter().map(|l| 0.33 * l).collect());
+    let states: Vec<_> = cc_core::io::run::run_states(&sc, 1500).unwrap().into_iter().step_by(50).collect();
+    let mut solver = OptimalDistribution::new(model, problem).unwrap();
+    let (mut binding, mut solves, mut passes) = (0, 0, 0);
+    let count = allocations_during(|| {
+        for s in &states {
+            let r = solver.solve(model, &s.q, &s.qd, &s.qdd).unwrap();
+            assert_eq!(r.status, OptimalStatus::Optimal);
+            binding += usize::from(!r.active.is_empty());
+            solves += 1;
+            passes += r.iterations as usize;
+        }
+    });
+    assert!(binding > 0 && binding < solves, "{binding} of {solves} solves with a binding limit");
+    assert!(passes < 2 * solves, "{passes} iterations in {solves} solves: not the active-set route");
+    assert_eq!(count, 0, "{count} allocations in {solves} solves (none expected)");
+}
+
 /// A control step of the optimal internal-force reference allocates nothing once warmed up
 /// (the `control::optimal_reference` docs cite this test): its feasible solves are the dense
 /// solver's (see `allocations_per_solve_after_warm_up`); only a step whose program is infeasible

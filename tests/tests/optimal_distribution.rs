@@ -520,6 +520,47 @@ fn warm_starts_between_unrelated_states_give_the_cold_answers() {
     }
 }
 
+/// With rigid grasps (a QP in ε alone) the warm solves along the pads scenario's run take the
+/// dense solver's active-set route (one pass while the active set holds) and give the cold
+/// interior point's answers, with torque limits low enough to bind and let go along the run.
+#[test]
+fn the_active_set_route_along_a_run_gives_the_cold_answers() {
+    let sc = cc_core::io::scenario::Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml"))
+        .unwrap();
+    let model = &sc.truth;
+    let mut problem = sc.internal_force.optimal_problem().unwrap().clone();
+    problem.grasps = vec![GraspModel::rigid(); model.k()];
+    let limits: Vec<f64> = OptimalProblem::urdf_torque_limits(model).iter().map(|l| LIMIT_SHARE * l).collect();
+    const LIMIT_SHARE: f64 = 0.33;
+    problem.torque_limits = Some(limits);
+    let states: Vec<_> = cc_core::io::run::run_states(&sc, 3000).unwrap().into_iter().step_by(4).collect();
+    let mut warm = OptimalDistribution::new(model, problem.clone()).unwrap();
+    let mut cold = OptimalDistribution::new(model, problem).unwrap();
+    cold.set_warm_start(false);
+    let (mut passes, mut warm_solves, mut binding, mut changes) = (0, 0, 0, 0);
+    let mut last: Vec<_> = Vec::new();
+    for s in &states {
+        let a = warm.solve(model, &s.q, &s.qd, &s.qdd).unwrap().clone();
+        let b = cold.solve(model, &s.q, &s.qd, &s.qdd).unwrap().clone();
+        assert_eq!(a.status, OptimalStatus::Optimal);
+        assert_same_answer(&a, &b);
+        if a.warm_started {
+            warm_solves += 1;
+            passes += a.iterations;
+        }
+        binding += usize::from(!a.active.is_empty());
+        changes += usize::from(a.active != last);
+        last = a.active.clone();
+    }
+    eprintln!(
+        "{} solves: {warm_solves} warm in {passes} passes; {binding} with a binding limit, {changes} active-set changes",
+        states.len()
+    );
+    assert_eq!(warm_solves, states.len() - 1);
+    assert!(passes as usize <= warm_solves + warm_solves / 4, "{passes} passes in {warm_solves} warm solves");
+    assert!(binding >= 50 && changes >= 3, "{binding} solves with a binding limit, {changes} changes");
+}
+
 /// The controller's solves start warm from its previous step's answer, and a layout-changing
 /// call (`Controller::set_optimal` with rigid grasps instead of the pads: another program
 /// layout, a new workspace) makes the next one start cold, with the same answer as a cold solve.

@@ -46,6 +46,18 @@
 //! steps) a warm solve takes 8.6 iterations against 17.6 cold, and from an unrelated random
 //! state still ~7 against ~13 (`tests/tests/optimal_distribution.rs`).
 //!
+//! **Active-set route.** A program in `ε` alone (rigid grasps: no cones, no equality rows, one
+//! group) is a strictly convex QP, whose optimum is fixed by its active set. After a solved
+//! program its active set is kept (the rows whose multiplier exceeds their slack), and the next
+//! warm solve first solves the equality-constrained QP on that set and checks the KKT
+//! conditions (`λ_A ≥ 0`, `Gz ≤ h`, to the tolerances below); a failed check moves one row in
+//! or out of the set and tries again, and only when that does not end in an optimum does the
+//! interior point run ([`Dense::active_set_solve`]). Along a run the set rarely changes: one
+//! pass, a few `c×c` triangular solves, per step (`used_active_set`; tests check its answers
+//! against the interior point's). Programs with cones keep the interior point: there the
+//! optimum is not fixed by a set of rows (a cone's active face is curved), and with the torque
+//! cost a pad's split among its corners is not unique.
+//!
 //! **Stops.** Solved when the relative residuals are ≤ 10⁻¹⁰ and the gap `sᵀλ` ≤ 10⁻¹⁰
 //! (absolute, or relative to the objective) — clarabel's tolerances in this crate. Otherwise
 //! [`Outcome::NotSolved`]: an infeasibility certificate in sight (`Eᵀy + Gᵀλ ≈ 0` with
@@ -226,7 +238,21 @@ pub(crate) struct Dense {
     dl0: Vec<f64>,
     wm: Vec<f64>,
     wm2: Vec<f64>,
-    /// Iterations of the last solve (a failed warm attempt's included).
+    /// The active-set route ([`Dense::active_set_solve`]): whether the program is a QP in `ε`
+    /// alone (one group, no cones, no equality rows), the nonneg rows of the previous answer's
+    /// active set (capacity: every row), whether it is at hand, and the route's scratch:
+    /// `X = L_P⁻¹G_Aᵀ` (`c×|A|`), `S = XᵀX`, the multipliers `λ_A`, `u = L_P⁻¹q`.
+    qp_only: bool,
+    active: Vec<usize>,
+    active_ready: bool,
+    xa: Vec<f64>,
+    sa: Vec<f64>,
+    la: Vec<f64>,
+    ua: Vec<f64>,
+    /// Whether the last solve was answered by the active-set route.
+    pub used_active_set: bool,
+    /// Iterations of the last solve (a failed warm attempt's included; on the active-set
+    /// route, its passes).
     pub iterations: u32,
     /// Whether the last solve's answer came from the warm start.
     pub warm_started: bool,
@@ -331,6 +357,7 @@ impl Dense {
         }
         let degree = nn + cones.len();
         let n_cones = cones.len();
+        let qp_only = n_cones == 0 && eq_rows.is_empty() && groups.len() == 1 && c == n;
         let p = eq_rows.len();
         // Equality rows touching each group (a contiguous range: a grasp's six rows, or all).
         let (mut m_len, mut e_len, mut q_len) = (0, 0, 0);
@@ -413,6 +440,14 @@ impl Dense {
             dl0: vec![0.0; mi],
             wm: vec![0.0; mi],
             wm2: vec![0.0; mi],
+            qp_only,
+            active: Vec::with_capacity(nn),
+            active_ready: false,
+            xa: vec![0.0; c * c],
+            sa: vec![0.0; c * c],
+            la: vec![0.0; c],
+            ua: vec![0.0; c],
+            used_active_set: false,
             iterations: 0,
             warm_started: false,
         })
@@ -899,27 +934,145 @@ impl Dense {
     /// does not converge, the cold solve runs as without `warm` (its iterations are added).
     pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
+        self.used_active_set = false;
+        self.warm_started = false;
+        if warm && self.active_ready && self.p_definite && self.active_set_solve(program) {
+            self.used_active_set = true;
+            self.warm_started = true;
+            self.warm_ready = true;
+            return Outcome::Solved;
+        }
+        self.active_ready = false;
         let from_last = warm && self.warm_ready;
         self.warm_ready = false;
-        self.warm_started = false;
         let mut spent = 0;
+        let mut outcome = Outcome::NotSolved("");
         if from_last {
-            if self.run(program, true) == Outcome::Solved {
+            outcome = self.run(program, true);
+            if outcome == Outcome::Solved {
                 self.warm_started = true;
-                self.warm_ready = true;
-                return Outcome::Solved;
+            } else {
+                spent = self.iterations;
             }
-            spent = self.iterations;
         }
-        let outcome = self.run(program, false);
-        self.iterations += spent;
+        if !self.warm_started {
+            outcome = self.run(program, false);
+            self.iterations += spent;
+        }
         self.warm_ready = outcome == Outcome::Solved;
+        if self.warm_ready && self.qp_only {
+            // The answer's active set: the rows whose multiplier exceeds their slack.
+            self.active.clear();
+            for r in 0..self.nn {
+                if self.lam_best[r] > self.s_best[r] {
+                    self.active.push(r);
+                }
+            }
+            self.active_ready = true;
+        }
         outcome
+    }
+
+    /// The active-set route of a QP in `ε` alone (`min ½zᵀPz + qᵀz` s.t. `Gz ≤ h`, `P = L_PL_Pᵀ`
+    /// definite), from the previous answer's active set `A`: the equality-constrained optimum
+    ///
+    /// ```text
+    /// S λ_A = −h_A − Xᵀu,   z = −L_P⁻ᵀ(u + X λ_A),   X = L_P⁻¹G_Aᵀ, S = XᵀX, u = L_P⁻¹q,
+    /// ```
+    ///
+    /// is the program's optimum when `λ_A ≥ 0` and `Gz ≤ h` (the KKT conditions, with `s_A = 0`
+    /// and `λ = 0` off `A`), checked to the interior point's tolerance. Otherwise a row with a
+    /// negative multiplier leaves `A` or the most violated row joins it, and the pass repeats (at
+    /// most `c + 2` passes); `false` when that does not end in an optimum, `A` outgrows `c`
+    /// rows or `S` is singular — then the interior point answers. Along a controller's run the
+    /// active set rarely changes, so most steps take one pass: one `c×c` triangular solve per
+    /// active row instead of an interior point's ~8 factorisations. On success the answer
+    /// (`z`, `s = h − Gz`, `λ`) is also the interior point's next warm start.
+    fn active_set_solve(&mut self, program: &Program) -> bool {
+        let (c, nn) = (self.c, self.nn);
+        let q = program.q.as_slice();
+        self.ua.copy_from_slice(q);
+        forward(&self.pfac, c, &mut self.ua);
+        let g = &self.gbuf[..nn * c];
+        let h_scale = self.h.iter().filter(|h| h.is_finite()).fold(1f64, |m, h| m.max(h.abs()));
+        for pass in 0..c as u32 + 2 {
+            let na = self.active.len();
+            if na > c {
+                return false;
+            }
+            for (k, &a) in self.active.iter().enumerate() {
+                let col = &mut self.xa[k * c..(k + 1) * c];
+                col.copy_from_slice(&g[a * c..(a + 1) * c]);
+                forward(&self.pfac, c, col);
+            }
+            let (xa, sa, la) = (&self.xa, &mut self.sa[..na * na], &mut self.la[..na]);
+            for j in 0..na {
+                let xj = &xa[j * c..(j + 1) * c];
+                for i in j..na {
+                    sa[j * na + i] = dot(&xa[i * c..(i + 1) * c], xj);
+                }
+                la[j] = -self.h[self.active[j]] - dot(xj, &self.ua);
+            }
+            if na > 0 {
+                if !cholesky(sa, na) {
+                    return false;
+                }
+                forward(sa, na, la);
+                backward(sa, na, la);
+            }
+            // z = −L_P⁻ᵀ(u + Xλ_A).
+            self.z.copy_from_slice(&self.ua);
+            for (k, &l) in la.iter().enumerate() {
+                axpy(l, &xa[k * c..(k + 1) * c], &mut self.z);
+            }
+            backward(&self.pfac, c, &mut self.z);
+            for z in self.z.iter_mut() {
+                *z = -*z;
+            }
+            // The KKT check: λ_A ≥ 0, s = h − Gz ≥ 0.
+            let l_scale = 1f64.max(inf_norm(la));
+            let (mut worst_l, mut leave) = (0.0, usize::MAX);
+            for (k, &l) in la.iter().enumerate() {
+                if l < worst_l {
+                    (worst_l, leave) = (l, k);
+                }
+            }
+            let (mut worst_s, mut join) = (0.0, usize::MAX);
+            for (r, (row, &h)) in g.chunks_exact(c).zip(&self.h).enumerate() {
+                let s = h - dot(row, &self.z);
+                self.s_best[r] = s.max(0.0);
+                if s < worst_s {
+                    (worst_s, join) = (s, r);
+                }
+            }
+            self.iterations = pass + 1;
+            if worst_l >= -TOL_FEAS * l_scale && worst_s >= -TOL_FEAS * h_scale {
+                self.lam_best.fill(0.0);
+                for (&a, &l) in self.active.iter().zip(la.iter()) {
+                    self.lam_best[a] = l.max(0.0);
+                    self.s_best[a] = 0.0;
+                }
+                self.z_best.copy_from_slice(&self.z);
+                let pz = program.p.as_slice();
+                let quad: f64 = (0..c).map(|j| self.z[j] * dot(&pz[j * c..(j + 1) * c], &self.z)).sum();
+                self.best_objective = (0.5 * quad + dot(q, &self.z)).abs().max(1.0);
+                return true;
+            }
+            if worst_l < -TOL_FEAS * l_scale {
+                self.active.remove(leave);
+            } else if self.active.contains(&join) {
+                return false;
+            } else {
+                self.active.push(join);
+            }
+        }
+        false
     }
 
     /// Forgets the last answer: the next solve starts cold.
     pub fn forget_warm_point(&mut self) {
         self.warm_ready = false;
+        self.active_ready = false;
     }
 
     /// Copies the iterate into `*_best`, with the objective scale of the gap test.
@@ -1490,6 +1643,45 @@ mod tests {
             }
         }
         assert!(2 * it_warm < it_cold + it_cold / 4, "{it_warm} iterations warm against {it_cold} cold");
+    }
+
+    /// With rigid grasps the program is a QP in `ε` alone: after the first solve the warm
+    /// solves take the active-set route, and give the interior point's answers (cold, every
+    /// step) to 1e-9 while the torque limits bind and let go along the way.
+    #[test]
+    fn the_active_set_route_gives_the_interior_points_answers() {
+        let problem = OptimalProblem {
+            cost: Cost::Torque { weights: None },
+            torque_limits: Some(vec![LIMIT; 8]),
+            grasps: vec![GraspModel::rigid(); 2],
+            eps_lower: None,
+            eps_upper: None,
+        };
+        const LIMIT: f64 = 4.5;
+        let mut program = Program::new(&problem, vec![LIMIT; 8], vec![1.0 / (LIMIT * LIMIT); 8], 6, 2);
+        let mut warm = Dense::new(&program).expect("one group");
+        assert!(warm.qp_only);
+        let mut cold = warm.clone();
+        let (mut routed, mut changes, mut binding) = (0, 0, 0);
+        let mut last_active: Vec<usize> = Vec::new();
+        for step in 0..400 {
+            program_at(&mut program, 0.01 * step as f64);
+            assert_eq!(cold.solve(&program, false), Outcome::Solved, "step {step}");
+            assert_eq!(warm.solve(&program, true), Outcome::Solved, "step {step}");
+            assert!(!cold.used_active_set);
+            routed += usize::from(warm.used_active_set);
+            let diff = warm.z.iter().zip(&cold.z).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let size = cold.z.iter().fold(1.0f64, |m, b| m.max(b.abs()));
+            assert!(diff <= 1e-9 * size, "step {step}: {:?} vs {:?}", warm.z, cold.z);
+            if warm.used_active_set {
+                binding += usize::from(!warm.active.is_empty());
+                changes += usize::from(warm.active != last_active);
+                last_active.clone_from(&warm.active);
+            }
+        }
+        eprintln!("{routed} of 400 solves by the active-set route, {binding} with a binding limit, {changes} changes");
+        assert!(routed >= 390, "{routed} of 400 solves by the active-set route");
+        assert!(binding >= 100 && changes >= 5, "{binding} steps with a binding limit, {changes} changes");
     }
 
     #[test]

@@ -47,11 +47,13 @@ pub struct OptimalResult {
     /// The sum of the violations (N, N·m; 0 when optimal).
     pub violation: f64,
     /// Interior-point iterations: the dense solver's, plus clarabel's (all phases) when it
-    /// answered.
+    /// answered; on the dense solver's active-set route (rigid grasps, warm), its passes (one
+    /// factorisation each; 1 while the active set holds).
     pub iterations: u32,
     /// Whether the answer came from an iteration started at the previous answer (the dense
-    /// solver's warm start, [`OptimalDistribution::set_warm_start`](super::OptimalDistribution::set_warm_start));
-    /// `false` for a cold start, a warm start that fell back to the cold one, and clarabel.
+    /// solver's warm start, [`OptimalDistribution::set_warm_start`](super::OptimalDistribution::set_warm_start),
+    /// or its active-set route from the previous answer's active set); `false` for a cold start,
+    /// a warm start that fell back to the cold one, and clarabel.
     pub warm_started: bool,
     /// Wall time of the solve (assembly + solver), seconds.
     pub solve_time: f64,
