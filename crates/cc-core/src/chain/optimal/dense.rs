@@ -1046,6 +1046,10 @@ impl Dense {
                 }
             }
             self.iterations = pass + 1;
+            // The active rows hold with equality (else S was too ill-conditioned to trust).
+            if self.active.iter().any(|&a| self.s_best[a] > TOL_FEAS * h_scale) {
+                return false;
+            }
             if worst_l >= -TOL_FEAS * l_scale && worst_s >= -TOL_FEAS * h_scale {
                 self.lam_best.fill(0.0);
                 for (&a, &l) in self.active.iter().zip(la.iter()) {
