@@ -251,8 +251,8 @@ pub(crate) struct Dense {
     ua: Vec<f64>,
     /// Whether the last solve was answered by the active-set route.
     pub used_active_set: bool,
-    /// Iterations of the last solve (a failed warm attempt's included; on the active-set
-    /// route, its passes).
+    /// Iterations of the last solve (failed warm attempts' included: an active-set route's
+    /// passes, a warm interior point's iterations).
     pub iterations: u32,
     /// Whether the last solve's answer came from the warm start.
     pub warm_started: bool,
@@ -929,30 +929,36 @@ impl Dense {
     }
 
     /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`]. With `warm`
-    /// and the previous solve's answer at hand (it was solved, on this layout), the iteration
-    /// starts from that answer pushed back inside its cones ([`Dense::warm_point`]); if that
-    /// does not converge, the cold solve runs as without `warm` (its iterations are added).
+    /// and the previous solve's answer at hand (it was solved, on this layout): for a QP in `ε`
+    /// alone, first the active-set route from that answer's active set
+    /// ([`Dense::active_set_solve`]); else, or when that fails, the iteration starts from that
+    /// answer pushed back inside its cones ([`Dense::warm_point`]); if that does not converge,
+    /// the cold solve runs as without `warm` (the failed attempts' iterations are added).
     pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
         self.used_active_set = false;
         self.warm_started = false;
-        if warm && self.active_ready && self.p_definite && self.active_set_solve(program) {
-            self.used_active_set = true;
-            self.warm_started = true;
-            self.warm_ready = true;
-            return Outcome::Solved;
+        let mut spent = 0;
+        if warm && self.active_ready && self.p_definite {
+            if self.active_set_solve(program) {
+                self.used_active_set = true;
+                self.warm_started = true;
+                self.warm_ready = true;
+                return Outcome::Solved;
+            }
+            spent = self.iterations;
         }
         self.active_ready = false;
         let from_last = warm && self.warm_ready;
         self.warm_ready = false;
-        let mut spent = 0;
         let mut outcome = Outcome::NotSolved("");
         if from_last {
             outcome = self.run(program, true);
             if outcome == Outcome::Solved {
                 self.warm_started = true;
+                self.iterations += spent;
             } else {
-                spent = self.iterations;
+                spent += self.iterations;
             }
         }
         if !self.warm_started {
