@@ -21,7 +21,9 @@
 //! **Warm start.** The workspace lives in the controller, so each step's solve starts from the
 //! previous step's answer ([`OptimalDistribution::set_warm_start`]; after an infeasible step,
 //! and after [`crate::control::Controller::set_optimal`] builds a new workspace, the next
-//! starts cold): along the pads scenario's run ≈ 8.6 iterations per step against ≈ 17.6 cold.
+//! starts cold): along the pads scenario's run ≈ 8.6 iterations per step against ≈ 17.6 cold;
+//! with rigid grasps (a QP in `ε` alone) one pass of the dense solver's active-set route per
+//! step while the active set holds (`chain/optimal/dense.rs`).
 //!
 //! **Allocation.** A step of this kind runs the full joint-space model once more inside the
 //! solve; with the dense solver's answer (every feasible program it converges on) the step
