@@ -17,7 +17,8 @@
 //!   at the initial state, started cold: torque cost, URDF torque limits, parallel-jaw pads on
 //!   every grasp; `optimal_distribution_warm` the same program along the scenario's closed-loop
 //!   run, each solve warm-started from the previous one (what the controller's `optimal`
-//!   reference pays per step).
+//!   reference pays per step); `optimal_distribution_rigid_warm` the same along the run with
+//!   rigid grasps (a QP in ε: the dense solver's active-set route).
 //! - `bench --urdf FILE --tip LINK` times, on random joint states from a fixed seed, the public
 //!   single-arm entry points of cc-core (each checks its inputs and runs forward kinematics
 //!   itself): `fk` (forward kinematics: body poses, motion subspaces, world inertias, tool pose),
@@ -67,7 +68,7 @@ pub struct BenchArgs {
     pub seed: u64,
     /// Print one JSON object on stdout and nothing else: for a scenario
     /// `{"forward_dynamics": {"min_ns": .., "median_ns": ..}, "control_step": .., "sim_step": ..,
-    /// "optimal_distribution": .., "optimal_distribution_warm": ..}`;
+    /// "optimal_distribution": .., "optimal_distribution_warm": .., "optimal_distribution_rigid_warm": ..}`;
     /// with --urdf `{"rnea": .., "crba": .., "jacobian": .., "jdot_qdot": .., "fk": ..}`.
     #[arg(long)]
     pub json: bool,
@@ -183,9 +184,10 @@ fn time_closed_chain(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Vec<(
         });
         out.push(("forward_dynamics_derivatives", d));
     }
-    let [cold, warm] = time_optimal_distribution(plan, sc, init)?;
+    let [cold, warm, rigid] = time_optimal_distribution(plan, sc, init)?;
     out.push(("optimal_distribution", cold));
     out.push(("optimal_distribution_warm", warm));
+    out.push(("optimal_distribution_rigid_warm", rigid));
     Ok(out)
 }
 
@@ -195,15 +197,17 @@ fn time_closed_chain(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<Vec<(
 /// the first [`WARM_STATES`] control instants of the scenario's closed-loop run
 /// (`io::run::run_states`), each solve warm-started from the previous one, as the controller's
 /// are (`optimal_distribution_warm`; the run is walked forward and back so that consecutive
-/// solves are always neighbours). Each checked once (it must solve, feasible or not) before it
-/// is timed.
-fn time_optimal_distribution(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<[Stats; 2], Failure> {
+/// solves are always neighbours); and along the run with rigid grasps and the same limits
+/// (`optimal_distribution_rigid_warm`: a QP in ε, the dense solver's active-set route). Each
+/// checked once (it must solve, feasible or not) before it is timed.
+fn time_optimal_distribution(plan: &Plan, sc: &Scenario, init: &Initial) -> Result<[Stats; 3], Failure> {
     use cc_core::chain::optimal::{GraspModel, OptimalDistribution, OptimalProblem, parallel_jaw_pads};
     let failure = |e: &dyn std::fmt::Display| Failure(format!("optimal distribution: {e}"));
     let model = &sc.truth;
     let (q0, qd0, qdd) = (sc.q0.as_slice(), init.qd0.as_slice(), init.truth.qdd.as_slice());
     let mut problem = OptimalProblem::new(model);
     problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(model));
+    let mut rigid = OptimalDistribution::new(model, problem.clone()).map_err(|e| failure(&e))?;
     problem.grasps = vec![GraspModel::Contacts(parallel_jaw_pads(0.04, 0.015, 0.5, 1.0)); model.k()];
     let mut opt = OptimalDistribution::new(model, problem).map_err(|e| failure(&e))?;
     let mut warm = opt.clone();
@@ -214,17 +218,19 @@ fn time_optimal_distribution(plan: &Plan, sc: &Scenario, init: &Initial) -> Resu
         black_box(r.map(|r| r.tau[0]).is_ok());
     });
     let states = cc_core::io::run::run_states(sc, WARM_STATES).map_err(|e| failure(&e))?;
-    for s in &states {
-        warm.solve(model, &s.q, &s.qd, &s.qdd).map_err(|e| failure(&e))?;
-    }
     let period = 2 * states.len().max(2) - 2;
-    let along = timing::measure(plan, |k| {
-        let i = k % period;
-        let s = &states[if i < states.len() { i } else { period - i }];
-        let r = warm.solve(model, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd));
-        black_box(r.map(|r| r.tau[0]).is_ok());
-    });
-    Ok([cold, along])
+    let along = |solver: &mut OptimalDistribution| -> Result<Stats, Failure> {
+        for s in &states {
+            solver.solve(model, &s.q, &s.qd, &s.qdd).map_err(|e| failure(&e))?;
+        }
+        Ok(timing::measure(plan, |k| {
+            let i = k % period;
+            let s = &states[if i < states.len() { i } else { period - i }];
+            let r = solver.solve(model, black_box(&s.q), black_box(&s.qd), black_box(&s.qdd));
+            black_box(r.map(|r| r.tau[0]).is_ok());
+        }))
+    };
+    Ok([cold, along(&mut warm)?, along(&mut rigid)?])
 }
 
 fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)]) -> String {
@@ -248,9 +254,9 @@ fn scenario_table(sc: &Scenario, plan: &Plan, results: &[(&'static str, Stats)])
         plan.batches,
         plan.batch
     );
-    out.push_str(&format!("{:<26} {:>10} {:>10}\n", "call", "min", "median"));
+    out.push_str(&format!("{:<31} {:>10} {:>10}\n", "call", "min", "median"));
     for (name, s) in results {
-        out.push_str(&format!("{name:<26} {:>10.1} {:>10.1}\n", s.min_ns, s.median_ns));
+        out.push_str(&format!("{name:<31} {:>10.1} {:>10.1}\n", s.min_ns, s.median_ns));
     }
     out
 }

@@ -445,6 +445,7 @@ fn bench_json_for_a_scenario_has_the_four_calls() {
             "forward_dynamics",
             "forward_dynamics_derivatives",
             "optimal_distribution",
+            "optimal_distribution_rigid_warm",
             "optimal_distribution_warm",
             "sim_step"
         ]
@@ -461,7 +462,14 @@ fn bench_json_for_a_scenario_has_the_four_calls() {
     let out = closedchain(&["bench", &path_str(&scenario), "--iterations", "20"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let text = stdout(&out);
-    for call in ["forward_dynamics", "control_step", "sim_step", "optimal_distribution", "optimal_distribution_warm"] {
+    for call in [
+        "forward_dynamics",
+        "control_step",
+        "sim_step",
+        "optimal_distribution",
+        "optimal_distribution_warm",
+        "optimal_distribution_rigid_warm",
+    ] {
         assert!(text.lines().any(|l| l.starts_with(call)), "no {call} row in:\n{text}");
     }
 }
