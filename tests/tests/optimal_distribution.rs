@@ -522,7 +522,8 @@ fn warm_starts_between_unrelated_states_give_the_cold_answers() {
 
 /// With rigid grasps (a QP in ε alone) the warm solves along the pads scenario's run take the
 /// dense solver's active-set route (one pass while the active set holds) and give the cold
-/// interior point's answers, with torque limits low enough to bind and let go along the run.
+/// interior point's answers, with torque limits low enough to bind and let go along the run,
+/// an infeasible program in between and a reset (after each, a cold start).
 #[test]
 fn the_active_set_route_along_a_run_gives_the_cold_answers() {
     let sc = cc_core::io::scenario::Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml"))
@@ -539,11 +540,19 @@ fn the_active_set_route_along_a_run_gives_the_cold_answers() {
     cold.set_warm_start(false);
     let (mut passes, mut warm_solves, mut binding, mut changes) = (0, 0, 0, 0);
     let mut last: Vec<_> = Vec::new();
-    for s in &states {
-        let a = warm.solve(model, &s.q, &s.qd, &s.qdd).unwrap().clone();
-        let b = cold.solve(model, &s.q, &s.qd, &s.qdd).unwrap().clone();
-        assert_eq!(a.status, OptimalStatus::Optimal);
+    for (k, s) in states.iter().enumerate() {
+        // An infeasible program (500× the acceleration) in between, and a reset: the solve
+        // after either starts cold (the interior point), then the route resumes.
+        let infeasible = k == 300;
+        let qdd: Vec<f64> = s.qdd.iter().map(|v| if infeasible { 500.0 * v } else { *v }).collect();
+        if k == 500 {
+            warm.reset_warm_start();
+        }
+        let a = warm.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
+        let b = cold.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
+        assert_eq!(a.status == OptimalStatus::Infeasible, infeasible, "step {k}");
         assert_same_answer(&a, &b);
+        assert_eq!(a.warm_started, ![0, 300, 301, 500].contains(&k), "step {k}");
         if a.warm_started {
             warm_solves += 1;
             passes += a.iterations;
@@ -556,7 +565,7 @@ fn the_active_set_route_along_a_run_gives_the_cold_answers() {
         "{} solves: {warm_solves} warm in {passes} passes; {binding} with a binding limit, {changes} active-set changes",
         states.len()
     );
-    assert_eq!(warm_solves, states.len() - 1);
+    assert_eq!(warm_solves, states.len() - 4);
     assert!(passes as usize <= warm_solves + warm_solves / 4, "{passes} passes in {warm_solves} warm solves");
     assert!(binding >= 50 && changes >= 3, "{binding} solves with a binding limit, {changes} changes");
 }
