@@ -501,18 +501,25 @@ fn a_grasp_past_its_limit_stops_the_step_with_step_time_and_reason() {
     }
 }
 
-/// At a wrist singularity of arm 1 (the UR5's wrist 2 at 0 aligns the axes of wrists 1 and 3, so
-/// J_1w has rank 5) the controller reports the singular Jacobian of that arm, naming it, instead
-/// of returning torques built from a meaningless J⁺; away from it the same state works.
-#[test]
-fn a_singular_arm_jacobian_is_reported_by_the_controller() {
+/// UR5 + Panda with Example 2's equal shares, a controller with the default options and the
+/// reference that holds the object at its nominal pose.
+fn ur5_panda_controller_holding() -> (ClosedChainModel, Controller, ObjectReference) {
     let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
-    let mut ctrl = Controller::new(model.clone(), ControllerOptions::default()).unwrap();
+    let ctrl = Controller::new(model.clone(), ControllerOptions::default()).unwrap();
     let reference = ObjectReference {
         pose: nominal_object_pose(),
         twist: nalgebra::Vector6::zeros(),
         acceleration: nalgebra::Vector6::zeros(),
     };
+    (model, ctrl, reference)
+}
+
+/// At a wrist singularity of arm 1 (the UR5's wrist 2 at 0 aligns the axes of wrists 1 and 3, so
+/// J_1w has rank 5) the controller reports the singular Jacobian of that arm, naming it, instead
+/// of returning torques built from a meaningless J⁺; away from it the same state works.
+#[test]
+fn a_singular_arm_jacobian_is_reported_by_the_controller() {
+    let (model, mut ctrl, reference) = ur5_panda_controller_holding();
     let (n, c) = (model.dof(), model.constraint_dim());
     let mut q = nominal_configuration(&model);
     let (qd, eps_d) = (vec![0.0; n], vec![0.0; c]);
@@ -530,13 +537,7 @@ fn a_singular_arm_jacobian_is_reported_by_the_controller() {
 /// which then gives what it gave before.
 #[test]
 fn after_a_step_that_fails_the_accessors_give_none() {
-    let model = chain_of(&["ur5", "panda"], DistributionSpec::example2(vec![0.5, 0.5]));
-    let mut ctrl = Controller::new(model.clone(), ControllerOptions::default()).unwrap();
-    let reference = ObjectReference {
-        pose: nominal_object_pose(),
-        twist: nalgebra::Vector6::zeros(),
-        acceleration: nalgebra::Vector6::zeros(),
-    };
+    let (model, mut ctrl, reference) = ur5_panda_controller_holding();
     let (n, c) = (model.dof(), model.constraint_dim());
     let nominal = nominal_configuration(&model);
     let (qd, eps_d) = (vec![0.0; n], vec![0.5; c]);
