@@ -1043,20 +1043,25 @@ impl Dense {
                     (worst_l, leave) = (l, k);
                 }
             }
+            // s into scratch (`t`): the previous answer in `*_best` stays the interior point's
+            // warm start should this route fail.
             let (mut worst_s, mut join) = (0.0, usize::MAX);
-            for (r, (row, &h)) in g.chunks_exact(c).zip(&self.h).enumerate() {
+            for (r, ((row, &h), t)) in g.chunks_exact(c).zip(&self.h).zip(self.t.iter_mut()).enumerate() {
                 let s = h - dot(row, &self.z);
-                self.s_best[r] = s.max(0.0);
+                *t = s;
                 if s < worst_s {
                     (worst_s, join) = (s, r);
                 }
             }
             self.iterations = pass + 1;
             // The active rows hold with equality (else S was too ill-conditioned to trust).
-            if self.active.iter().any(|&a| self.s_best[a] > TOL_FEAS * h_scale) {
+            if self.active.iter().any(|&a| self.t[a].abs() > TOL_FEAS * h_scale) {
                 return false;
             }
             if worst_l >= -TOL_FEAS * l_scale && worst_s >= -TOL_FEAS * h_scale {
+                for (sb, &t) in self.s_best.iter_mut().zip(&self.t) {
+                    *sb = t.max(0.0);
+                }
                 self.lam_best.fill(0.0);
                 for (&a, &l) in self.active.iter().zip(la.iter()) {
                     self.lam_best[a] = l.max(0.0);
