@@ -1300,7 +1300,8 @@ fn soc_det(x: &[f64]) -> f64 {
     x[0] * x[0] - x[1..].iter().map(|v| v * v).sum::<f64>()
 }
 
-/// `out = W v`, `W = η W̄` of the scaling point `w̄` (a cone; a nonneg row has `W = w`).
+/// `out = W v`, `W = η W̄` of a cone's scaling point `w̄` (a nonneg row's `W = w` is written
+/// out where it is used).
 #[inline]
 fn apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
     if w.len() == 3 {
@@ -1341,7 +1342,8 @@ fn apply_w_inv_soc(w: &[f64], eta_inv: f64, v: &[f64], out: &mut [f64], dim: usi
     }
 }
 
-/// Jordan product `u∘v = (uᵀv, u₀v₁ + v₀u₁)` (a nonneg row: `uv`).
+/// Jordan product of a cone, `u∘v = (uᵀv, u₀v₁ + v₀u₁)` (a nonneg row's, `uv`, is written out
+/// where it is used).
 #[inline]
 fn jordan(u: &[f64], v: &[f64], out: &mut [f64]) {
     out[0] = u.iter().zip(v).map(|(a, b)| a * b).sum();
@@ -1353,10 +1355,6 @@ fn jordan(u: &[f64], v: &[f64], out: &mut [f64]) {
 /// `x = u \ w`, the solution of `u∘x = w`: `x₀ = (u₀w₀ − u₁ᵀw₁)/det u`, `x₁ = (w₁ − x₀u₁)/u₀`.
 #[inline]
 fn jordan_solve(u: &[f64], w: &[f64], x: &mut [f64]) {
-    if u.len() == 1 {
-        x[0] = w[0] / u[0];
-        return;
-    }
     let u1w1: f64 = (1..u.len()).map(|r| u[r] * w[r]).sum();
     x[0] = (u[0] * w[0] - u1w1) / soc_det(u);
     for r in 1..u.len() {
