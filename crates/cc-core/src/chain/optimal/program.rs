@@ -287,7 +287,8 @@ impl Program {
         }
     }
 
-    /// Refills `A`, `b`, `P`, `q`, the constant and the sparse values at a state.
+    /// Refills `A`, `b`, `P`, `q` and the constant at a state (the sparse copies for clarabel:
+    /// [`Program::fill_sparse`], when it runs).
     pub fn fill(&mut self, s: &StateTerms<'_>) {
         let c = self.c;
         self.a.fill(0.0);
@@ -378,13 +379,18 @@ impl Program {
             }
         }
         self.fill_cost(s);
+    }
+
+    /// Copies the pattern's entries of the filled `A` and `P` into their sparse (CSC) forms,
+    /// which only clarabel reads (the dense solver reads the dense ones).
+    pub fn fill_sparse(&mut self) {
         for j in 0..self.n {
             for p in self.a_csc.colptr[j]..self.a_csc.colptr[j + 1] {
                 self.a_csc.nzval[p] = self.a[(self.a_csc.rowval[p], j)];
             }
         }
         let mut p = 0;
-        for j in 0..c {
+        for j in 0..self.c {
             for i in 0..=j {
                 self.p_csc.nzval[p] = self.p[(i, j)];
                 p += 1;

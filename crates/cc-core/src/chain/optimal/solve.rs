@@ -300,6 +300,7 @@ impl OptimalDistribution {
 
     /// Builds the solver at the first call, refills it afterwards; runs it.
     fn run_solver(&mut self) -> Result<SolverStatus, OptimalError> {
+        self.program.fill_sparse();
         let p = &self.program;
         match &mut self.solver {
             Some(s) => {
