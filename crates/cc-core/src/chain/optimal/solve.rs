@@ -14,6 +14,7 @@ use crate::chain::optimal::program::{ConeKind, Constraint, Program, StateTerms};
 use crate::chain::optimal::relaxed::{least_violating, status_name};
 use crate::chain::optimal::result::{OptimalResult, OptimalStatus};
 use crate::error::{check_finite, check_vector};
+use crate::math::linalg::dot6;
 
 /// Relative tolerance of a constraint reported active.
 const ACTIVE_TOLERANCE: f64 = 1e-6;
@@ -333,8 +334,18 @@ impl OptimalDistribution {
         cd.y = y;
         cd.object_acceleration = acc;
         cd.dist.phi.mul_to(&y, &mut self.phi_y);
-        cd.j.tr_mul_to(&cd.dist.psi, &mut self.h);
-        cd.j.tr_mul_to(&self.phi_y, &mut self.jt_phi_y);
+        // H = JᵀΨ and JᵀΦY arm by arm (J is block-diagonal: arm i's rows of H are J_iᵀΨ_i).
+        let rows = cd.dist.psi.nrows();
+        let (psi, phi_y) = (cd.dist.psi.as_slice(), self.phi_y.as_slice());
+        for (i, arm) in model.arms().iter().enumerate() {
+            let off = model.offset(i);
+            for (r, jc) in cd.arms[i].jacobian.as_slice().chunks_exact(6).enumerate().take(arm.dof()) {
+                for (l, psi_l) in psi.chunks_exact(rows).enumerate() {
+                    self.h[(off + r, l)] = dot6(jc, &psi_l[6 * i..6 * i + 6]);
+                }
+                self.jt_phi_y[off + r] = dot6(jc, &phi_y[6 * i..6 * i + 6]);
+            }
+        }
         for (i, arm) in model.arms().iter().enumerate() {
             let (off, ni) = (model.offset(i), arm.dof());
             let d = &cd.arms[i].mass_matrix;
