@@ -442,6 +442,35 @@ fn assert_same_answer(a: &cc_core::chain::optimal::OptimalResult, b: &cc_core::c
     e_tau
 }
 
+/// Solves `problem` along `states` twice — warm-started (the default) and cold at every solve —
+/// with 500× the acceleration (an infeasible program) at index `infeasible` and
+/// `reset_warm_start` before index `reset`; the (warm, cold) answers in order, each pair with
+/// the same status.
+fn warm_and_cold_along(
+    model: &ClosedChainModel,
+    problem: OptimalProblem,
+    states: &[cc_core::io::run::RunState],
+    infeasible: usize,
+    reset: usize,
+) -> Vec<(cc_core::chain::optimal::OptimalResult, cc_core::chain::optimal::OptimalResult)> {
+    let mut warm = OptimalDistribution::new(model, problem.clone()).unwrap();
+    let mut cold = OptimalDistribution::new(model, problem).unwrap();
+    cold.set_warm_start(false);
+    let mut out = Vec::with_capacity(states.len());
+    for (k, s) in states.iter().enumerate() {
+        let qdd: Vec<f64> = s.qdd.iter().map(|v| if k == infeasible { 500.0 * v } else { *v }).collect();
+        if k == reset {
+            warm.reset_warm_start();
+        }
+        let a = warm.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
+        let b = cold.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
+        assert_eq!(a.status == OptimalStatus::Infeasible, k == infeasible, "step {k}");
+        assert!(!b.warm_started);
+        out.push((a, b));
+    }
+    out
+}
+
 /// Warm starts along the pads scenario's closed-loop run (`io::run::run_states`: the nearby
 /// programs a 500 Hz controller solves, here every 12th of the 6 s run so that the friction cones and
 /// normal-force bounds change activity) give the cold answers, with an infeasible program (500×
@@ -455,25 +484,14 @@ fn warm_starts_along_a_controlled_run_give_the_cold_answers() {
     let model = &sc.truth;
     let problem = sc.internal_force.optimal_problem().unwrap().clone();
     let states: Vec<_> = cc_core::io::run::run_states(&sc, 3000).unwrap().into_iter().step_by(12).collect();
-    let mut warm = OptimalDistribution::new(model, problem.clone()).unwrap();
-    let mut cold = OptimalDistribution::new(model, problem).unwrap();
-    cold.set_warm_start(false);
     let (mut it_warm, mut it_cold, mut changes, mut worst) = (0, 0, 0, 0.0f64);
-    let mut previous: Option<cc_core::chain::optimal::OptimalResult> = None;
-    for (k, s) in states.iter().enumerate() {
-        let infeasible = k == 100;
-        let qdd: Vec<f64> = s.qdd.iter().map(|v| if infeasible { 500.0 * v } else { *v }).collect();
-        if k == 180 {
-            warm.reset_warm_start();
-        }
-        let a = warm.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
-        let b = cold.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
-        worst = worst.max(assert_same_answer(&a, &b));
-        assert_eq!(a.status == OptimalStatus::Infeasible, infeasible, "step {k}");
-        let after_optimal = previous.as_ref().is_some_and(|p| p.status == OptimalStatus::Optimal) && k != 180;
-        assert_eq!(a.warm_started, after_optimal && !infeasible, "step {k}");
-        assert!(!b.warm_started);
-        if let Some(p) = &previous {
+    let mut previous: Option<&cc_core::chain::optimal::OptimalResult> = None;
+    let pairs = warm_and_cold_along(model, problem, &states, 100, 180);
+    for (k, (a, b)) in pairs.iter().enumerate() {
+        worst = worst.max(assert_same_answer(a, b));
+        let after_optimal = previous.is_some_and(|p| p.status == OptimalStatus::Optimal) && k != 180;
+        assert_eq!(a.warm_started, after_optimal && k != 100, "step {k}");
+        if let Some(p) = previous {
             changes += usize::from(p.active != a.active);
         }
         it_warm += a.iterations;
@@ -535,31 +553,21 @@ fn the_active_set_route_along_a_run_gives_the_cold_answers() {
     const LIMIT_SHARE: f64 = 0.33;
     problem.torque_limits = Some(limits);
     let states: Vec<_> = cc_core::io::run::run_states(&sc, 3000).unwrap().into_iter().step_by(4).collect();
-    let mut warm = OptimalDistribution::new(model, problem.clone()).unwrap();
-    let mut cold = OptimalDistribution::new(model, problem).unwrap();
-    cold.set_warm_start(false);
     let (mut passes, mut warm_solves, mut binding, mut changes) = (0, 0, 0, 0);
-    let mut last: Vec<_> = Vec::new();
-    for (k, s) in states.iter().enumerate() {
-        // An infeasible program (500× the acceleration) in between, and a reset: the solve
-        // after either starts cold (the interior point), then the route resumes.
-        let infeasible = k == 300;
-        let qdd: Vec<f64> = s.qdd.iter().map(|v| if infeasible { 500.0 * v } else { *v }).collect();
-        if k == 500 {
-            warm.reset_warm_start();
-        }
-        let a = warm.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
-        let b = cold.solve(model, &s.q, &s.qd, &qdd).unwrap().clone();
-        assert_eq!(a.status == OptimalStatus::Infeasible, infeasible, "step {k}");
-        assert_same_answer(&a, &b);
+    let mut last: &[_] = &[];
+    // An infeasible program (500× the acceleration) at 300 and a reset at 500: the solve after
+    // either starts cold (the interior point), then the route resumes.
+    let pairs = warm_and_cold_along(model, problem, &states, 300, 500);
+    for (k, (a, b)) in pairs.iter().enumerate() {
+        assert_same_answer(a, b);
         assert_eq!(a.warm_started, ![0, 300, 301, 500].contains(&k), "step {k}");
         if a.warm_started {
             warm_solves += 1;
             passes += a.iterations;
         }
         binding += usize::from(!a.active.is_empty());
-        changes += usize::from(a.active != last);
-        last = a.active.clone();
+        changes += usize::from(a.active.as_slice() != last);
+        last = &a.active;
     }
     eprintln!(
         "{} solves: {warm_solves} warm in {passes} passes; {binding} with a binding limit, {changes} active-set changes",
