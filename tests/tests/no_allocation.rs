@@ -9,7 +9,9 @@ use std::cell::Cell;
 
 use cc_core::ArmData;
 use cc_core::arm::{crba, energy, jacobian, kinematics, rnea};
-use cc_core::chain::optimal::{Backend, Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus};
+use cc_core::chain::optimal::{
+    Backend, Contact, GraspModel, OptimalDistribution, OptimalProblem, OptimalStatus, SolveRoute,
+};
 use cc_core::chain::{Baumgarte, ClosedChainData, forward_dynamics, forward_dynamics_stabilised};
 use cc_core::reduced::{ObjectTwist, ReducedData, reduced_after_model};
 use cc_core::{DistributionSpec, LoadDistribution, NullBasis};
@@ -300,33 +302,66 @@ fn allocations_per_solve_after_warm_up() {
     assert_eq!(count, 0, "{count} allocations in 100 solves (none expected)");
 }
 
-/// The dense solver's active-set route (rigid grasps: a QP in ε alone, warm-started from the
-/// previous answer's active set) allocates nothing either, also where rows join and leave the
-/// active set: 100 passes over a stretch of the pads scenario's run with torque limits low
-/// enough to bind, there and back (the jump from its end to its start changes the active set).
-#[test]
-fn the_active_set_route_allocates_nothing() {
+/// Solves `problem` (built from the pads scenario's by `adapt`) along a stretch of the pads
+/// scenario's run, there and back (the jump from its end to its start changes the active set
+/// and the face), under the counting allocator; the results' routes, iterations and
+/// binding-limit counts, and the allocations.
+fn solves_along_the_pads_run(
+    adapt: impl FnOnce(&mut OptimalProblem, &cc_core::chain::ClosedChainModel),
+) -> (Vec<(SolveRoute, u32, bool)>, usize) {
     use cc_core::io::scenario::Scenario;
     let sc = Scenario::from_file(cc_tests::repo_root().join("scenarios/heavy_box_pads.toml")).unwrap();
     let model = &sc.truth;
     let mut problem = sc.internal_force.optimal_problem().unwrap().clone();
-    problem.grasps = vec![GraspModel::rigid(); model.k()];
-    problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(model).iter().map(|l| 0.33 * l).collect());
+    adapt(&mut problem, model);
     let states: Vec<_> = cc_core::io::run::run_states(&sc, 1500).unwrap().into_iter().step_by(50).collect();
     let mut solver = OptimalDistribution::new(model, problem).unwrap();
-    let (mut binding, mut solves, mut passes) = (0, 0, 0);
+    let mut out = Vec::with_capacity(2 * 100 * states.len());
     let count = allocations_during(|| {
         for s in &states {
             let r = solver.solve(model, &s.q, &s.qd, &s.qdd).unwrap();
             assert_eq!(r.status, OptimalStatus::Optimal);
-            binding += usize::from(!r.active.is_empty());
-            solves += 1;
-            passes += r.iterations as usize;
+            out.push((r.route, r.iterations, !r.active.is_empty()));
         }
     });
-    assert!(binding > 0 && binding < solves, "{binding} of {solves} solves with a binding limit");
-    assert!(passes < 2 * solves, "{passes} iterations in {solves} solves: not the active-set route");
-    assert_eq!(count, 0, "{count} allocations in {solves} solves (none expected)");
+    (out, count)
+}
+
+/// The dense solver's active-set route (rigid grasps: a QP in ε alone, warm-started from the
+/// previous answer's active set) allocates nothing, also where rows join and leave the active
+/// set: torque limits low enough to bind along the pads scenario's run.
+#[test]
+fn the_active_set_route_allocates_nothing() {
+    let (solves, count) = solves_along_the_pads_run(|problem, model| {
+        problem.grasps = vec![GraspModel::rigid(); model.k()];
+        problem.torque_limits = Some(OptimalProblem::urdf_torque_limits(model).iter().map(|l| 0.33 * l).collect());
+    });
+    let binding = solves.iter().filter(|s| s.2).count();
+    let passes: u32 = solves.iter().map(|s| s.1).sum();
+    assert!(binding > 0 && binding < solves.len(), "{binding} of {} solves with a binding limit", solves.len());
+    assert!(
+        (passes as usize) < 2 * solves.len(),
+        "{passes} iterations in {} solves: not the active-set route",
+        solves.len()
+    );
+    assert!(solves.iter().filter(|s| s.0 == SolveRoute::ActiveSet).count() * 10 >= 9 * solves.len());
+    assert_eq!(count, 0, "{count} allocations in {} solves (none expected)", solves.len());
+}
+
+/// The face route (pad contacts: Newton's method on the previous answer's face) allocates
+/// nothing either, nor does its fall-back to the interior point where the face changes (the
+/// jumps between states 100 ms apart change it).
+#[test]
+fn the_face_route_allocates_nothing() {
+    let (solves, count) = solves_along_the_pads_run(|_, _| {});
+    let face = solves.iter().filter(|s| s.0 == SolveRoute::Face).count();
+    let fallback = solves.iter().filter(|s| s.0 == SolveRoute::InteriorPoint).count();
+    assert!(
+        face > solves.len() / 2 && fallback > 1,
+        "{face} face-route solves and {fallback} interior points of {}",
+        solves.len()
+    );
+    assert_eq!(count, 0, "{count} allocations in {} solves (none expected)", solves.len());
 }
 
 /// A control step of the optimal internal-force reference allocates nothing once warmed up

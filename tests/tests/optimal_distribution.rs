@@ -5,6 +5,7 @@
 
 use cc_core::chain::optimal::{
     Backend, Constraint, Contact, Cost, GraspModel, OptimalDistribution, OptimalError, OptimalProblem, OptimalStatus,
+    SolveRoute,
 };
 use cc_core::chain::{ClosedChainData, ClosedChainModel, forward_dynamics};
 use cc_core::{DistributionSpec, rnea_with_tool_wrench};
@@ -485,25 +486,35 @@ fn warm_starts_along_a_controlled_run_give_the_cold_answers() {
     let problem = sc.internal_force.optimal_problem().unwrap().clone();
     let states: Vec<_> = cc_core::io::run::run_states(&sc, 3000).unwrap().into_iter().step_by(12).collect();
     let (mut it_warm, mut it_cold, mut changes, mut worst) = (0, 0, 0, 0.0f64);
+    let (mut face, mut face_steps) = (0usize, 0u32);
     let mut previous: Option<&cc_core::chain::optimal::OptimalResult> = None;
     let pairs = warm_and_cold_along(model, problem, &states, 100, 180);
     for (k, (a, b)) in pairs.iter().enumerate() {
         worst = worst.max(assert_same_answer(a, b));
         let after_optimal = previous.is_some_and(|p| p.status == OptimalStatus::Optimal) && k != 180;
         assert_eq!(a.warm_started, after_optimal && k != 100, "step {k}");
+        assert_eq!(b.route, if k == 100 { SolveRoute::Clarabel } else { SolveRoute::InteriorPoint }, "step {k}");
         if let Some(p) = previous {
             changes += usize::from(p.active != a.active);
+        }
+        if a.route == SolveRoute::Face {
+            face += 1;
+            face_steps += a.iterations;
         }
         it_warm += a.iterations;
         it_cold += b.iterations;
         previous = Some(a);
     }
     eprintln!(
-        "{} solves: {it_warm} iterations warm, {it_cold} cold; {changes} active-set changes; τ at most {worst:.1e} apart",
+        "{} solves: {it_warm} iterations warm, {it_cold} cold; {face} by the face route in {face_steps} Newton steps; \
+         {changes} active-set changes; τ at most {worst:.1e} apart",
         states.len()
     );
     assert!(changes >= 5, "{changes} active-set changes");
     assert!(2 * it_warm < 2 * it_cold - it_cold / 4, "{it_warm} iterations warm against {it_cold} cold");
+    // Every warm solve whose face held takes the face route; a face change falls back.
+    assert!(face + changes + 4 >= states.len(), "{face} face-route solves, {changes} face changes");
+    assert!(face_steps as usize <= 5 * face, "{face_steps} Newton steps in {face} face-route solves");
 }
 
 /// A warm start from an unrelated program (random states of the 2- and 3-arm chains one after

@@ -53,10 +53,17 @@
 //! conditions (`λ_A ≥ 0`, `Gz ≤ h`, to the tolerances below); a failed check moves one row in
 //! or out of the set and tries again, and only when that does not end in an optimum does the
 //! interior point run ([`Dense::active_set_solve`]). Along a run the set rarely changes: one
-//! pass, a few `c×c` triangular solves, per step (`used_active_set`; tests check its answers
-//! against the interior point's). Programs with cones keep the interior point: there the
-//! optimum is not fixed by a set of rows (a cone's active face is curved), and with the torque
-//! cost a pad's split among its corners is not unique.
+//! pass, a few `c×c` triangular solves, per step (`route`; tests check its answers
+//! against the interior point's).
+//!
+//! **Face route.** A program with cones (pad contacts) is not fixed by a set of rows — a cone's
+//! active face is curved — but it is by its *face*: which rows bind, which contacts are about
+//! to slip (on their cone's surface), stick (inside) or carry nothing (apex). After a solved
+//! program the next warm solve first runs Newton's method on the optimality conditions of the
+//! previous answer's face, from that answer, reusing the factors of an earlier solve while
+//! they contract the residual tenfold ([`face`] has the equations); it checks the same KKT
+//! conditions and tolerances, and the interior point runs when that fails (a face change).
+//! Along the pads scenario's run a solve takes two steps and, mostly, no factorisation.
 //!
 //! **Stops.** Solved when the relative residuals are ≤ 10⁻¹⁰ and the gap `sᵀλ` ≤ 10⁻¹⁰
 //! (absolute, or relative to the objective) — clarabel's tolerances in this crate. Otherwise
@@ -65,7 +72,11 @@
 //! iteration limit. The caller then hands the program to clarabel, which certifies
 //! infeasibility and computes the least-violating answer ([`relaxed`](super::relaxed)).
 
+mod face;
+
 use crate::chain::optimal::program::{ConeKind, Program};
+use crate::chain::optimal::result::SolveRoute;
+use face::FaceWork;
 
 /// Iteration limit (the programs here take 8–20).
 const MAX_ITER: u32 = 50;
@@ -249,8 +260,11 @@ pub(crate) struct Dense {
     sa: Vec<f64>,
     la: Vec<f64>,
     ua: Vec<f64>,
-    /// Whether the last solve was answered by the active-set route.
-    pub used_active_set: bool,
+    /// The face route's buffers ([`Dense::face_solve`]).
+    face: FaceWork,
+    /// The route of the last solve that converged: the active-set route (a QP in `ε`), the face
+    /// route (a program with cones) or the interior point.
+    pub route: SolveRoute,
     /// Iterations of the last solve (failed warm attempts' included: an active-set route's
     /// passes, a warm interior point's iterations).
     pub iterations: u32,
@@ -359,6 +373,7 @@ impl Dense {
         let n_cones = cones.len();
         let qp_only = n_cones == 0 && eq_rows.is_empty() && groups.len() == 1 && c == n;
         let p = eq_rows.len();
+        let group_lens: Vec<usize> = groups.iter().map(|g| g.len).collect();
         // Equality rows touching each group (a contiguous range: a grasp's six rows, or all).
         let (mut m_len, mut e_len, mut q_len) = (0, 0, 0);
         for g in groups.iter_mut() {
@@ -447,7 +462,8 @@ impl Dense {
             sa: vec![0.0; c * c],
             la: vec![0.0; c],
             ua: vec![0.0; c],
-            used_active_set: false,
+            face: FaceWork::new(nn, n_cones, mi, n, p, e_len, &group_lens),
+            route: SolveRoute::InteriorPoint,
             iterations: 0,
             warm_started: false,
         })
@@ -936,19 +952,27 @@ impl Dense {
     /// the cold solve runs as without `warm` (the failed attempts' iterations are added).
     pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
-        self.used_active_set = false;
+        self.route = SolveRoute::InteriorPoint;
         self.warm_started = false;
         let mut spent = 0;
         if warm && self.active_ready && self.p_definite {
             if self.active_set_solve(program) {
-                self.used_active_set = true;
+                self.route = SolveRoute::ActiveSet;
                 self.warm_started = true;
                 self.warm_ready = true;
                 return Outcome::Solved;
             }
             spent = self.iterations;
+        } else if warm && self.warm_ready && !self.qp_only && self.p_definite {
+            if self.face_solve(program) {
+                self.route = SolveRoute::Face;
+                self.warm_started = true;
+                return Outcome::Solved;
+            }
+            spent = self.iterations;
         }
         self.active_ready = false;
+        self.face.forget();
         let from_last = warm && self.warm_ready;
         self.warm_ready = false;
         let mut outcome = Outcome::NotSolved("");
@@ -1087,6 +1111,7 @@ impl Dense {
     /// Forgets the last answer: the next solve starts cold.
     pub fn forget_warm_point(&mut self) {
         self.warm_ready = false;
+        self.face.forget();
         self.active_ready = false;
     }
 
@@ -1681,12 +1706,12 @@ mod tests {
             program_at(&mut program, 0.01 * step as f64);
             assert_eq!(cold.solve(&program, false), Outcome::Solved, "step {step}");
             assert_eq!(warm.solve(&program, true), Outcome::Solved, "step {step}");
-            assert!(!cold.used_active_set);
-            routed += usize::from(warm.used_active_set);
+            assert_eq!(cold.route, SolveRoute::InteriorPoint);
+            routed += usize::from(warm.route == SolveRoute::ActiveSet);
             let diff = warm.z.iter().zip(&cold.z).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             let size = cold.z.iter().fold(1.0f64, |m, b| m.max(b.abs()));
             assert!(diff <= 1e-9 * size, "step {step}: {:?} vs {:?}", warm.z, cold.z);
-            if warm.used_active_set {
+            if warm.route == SolveRoute::ActiveSet {
                 binding += usize::from(!warm.active.is_empty());
                 changes += usize::from(warm.active != last_active);
                 last_active.clone_from(&warm.active);
@@ -1695,6 +1720,72 @@ mod tests {
         eprintln!("{routed} of 400 solves by the active-set route, {binding} with a binding limit, {changes} changes");
         assert!(routed >= 390, "{routed} of 400 solves by the active-set route");
         assert!(binding >= 100 && changes >= 5, "{binding} steps with a binding limit, {changes} changes");
+    }
+
+    /// With pad contacts (cones) the warm solves take the face route — Newton's method on the
+    /// previous answer's face, with the factors of an earlier solve while they contract — and
+    /// give the cold interior point's answers: the same cost and ε to 1e-10 (in the cost's norm)
+    /// and a primal point feasible
+    /// to the interior point's tolerances, while contacts slip, stick and the face changes
+    /// along the way (those solves fall back to the interior point).
+    #[test]
+    fn the_face_route_gives_the_interior_points_answers() {
+        let mut program = pads_program();
+        let mut warm = Dense::new(&program).expect("the program splits into its groups");
+        let mut cold = warm.clone();
+        let (mut face, mut fallbacks, mut steps, mut factorizations) = (0, 0, 0, 0);
+        let mut last_face: Vec<face::ConeFace> = Vec::new();
+        let mut face_changes = 0;
+        for step in 0..400 {
+            program_at(&mut program, 0.004 * step as f64);
+            assert_eq!(cold.solve(&program, false), Outcome::Solved, "step {step}");
+            assert_eq!(warm.solve(&program, true), Outcome::Solved, "step {step}");
+            assert_eq!(cold.route, SolveRoute::InteriorPoint);
+            match warm.route {
+                SolveRoute::Face => {
+                    face += 1;
+                    steps += warm.iterations;
+                    factorizations += warm.face.factorizations;
+                }
+                _ => fallbacks += usize::from(step > 0),
+            }
+            // The same cost, and the same ε in the cost's own norm: `P` has eigenvalues down to
+            // 10⁻⁷ (against 2.5·10⁻³) along the way, so ε's flat direction is fixed only to
+            // ~10⁻⁶ relative by either solver's tolerances.
+            let (cw, cc) = (program.cost_at(&warm.z), program.cost_at(&cold.z));
+            assert!((cw - cc).abs() <= 1e-10 * cc.abs(), "step {step} ({:?}): cost {cw} vs {cc}", warm.route);
+            let d: Vec<f64> = warm.z[..6].iter().zip(&cold.z[..6]).map(|(x, y)| x - y).collect();
+            let energy: f64 = (0..6).map(|i| d[i] * (0..6).map(|j| program.p[(i, j)] * d[j]).sum::<f64>()).sum();
+            assert!(
+                0.5 * energy <= 1e-10 * cc.abs(),
+                "step {step} ({:?}): ε {:?} vs {:?}",
+                warm.route,
+                &warm.z[..6],
+                &cold.z[..6]
+            );
+            // Every contact force in its cone, every row kept (s = h − Gz).
+            let mut s = vec![0.0; warm.h.len()];
+            warm.g_mul(&warm.z, &mut s);
+            // (Feasible to the solvers' own tolerance, relative to the rows' size.)
+            let scale = inf_norm(&warm.h).max(inf_norm(&s)).max(1.0);
+            for (r, (si, h)) in s.iter().zip(&warm.h).enumerate().take(warm.nn) {
+                assert!(h - si >= -1e-9 * scale, "step {step}: row {r} violated by {}", si - h);
+            }
+            for cone in &warm.cones {
+                let v: Vec<f64> = (0..cone.dim).map(|r| warm.h[cone.off + r] - s[cone.off + r]).collect();
+                assert!(v[0] - (v[1] * v[1] + v[2] * v[2]).sqrt() >= -1e-9 * scale, "step {step}: cone {v:?}");
+            }
+            if warm.route == SolveRoute::Face {
+                face_changes += usize::from(!last_face.is_empty() && warm.face.cone_faces() != last_face.as_slice());
+                last_face = warm.face.cone_faces().to_vec();
+            }
+        }
+        eprintln!(
+            "{face} of 400 solves by the face route in {steps} steps and {factorizations} factorisations; \
+             {fallbacks} fell back; {face_changes} face changes between face-route solves"
+        );
+        assert!(face >= 300 && fallbacks >= 2, "{face} face-route solves, {fallbacks} fell back");
+        assert!(steps <= 5 * face && factorizations <= 2 * face, "{steps} steps, {factorizations} factorisations");
     }
 
     #[test]

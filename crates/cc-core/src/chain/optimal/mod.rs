@@ -74,5 +74,5 @@ pub use friction_margin::FrictionMargins;
 pub(crate) use problem::validate_contact;
 pub use problem::{Contact, Cost, GraspModel, OptimalProblem, parallel_jaw_pads};
 pub use program::Constraint;
-pub use result::{OptimalResult, OptimalStatus};
+pub use result::{OptimalResult, OptimalStatus, SolveRoute};
 pub use solve::{Backend, OptimalDistribution, contacts_per_grasp};

@@ -24,6 +24,37 @@ impl OptimalStatus {
     }
 }
 
+/// Which method answered a solve: what a real-time user watches (the warm routes take one to
+/// three factorisations, the interior point ~8–20 iterations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SolveRoute {
+    /// The dense solver's active-set route (rigid grasps, warm): the equality-constrained QP on
+    /// the previous answer's active set, `iterations` its passes.
+    ActiveSet,
+    /// The dense solver's face route (contacts, warm): Newton's method on the previous answer's
+    /// face (which contacts slip, stick or carry nothing, which rows bind), `iterations` its
+    /// Newton steps.
+    Face,
+    /// The dense solver's interior point, cold or warm from the previous answer (after a warm
+    /// route that did not end in an optimum: its steps are counted in `iterations` too).
+    InteriorPoint,
+    /// Clarabel: infeasible programs (the least-violating answer) and what the dense solver did
+    /// not converge on.
+    Clarabel,
+}
+
+impl SolveRoute {
+    /// `"active_set"`, `"face"`, `"interior_point"` or `"clarabel"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SolveRoute::ActiveSet => "active_set",
+            SolveRoute::Face => "face",
+            SolveRoute::InteriorPoint => "interior_point",
+            SolveRoute::Clarabel => "clarabel",
+        }
+    }
+}
+
 /// The chosen internal force and everything that follows from it (world axes).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimalResult {
@@ -46,13 +77,16 @@ pub struct OptimalResult {
     pub cost: f64,
     /// The sum of the violations (N, N·m; 0 when optimal).
     pub violation: f64,
-    /// Interior-point iterations: the dense solver's, plus clarabel's (all phases) when it
-    /// answered; on the dense solver's active-set route (rigid grasps, warm), its passes (one
-    /// factorisation each; 1 while the active set holds).
+    /// Iterations of the route that answered and of those tried before it: interior-point
+    /// iterations (the dense solver's, plus clarabel's, all phases, when it answered), an
+    /// active-set route's passes (one factorisation each; 1 while the active set holds), a face
+    /// route's Newton steps (2–3 while the face holds).
     pub iterations: u32,
+    /// Which method answered.
+    pub route: SolveRoute,
     /// Whether the answer came from an iteration started at the previous answer (the dense
     /// solver's warm start, [`OptimalDistribution::set_warm_start`](super::OptimalDistribution::set_warm_start),
-    /// or its active-set route from the previous answer's active set); `false` for a cold start,
+    /// or its active-set and face routes from the previous answer's active set or face); `false` for a cold start,
     /// a warm start that fell back to the cold one, and clarabel.
     pub warm_started: bool,
     /// Wall time of the solve (assembly + solver), seconds.
@@ -73,6 +107,7 @@ impl OptimalResult {
             cost: f64::NAN,
             violation: 0.0,
             iterations: 0,
+            route: SolveRoute::InteriorPoint,
             warm_started: false,
             solve_time: 0.0,
         }

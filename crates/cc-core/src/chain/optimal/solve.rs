@@ -12,7 +12,7 @@ use crate::chain::optimal::error::OptimalError;
 use crate::chain::optimal::problem::{Cost, GraspModel, OptimalProblem};
 use crate::chain::optimal::program::{ConeKind, Constraint, Program, StateTerms};
 use crate::chain::optimal::relaxed::{least_violating, status_name};
-use crate::chain::optimal::result::{OptimalResult, OptimalStatus};
+use crate::chain::optimal::result::{OptimalResult, OptimalStatus, SolveRoute};
 use crate::error::{check_finite, check_vector};
 use crate::math::linalg::dot6;
 
@@ -232,11 +232,13 @@ impl OptimalDistribution {
             _ => Outcome::NotSolved("dense solver not used"),
         };
         let mut warm_started = false;
+        let mut route = SolveRoute::Clarabel;
         let z: Vec<f64>;
         let (zs, iterations, violation, st) = match (dense_outcome, &self.dense) {
             (Outcome::Solved, Some(d)) => {
                 self.answered_by = Backend::Dense;
                 warm_started = d.warm_started;
+                route = d.route;
                 (d.z.as_slice(), d.iterations, 0.0, OptimalStatus::Optimal)
             }
             _ => {
@@ -268,6 +270,7 @@ impl OptimalDistribution {
         res.status = st;
         res.iterations = iterations;
         res.warm_started = warm_started;
+        res.route = route;
         res.violation = violation;
         res.eps.as_mut_slice().copy_from_slice(&zs[..c]);
         psi.mul_to(&res.eps, &mut res.wrenches);
