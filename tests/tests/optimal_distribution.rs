@@ -589,6 +589,45 @@ fn the_active_set_route_along_a_run_gives_the_cold_answers() {
     assert!(binding >= 50 && changes >= 3, "{binding} solves with a binding limit, {changes} changes");
 }
 
+/// The warm routes on random problems of the 2- and 3-arm chains — every cost, torque limits
+/// that bind, rigid grasps with force and moment bounds (cones in ε), pads with normal-force
+/// bounds, ε bounds — along a smooth path of programs (forward dynamics under torques moving
+/// step by step, so that q̈ stays consistent): each warm solve gives the cold solve's answer
+/// (same status, cost to 1e-9, τ and ε as `assert_same_answer` compares), and most take the face
+/// or active-set route, while faces change along the way.
+#[test]
+fn warm_routes_on_random_problems_along_a_path_give_the_cold_answers() {
+    let mut rng = Rng::new(0xFACE);
+    let (mut solves, mut routed, mut optimal) = (0, 0, 0);
+    for model in chains() {
+        let mut data = ClosedChainData::new(&model);
+        let mut free = OptimalDistribution::new(&model, OptimalProblem::new(&model)).unwrap();
+        for (q, qd, _) in states(&model, 12, 97) {
+            let (tau0, dtau) = (rng.vector(model.dof(), -5.0, 5.0), rng.vector(model.dof(), -0.2, 0.2));
+            let tau_at = |k: usize| -> Vec<f64> { tau0.iter().zip(&dtau).map(|(t, d)| t + k as f64 * d).collect() };
+            let qdd0 = forward_dynamics(&model, &mut data, &q, &qd, &tau_at(0)).unwrap().qdd().as_slice().to_vec();
+            let tau_free = free.solve(&model, &q, &qd, &qdd0).unwrap().tau.clone();
+            let problem = random_problem(&model, &mut rng, &tau_free);
+            let mut warm = OptimalDistribution::new(&model, problem.clone()).unwrap();
+            let mut cold = OptimalDistribution::new(&model, problem).unwrap();
+            cold.set_warm_start(false);
+            for k in 0..30 {
+                let qdd = forward_dynamics(&model, &mut data, &q, &qd, &tau_at(k)).unwrap().qdd().as_slice().to_vec();
+                let a = warm.solve(&model, &q, &qd, &qdd).unwrap().clone();
+                let b = cold.solve(&model, &q, &qd, &qdd).unwrap().clone();
+                assert_same_answer(&a, &b);
+                solves += 1;
+                if a.status == OptimalStatus::Optimal {
+                    optimal += 1;
+                    routed += usize::from(matches!(a.route, SolveRoute::Face | SolveRoute::ActiveSet));
+                }
+            }
+        }
+    }
+    eprintln!("{solves} solves along paths: {optimal} optimal, {routed} of them by the face or active-set route");
+    assert!(optimal >= solves / 2 && routed >= optimal / 2, "{solves} solves, {optimal} optimal, {routed} routed");
+}
+
 /// The controller's solves start warm from its previous step's answer, and a layout-changing
 /// call (`Controller::set_optimal` with rigid grasps instead of the pads: another program
 /// layout, a new workspace) makes the next one start cold, with the same answer as a cold solve.

@@ -142,6 +142,8 @@ pub(crate) struct Program {
     /// Upper triangle of `P` (CSC) and its values.
     pub p_csc: CscMatrix<f64>,
     pub cones: Vec<SupportedConeT<f64>>,
+    /// `s = b − Az` at the last [`Program::fill_slack`].
+    pub slack: DVector<f64>,
     wh: DMatrix<f64>,
     wv: DVector<f64>,
     pq: DVector<f64>,
@@ -230,6 +232,7 @@ impl Program {
             weights,
             a: DMatrix::zeros(m, n),
             b: vec![0.0; m],
+            slack: DVector::zeros(m),
             p: DMatrix::zeros(c, c),
             q: vec![0.0; n],
             constant: 0.0,
@@ -460,24 +463,23 @@ impl Program {
         v
     }
 
-    /// The margin of block `blk` at `z`: `s = b − Az` for a nonneg row, `s₀ − ‖s₁..‖` for a
-    /// cone, `−‖s‖` for a zero block (0 when satisfied, negative when violated).
-    pub fn margin(&self, blk: &Block, z: &[f64]) -> f64 {
-        let row_s = |r: usize| {
-            let mut s = self.b[r];
-            for (j, zj) in z.iter().enumerate() {
-                s -= self.a[(r, j)] * zj;
-            }
-            s
-        };
+    /// `s = b − Az` at `z`, into [`Program::slack`] (one pass over the dense `A`).
+    pub fn fill_slack(&mut self, z: &[f64]) {
+        let zv = nalgebra::DVectorView::from_slice(z, self.n);
+        self.slack.as_mut_slice().copy_from_slice(&self.b);
+        self.slack.gemv(-1.0, &self.a, &zv, 1.0);
+    }
+
+    /// The margin of block `blk` at the `z` of the last [`Program::fill_slack`]: `s = b − Az`
+    /// for a nonneg row, `s₀ − ‖s₁..‖` for a cone, `−‖s‖` for a zero block (0 when satisfied,
+    /// negative when violated).
+    pub fn margin(&self, blk: &Block) -> f64 {
+        let s = &self.slack.as_slice()[blk.start..blk.start + blk.len];
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         match blk.kind {
-            ConeKind::Nonneg => row_s(blk.start),
-            ConeKind::Zero => -(blk.start..blk.start + blk.len).map(|r| row_s(r).powi(2)).sum::<f64>().sqrt(),
-            ConeKind::Soc => {
-                let s0 = row_s(blk.start);
-                let rest = (blk.start + 1..blk.start + blk.len).map(|r| row_s(r).powi(2)).sum::<f64>().sqrt();
-                s0 - rest
-            }
+            ConeKind::Nonneg => s[0],
+            ConeKind::Zero => -norm(s),
+            ConeKind::Soc => s[0] - norm(&s[1..]),
         }
     }
 }

@@ -286,11 +286,12 @@ impl OptimalDistribution {
         }
         res.cost = self.program.cost_at(zs);
         res.active.clear();
+        self.program.fill_slack(zs);
         for blk in &self.program.blocks {
             if blk.kind == ConeKind::Zero {
                 continue;
             }
-            let margin = self.program.margin(blk, zs);
+            let margin = self.program.margin(blk);
             let scale = 1.0 + self.program.b[blk.start].abs() + force_scale(&self.program, blk, zs);
             if margin <= ACTIVE_TOLERANCE * scale {
                 res.active.push(blk.tag);
