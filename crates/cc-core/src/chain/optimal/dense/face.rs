@@ -74,6 +74,41 @@ pub(super) enum ConeFace {
     Apex,
 }
 
+/// A group's length: a contact's 3, known to the compiler (its loops unrolled, its slices'
+/// bounds checked once), or any (the `ε` group's).
+trait Len: Copy {
+    fn get(self) -> usize;
+    /// The number of equality rows that touch the group (`ne`): a contact's grasp's 6.
+    fn ne(self, ne: usize) -> usize;
+}
+
+/// A contact group's length.
+#[derive(Debug, Clone, Copy)]
+struct Three;
+
+impl Len for Three {
+    #[inline(always)]
+    fn get(self) -> usize {
+        3
+    }
+    #[inline(always)]
+    fn ne(self, ne: usize) -> usize {
+        debug_assert_eq!(ne, 6, "a contact's grasp has six balance rows");
+        6
+    }
+}
+
+impl Len for usize {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self
+    }
+    #[inline(always)]
+    fn ne(self, ne: usize) -> usize {
+        ne
+    }
+}
+
 /// The verdict on a converged face point.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Verdict {
@@ -358,140 +393,12 @@ impl Dense {
         f.s.fill(0.0);
         f.rows.clear();
         for gi in 0..self.groups.len() {
-            let g = self.groups[gi];
-            let len = g.len;
-            let sq = f.sq_off[gi];
-            let is_eps = gi == 0 && self.c > 0 && g.start == 0;
-            // H_g.
-            let hq = &mut f.hq[sq..sq + len * len];
-            hq.fill(0.0);
-            if is_eps {
-                for j in 0..len {
-                    for i in 0..len {
-                        hq[j * len + i] = pm[(i, j)];
-                    }
-                }
-            }
-            // Face rows C_g (row-major).
-            let roff = f.rows_off[gi];
-            let mut k = 0;
-            for i in 0..g.nn_rows {
-                let r = g.nn_off + i;
-                if f.active[r] {
-                    if k == len {
-                        return false;
-                    }
-                    let row = &self.gbuf[g.nn_g + i * len..g.nn_g + (i + 1) * len];
-                    f.c[sq + k * len..sq + (k + 1) * len].copy_from_slice(row);
-                    f.rows.push((FaceRow::Row(r), roff + k));
-                    k += 1;
-                }
-            }
-            for (ci, cone) in self.cones.iter().enumerate() {
-                if cone.group != gi {
-                    continue;
-                }
-                let (o, dim) = (cone.off, cone.dim);
-                let block = &self.gbuf[cone.g_off..cone.g_off + dim * len];
-                match f.cone[ci] {
-                    ConeFace::Inside => {}
-                    ConeFace::Apex => {
-                        for r in 0..dim {
-                            if k == len {
-                                return false;
-                            }
-                            f.c[sq + k * len..sq + (k + 1) * len].copy_from_slice(&block[r * len..(r + 1) * len]);
-                            f.rows.push((FaceRow::Apex(ci, r), roff + k));
-                            k += 1;
-                        }
-                    }
-                    ConeFace::Boundary => {
-                        if k == len {
-                            return false;
-                        }
-                        // ∇ψ = Gᵀ(1, −ŝ₁).
-                        let crow = &mut f.c[sq + k * len..sq + (k + 1) * len];
-                        crow.copy_from_slice(&block[..len]);
-                        for r in 1..dim {
-                            axpy(-f.s_hat[o + r], &block[r * len..(r + 1) * len], crow);
-                        }
-                        f.rows.push((FaceRow::Boundary(ci), roff + k));
-                        k += 1;
-                        // H_g += ν/‖s₁‖ (G₁ᵀG₁ − (G₁ᵀŝ₁)(G₁ᵀŝ₁)ᵀ).
-                        let w = f.nu[ci] / f.s1_norm[ci];
-                        let col = &mut f.col[..len];
-                        col.fill(0.0);
-                        for r in 1..dim {
-                            axpy(f.s_hat[o + r], &block[r * len..(r + 1) * len], col);
-                        }
-                        for r in 1..dim {
-                            let gr = &block[r * len..(r + 1) * len];
-                            for j in 0..len {
-                                for i in 0..len {
-                                    hq[j * len + i] += w * gr[i] * gr[j];
-                                }
-                            }
-                        }
-                        for j in 0..len {
-                            for i in 0..len {
-                                hq[j * len + i] -= w * col[i] * col[j];
-                            }
-                        }
-                    }
-                }
-            }
-            f.k[gi] = k;
-            // C_gᵀ = Q[R; 0].
-            if !qr_full(
-                &f.c[sq..sq + k * len],
-                len,
-                k,
-                &mut f.q[sq..sq + len * len],
-                &mut f.r[sq..sq + len * len],
-                &mut f.house,
-            ) {
+            let ok = match self.groups[gi].len {
+                3 => self.factor_group(pm, f, delta, gi, Three),
+                len => self.factor_group(pm, f, delta, gi, len),
+            };
+            if !ok {
                 return false;
-            }
-            let qg = &f.q[sq..sq + len * len];
-            // M_g = Zᵀ(H_g + δI)Z.
-            let mdim = len - k;
-            let hq = &f.hq[sq..sq + len * len];
-            let reg = if is_eps { 0.0 } else { delta };
-            let m = &mut f.m[sq..sq + mdim * mdim];
-            for a in 0..mdim {
-                let za = &qg[(k + a) * len..(k + a + 1) * len];
-                for bb in a..mdim {
-                    let zb = &qg[(k + bb) * len..(k + bb + 1) * len];
-                    let mut v = 0.0;
-                    for j in 0..len {
-                        v += zb[j] * dot(za, &hq[j * len..(j + 1) * len]);
-                    }
-                    if a == bb {
-                        v += reg;
-                    }
-                    m[a * mdim + bb] = v;
-                    m[bb * mdim + a] = v;
-                }
-            }
-            if mdim > 0 && !cholesky(m, mdim) {
-                return false;
-            }
-            // X_g = L_M⁻¹(E_gZ)ᵀ, S += X_gᵀX_g.
-            let m = &f.m[sq..sq + mdim * mdim];
-            for e in 0..g.ne {
-                let erow = &self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len];
-                let xcol = &mut f.x[g.e_off + e * mdim..g.e_off + (e + 1) * mdim];
-                for a in 0..mdim {
-                    xcol[a] = dot(erow, &qg[(k + a) * len..(k + a + 1) * len]);
-                }
-                forward(m, mdim, xcol);
-            }
-            for a in 0..g.ne {
-                let xa = &f.x[g.e_off + a * mdim..g.e_off + (a + 1) * mdim];
-                for bb in a..g.ne {
-                    let xb = &f.x[g.e_off + bb * mdim..g.e_off + (bb + 1) * mdim];
-                    f.s[(g.e0 + bb) * p + g.e0 + a] += dot(xa, xb);
-                }
             }
         }
         if p > 0 {
@@ -505,6 +412,149 @@ impl Dense {
             }
         }
         f.factored = true;
+        true
+    }
+
+    /// Group `gi`'s part of [`Dense::face_factor`]: `H_g`, `C_g`, their QR, `M_g`, `X_g` and its
+    /// terms of `S`; `false` as there.
+    #[inline(always)]
+    fn factor_group<L: Len>(&self, pm: &nalgebra::DMatrix<f64>, f: &mut FaceWork, delta: f64, gi: usize, l: L) -> bool {
+        let p = self.eq_rows.len();
+        let g = self.groups[gi];
+        let (len, ne) = (l.get(), l.ne(g.ne));
+        let sq = f.sq_off[gi];
+        let is_eps = gi == 0 && self.c > 0 && g.start == 0;
+        // H_g.
+        let hq = &mut f.hq[sq..sq + len * len];
+        hq.fill(0.0);
+        if is_eps {
+            for j in 0..len {
+                for i in 0..len {
+                    hq[j * len + i] = pm[(i, j)];
+                }
+            }
+        }
+        // Face rows C_g (row-major).
+        let roff = f.rows_off[gi];
+        let mut k = 0;
+        for i in 0..g.nn_rows {
+            let r = g.nn_off + i;
+            if f.active[r] {
+                if k == len {
+                    return false;
+                }
+                let row = &self.gbuf[g.nn_g + i * len..g.nn_g + (i + 1) * len];
+                f.c[sq + k * len..sq + (k + 1) * len].copy_from_slice(row);
+                f.rows.push((FaceRow::Row(r), roff + k));
+                k += 1;
+            }
+        }
+        for (ci, cone) in self.cones.iter().enumerate() {
+            if cone.group != gi {
+                continue;
+            }
+            let (o, dim) = (cone.off, cone.dim);
+            let block = &self.gbuf[cone.g_off..cone.g_off + dim * len];
+            match f.cone[ci] {
+                ConeFace::Inside => {}
+                ConeFace::Apex => {
+                    for r in 0..dim {
+                        if k == len {
+                            return false;
+                        }
+                        f.c[sq + k * len..sq + (k + 1) * len].copy_from_slice(&block[r * len..(r + 1) * len]);
+                        f.rows.push((FaceRow::Apex(ci, r), roff + k));
+                        k += 1;
+                    }
+                }
+                ConeFace::Boundary => {
+                    if k == len {
+                        return false;
+                    }
+                    // ∇ψ = Gᵀ(1, −ŝ₁).
+                    let crow = &mut f.c[sq + k * len..sq + (k + 1) * len];
+                    crow.copy_from_slice(&block[..len]);
+                    for r in 1..dim {
+                        axpy(-f.s_hat[o + r], &block[r * len..(r + 1) * len], crow);
+                    }
+                    f.rows.push((FaceRow::Boundary(ci), roff + k));
+                    k += 1;
+                    // H_g += ν/‖s₁‖ (G₁ᵀG₁ − (G₁ᵀŝ₁)(G₁ᵀŝ₁)ᵀ).
+                    let w = f.nu[ci] / f.s1_norm[ci];
+                    let col = &mut f.col[..len];
+                    col.fill(0.0);
+                    for r in 1..dim {
+                        axpy(f.s_hat[o + r], &block[r * len..(r + 1) * len], col);
+                    }
+                    for r in 1..dim {
+                        let gr = &block[r * len..(r + 1) * len];
+                        for j in 0..len {
+                            for i in 0..len {
+                                hq[j * len + i] += w * gr[i] * gr[j];
+                            }
+                        }
+                    }
+                    for j in 0..len {
+                        for i in 0..len {
+                            hq[j * len + i] -= w * col[i] * col[j];
+                        }
+                    }
+                }
+            }
+        }
+        f.k[gi] = k;
+        // C_gᵀ = Q[R; 0].
+        if !qr_full(
+            &f.c[sq..sq + k * len],
+            len,
+            k,
+            &mut f.q[sq..sq + len * len],
+            &mut f.r[sq..sq + len * len],
+            &mut f.house,
+        ) {
+            return false;
+        }
+        let qg = &f.q[sq..sq + len * len];
+        // M_g = Zᵀ(H_g + δI)Z.
+        let mdim = len - k;
+        let hq = &f.hq[sq..sq + len * len];
+        let reg = if is_eps { 0.0 } else { delta };
+        let m = &mut f.m[sq..sq + mdim * mdim];
+        for a in 0..mdim {
+            let za = &qg[(k + a) * len..(k + a + 1) * len];
+            for bb in a..mdim {
+                let zb = &qg[(k + bb) * len..(k + bb + 1) * len];
+                let mut v = 0.0;
+                for j in 0..len {
+                    v += zb[j] * dot(za, &hq[j * len..(j + 1) * len]);
+                }
+                if a == bb {
+                    v += reg;
+                }
+                m[a * mdim + bb] = v;
+                m[bb * mdim + a] = v;
+            }
+        }
+        if mdim > 0 && !cholesky(m, mdim) {
+            return false;
+        }
+        // X_g = L_M⁻¹(E_gZ)ᵀ, S += X_gᵀX_g.
+        let m = &f.m[sq..sq + mdim * mdim];
+        for e in 0..ne {
+            let erow = &self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len];
+            let xcol = &mut f.x[g.e_off + e * mdim..g.e_off + (e + 1) * mdim];
+            for a in 0..mdim {
+                xcol[a] = dot(erow, &qg[(k + a) * len..(k + a + 1) * len]);
+            }
+            forward(m, mdim, xcol);
+        }
+        for a in 0..ne {
+            let xa = &f.x[g.e_off + a * mdim..g.e_off + (a + 1) * mdim];
+            for bb in a..ne {
+                let xb = &f.x[g.e_off + bb * mdim..g.e_off + (bb + 1) * mdim];
+                f.s[(g.e0 + bb) * p + g.e0 + a] += dot(xa, xb);
+            }
+        }
         true
     }
 
@@ -522,46 +572,9 @@ impl Dense {
         }
         f.rhs_y.copy_from_slice(&self.ry);
         for gi in 0..self.groups.len() {
-            let g = self.groups[gi];
-            let (len, k, sq, roff) = (g.len, f.k[gi], f.sq_off[gi], f.rows_off[gi]);
-            let mdim = len - k;
-            let (qg, rg, m, hq) = (
-                &f.q[sq..sq + len * len],
-                &f.r[sq..sq + len * len],
-                &f.m[sq..sq + mdim * mdim],
-                &f.hq[sq..sq + len * len],
-            );
-            // Δz_p = Y R⁻ᵀ t.
-            let w = &mut f.col[..len];
-            w[..k].copy_from_slice(&f.t[roff..roff + k]);
-            for i in 0..k {
-                let mut v = w[i];
-                for j in 0..i {
-                    v -= rg[i * len + j] * w[j];
-                }
-                w[i] = v / rg[i * len + i];
-            }
-            let dzp = &mut f.dzp[g.start..g.start + len];
-            dzp.fill(0.0);
-            for j in 0..k {
-                axpy(w[j], &qg[j * len..(j + 1) * len], dzp);
-            }
-            // b_g = −Zᵀ(r_x,g + H_gΔz_p), then L_M⁻¹b_g.
-            let hd = &mut f.col[..len];
-            hd.copy_from_slice(&self.rx[g.start..g.start + len]);
-            for j in 0..len {
-                axpy(dzp[j], &hq[j * len..(j + 1) * len], hd);
-            }
-            let b = &mut f.b[g.start..g.start + mdim];
-            for a in 0..mdim {
-                b[a] = -dot(&qg[(k + a) * len..(k + a + 1) * len], hd);
-            }
-            forward(m, mdim, b);
-            // rhs_y += E_gΔz_p + X_gᵀL_M⁻¹b_g.
-            for e in 0..g.ne {
-                let erow = &self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len];
-                let xcol = &f.x[g.e_off + e * mdim..g.e_off + (e + 1) * mdim];
-                f.rhs_y[g.e0 + e] += dot(erow, dzp) + dot(xcol, b);
+            match self.groups[gi].len {
+                3 => self.apply_down(f, gi, Three),
+                len => self.apply_down(f, gi, len),
             }
         }
         if p > 0 {
@@ -571,43 +584,9 @@ impl Dense {
         }
         // Back in each group: u_g, Δz_g, Δμ_g.
         for gi in 0..self.groups.len() {
-            let g = self.groups[gi];
-            let (len, k, sq, roff) = (g.len, f.k[gi], f.sq_off[gi], f.rows_off[gi]);
-            let mdim = len - k;
-            let (qg, rg, m) = (&f.q[sq..sq + len * len], &f.r[sq..sq + len * len], &f.m[sq..sq + mdim * mdim]);
-            // u = L_M⁻ᵀ(L_M⁻¹b − X_gΔy).
-            let u = &mut f.b[g.start..g.start + mdim];
-            for e in 0..g.ne {
-                axpy(-self.dy[g.e0 + e], &f.x[g.e_off + e * mdim..g.e_off + (e + 1) * mdim], u);
-            }
-            backward(m, mdim, u);
-            let dz = &mut self.dz[g.start..g.start + len];
-            dz.copy_from_slice(&f.dzp[g.start..g.start + len]);
-            for a in 0..mdim {
-                axpy(u[a], &qg[(k + a) * len..(k + a + 1) * len], dz);
-            }
-            if k == 0 {
-                continue;
-            }
-            // w = −(r_x,g + H_gΔz_g + E_gᵀΔy); R Δμ = Yᵀw.
-            let hq = &f.hq[sq..sq + len * len];
-            let w = &mut f.col[..len];
-            for i in 0..len {
-                w[i] = -self.rx[g.start + i];
-            }
-            for j in 0..len {
-                axpy(-dz[j], &hq[j * len..(j + 1) * len], w);
-            }
-            for e in 0..g.ne {
-                axpy(-self.dy[g.e0 + e], &self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len], w);
-            }
-            let dmu = &mut f.dmu[roff..roff + k];
-            for i in (0..k).rev() {
-                let mut v = dot(&qg[i * len..(i + 1) * len], w);
-                for j in i + 1..k {
-                    v -= rg[j * len + i] * dmu[j];
-                }
-                dmu[i] = v / rg[i * len + i];
+            match self.groups[gi].len {
+                3 => self.apply_up(f, gi, Three),
+                len => self.apply_up(f, gi, len),
             }
         }
         // The full step.
@@ -626,6 +605,94 @@ impl Dense {
                 FaceRow::Boundary(ci) => f.nu[ci] += d,
                 FaceRow::Apex(ci, r) => self.lam[self.cones[ci].off + r] += d,
             }
+        }
+    }
+
+    /// Group `gi`'s part of a step before `Δy`: `Δz_p = Y R⁻ᵀt`, `L_M⁻¹b_g` and its terms of
+    /// the right-hand side of `S Δy` (a contact's length known to the compiler, [`Three`]).
+    #[inline(always)]
+    fn apply_down<L: Len>(&self, f: &mut FaceWork, gi: usize, l: L) {
+        let g = self.groups[gi];
+        let ne = l.ne(g.ne);
+        let (len, k, sq, roff) = (l.get(), f.k[gi], f.sq_off[gi], f.rows_off[gi]);
+        let mdim = len - k;
+        let (qg, rg, m, hq) =
+            (&f.q[sq..sq + len * len], &f.r[sq..sq + len * len], &f.m[sq..sq + mdim * mdim], &f.hq[sq..sq + len * len]);
+        // Δz_p = Y R⁻ᵀ t.
+        let w = &mut f.col[..len];
+        w[..k].copy_from_slice(&f.t[roff..roff + k]);
+        for i in 0..k {
+            let mut v = w[i];
+            for j in 0..i {
+                v -= rg[i * len + j] * w[j];
+            }
+            w[i] = v / rg[i * len + i];
+        }
+        let dzp = &mut f.dzp[g.start..g.start + len];
+        dzp.fill(0.0);
+        for j in 0..k {
+            axpy(w[j], &qg[j * len..(j + 1) * len], dzp);
+        }
+        // b_g = −Zᵀ(r_x,g + H_gΔz_p), then L_M⁻¹b_g.
+        let hd = &mut f.col[..len];
+        hd.copy_from_slice(&self.rx[g.start..g.start + len]);
+        for j in 0..len {
+            axpy(dzp[j], &hq[j * len..(j + 1) * len], hd);
+        }
+        let b = &mut f.b[g.start..g.start + mdim];
+        for a in 0..mdim {
+            b[a] = -dot(&qg[(k + a) * len..(k + a + 1) * len], hd);
+        }
+        forward(m, mdim, b);
+        // rhs_y += E_gΔz_p + X_gᵀL_M⁻¹b_g.
+        for e in 0..ne {
+            let erow = &self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len];
+            let xcol = &f.x[g.e_off + e * mdim..g.e_off + (e + 1) * mdim];
+            f.rhs_y[g.e0 + e] += dot(erow, dzp) + dot(xcol, b);
+        }
+    }
+
+    /// Group `gi`'s part of a step after `Δy`: `u_g`, `Δz_g` and the face multipliers' `Δμ_g`.
+    #[inline(always)]
+    fn apply_up<L: Len>(&mut self, f: &mut FaceWork, gi: usize, l: L) {
+        let g = self.groups[gi];
+        let ne = l.ne(g.ne);
+        let (len, k, sq, roff) = (l.get(), f.k[gi], f.sq_off[gi], f.rows_off[gi]);
+        let mdim = len - k;
+        let (qg, rg, m) = (&f.q[sq..sq + len * len], &f.r[sq..sq + len * len], &f.m[sq..sq + mdim * mdim]);
+        // u = L_M⁻ᵀ(L_M⁻¹b − X_gΔy).
+        let u = &mut f.b[g.start..g.start + mdim];
+        for e in 0..ne {
+            axpy(-self.dy[g.e0 + e], &f.x[g.e_off + e * mdim..g.e_off + (e + 1) * mdim], u);
+        }
+        backward(m, mdim, u);
+        let dz = &mut self.dz[g.start..g.start + len];
+        dz.copy_from_slice(&f.dzp[g.start..g.start + len]);
+        for a in 0..mdim {
+            axpy(u[a], &qg[(k + a) * len..(k + a + 1) * len], dz);
+        }
+        if k == 0 {
+            return;
+        }
+        // w = −(r_x,g + H_gΔz_g + E_gᵀΔy); R Δμ = Yᵀw.
+        let hq = &f.hq[sq..sq + len * len];
+        let w = &mut f.col[..len];
+        for i in 0..len {
+            w[i] = -self.rx[g.start + i];
+        }
+        for j in 0..len {
+            axpy(-dz[j], &hq[j * len..(j + 1) * len], w);
+        }
+        for e in 0..ne {
+            axpy(-self.dy[g.e0 + e], &self.ebuf[g.e_off + e * len..g.e_off + (e + 1) * len], w);
+        }
+        let dmu = &mut f.dmu[roff..roff + k];
+        for i in (0..k).rev() {
+            let mut v = dot(&qg[i * len..(i + 1) * len], w);
+            for j in i + 1..k {
+                v -= rg[j * len + i] * dmu[j];
+            }
+            dmu[i] = v / rg[i * len + i];
         }
     }
 
