@@ -1785,7 +1785,7 @@ mod tests {
              {fallbacks} fell back; {face_changes} face changes between face-route solves"
         );
         assert!(face >= 300 && fallbacks >= 2, "{face} face-route solves, {fallbacks} fell back");
-        assert!(steps <= 5 * face && factorizations <= 2 * face, "{steps} steps, {factorizations} factorisations");
+        assert!(steps <= 5 * face && factorizations <= 3 * face, "{steps} steps, {factorizations} factorisations");
     }
 
     #[test]

@@ -294,7 +294,7 @@ impl Program {
     /// [`Program::fill_sparse`], when it runs).
     pub fn fill(&mut self, s: &StateTerms<'_>) {
         let c = self.c;
-        self.a.fill(0.0);
+        self.a.as_mut_slice().fill(0.0);
         for bi in 0..self.blocks.len() {
             let blk = self.blocks[bi];
             let r = blk.start;

@@ -13,7 +13,7 @@ use crate::chain::optimal::problem::{Cost, GraspModel, OptimalProblem};
 use crate::chain::optimal::program::{ConeKind, Constraint, Program, StateTerms};
 use crate::chain::optimal::relaxed::{least_violating, status_name};
 use crate::chain::optimal::result::{OptimalResult, OptimalStatus, SolveRoute};
-use crate::error::{check_finite, check_vector};
+use crate::error::check_vector;
 use crate::math::linalg::dot6;
 
 /// Relative tolerance of a constraint reported active.
@@ -213,13 +213,22 @@ impl OptimalDistribution {
             phi_y: &self.phi_y,
             r_tool: &self.r_tool,
         };
-        self.program.fill(&terms);
-        check_finite("optimal distribution: A", self.program.a.as_slice())
-            .and_then(|_| check_finite("optimal distribution: b", &self.program.b))
-            .and_then(|_| check_finite("optimal distribution: P", self.program.p.as_slice()))
-            .map_err(|_| {
-                OptimalError::Input(crate::error::InputError::NonFiniteResult { what: "optimal distribution" })
-            })?;
+        // The program's rows are these terms and the (validated) contacts' fixed numbers, so
+        // finite terms make a finite A (checked so rather than A's every entry, which took a
+        // tenth of a warm solve); b (with τ_a) and P are checked as filled.
+        let all_finite = |x: &[f64]| x.iter().all(|v| v.is_finite());
+        let terms_finite = all_finite(self.h.as_slice())
+            && all_finite(self.phi_y.as_slice())
+            && all_finite(self.chain.dist.psi.as_slice())
+            && self.r_tool.iter().all(|r| all_finite(r.as_slice()));
+        if terms_finite {
+            self.program.fill(&terms);
+        }
+        if !(terms_finite && all_finite(&self.program.b) && all_finite(self.program.p.as_slice())) {
+            return Err(OptimalError::Input(crate::error::InputError::NonFiniteResult {
+                what: "optimal distribution",
+            }));
+        }
 
         // The dense solver answers every program it converges on; clarabel the rest (it
         // certifies infeasibility and computes the least-violating answer).

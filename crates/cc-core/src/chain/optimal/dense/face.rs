@@ -41,9 +41,10 @@
 //! previous solve's answer on the same face — is a chord step: the residuals are exact, the
 //! matrix is a neighbour's, and its fixed point is the same optimum. Such steps go on while each
 //! cuts the residual by [`CHORD_CONTRACTION`]; where one does not, the next step refactors at
-//! the current point. Along the pads scenario's run (2 ms apart) the previous solve's factors
-//! take the residual 5·10⁻⁵ → 10⁻⁸ → 10⁻¹¹ in two steps, with no factorisation at all (a fresh
-//! Newton step gets 10⁻¹¹ from 5·10⁻⁵ in one, at the price of factoring).
+//! the current point, and so does the step after a chord step. Along the pads scenario's run
+//! (2 ms apart) the previous solve's factors take the residual from 5·10⁻⁵ to 10⁻⁸ in one step
+//! (chord steps from there gain ~10⁻³ each, four in all to the target), and one Newton step
+//! with new factors from 10⁻⁸ to 10⁻¹⁶: two steps and one factorisation per solve.
 //!
 //! **Check.** After at most [`FACE_ITERATIONS`] steps the point is the program's optimum when
 //! its residuals meet the interior point's acceptable tolerances and the face holds: inactive
@@ -368,9 +369,11 @@ impl Dense {
             if steps == FACE_ITERATIONS {
                 return false;
             }
-            // The factors at hand (the previous solve's, or an earlier step's) while each step
-            // with them gains a factor CHORD_CONTRACTION; new ones where it did not.
-            fresh = !f.factored || res > CHORD_CONTRACTION * previous;
+            // The factors at hand (the previous solve's, or an earlier step's) for one step, if
+            // the last step with them gained a factor CHORD_CONTRACTION; then new ones: a chord
+            // step takes the previous solve's answer from 5·10⁻⁵ to 10⁻⁸ along the pads run, a
+            // Newton step from there to 10⁻¹⁶, where further chord steps gain only ~10⁻³ each.
+            fresh = !f.factored || res > CHORD_CONTRACTION * previous || (steps > 0 && !fresh);
             if fresh {
                 if !self.face_factor(pm, f, delta) {
                     return false;
