@@ -524,16 +524,15 @@ impl Dense {
         let reg = if is_eps { 0.0 } else { delta };
         let m = &mut f.m[sq..sq + mdim * mdim];
         for a in 0..mdim {
+            // H z_a (H symmetric, column-major), then z_bᵀ(H z_a) for b ≥ a.
             let za = &qg[(k + a) * len..(k + a + 1) * len];
+            let hza = &mut f.col[..len];
+            hza.fill(0.0);
+            for j in 0..len {
+                axpy(za[j], &hq[j * len..(j + 1) * len], hza);
+            }
             for bb in a..mdim {
-                let zb = &qg[(k + bb) * len..(k + bb + 1) * len];
-                let mut v = 0.0;
-                for j in 0..len {
-                    v += zb[j] * dot(za, &hq[j * len..(j + 1) * len]);
-                }
-                if a == bb {
-                    v += reg;
-                }
+                let v = dot(&qg[(k + bb) * len..(k + bb + 1) * len], hza) + if a == bb { reg } else { 0.0 };
                 m[a * mdim + bb] = v;
                 m[bb * mdim + a] = v;
             }
