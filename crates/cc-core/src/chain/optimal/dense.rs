@@ -62,8 +62,9 @@
 //! program the next warm solve first runs Newton's method on the optimality conditions of the
 //! previous answer's face, from that answer, reusing the factors of an earlier solve while
 //! they contract the residual tenfold ([`face`] has the equations); it checks the same KKT
-//! conditions and tolerances, and the interior point runs when that fails (a face change).
-//! Along the pads scenario's run a solve takes two steps and, mostly, no factorisation.
+//! conditions and tolerances (a violation changes the face and Newton goes on), and the
+//! interior point runs when that fails. Along the pads scenario's run a solve takes two steps
+//! and one factorisation.
 //!
 //! **Stops.** Solved when the relative residuals are ≤ 10⁻¹⁰ and the gap `sᵀλ` ≤ 10⁻¹⁰
 //! (absolute, or relative to the objective) — clarabel's tolerances in this crate. Otherwise

@@ -46,12 +46,16 @@
 //! (chord steps from there gain ~10⁻³ each, four in all to the target), and one Newton step
 //! with new factors from 10⁻⁸ to 10⁻¹⁶: two steps and one factorisation per solve.
 //!
-//! **Check.** After at most [`FACE_ITERATIONS`] steps the point is the program's optimum when
-//! its residuals meet the interior point's acceptable tolerances and the face holds: inactive
-//! rows and inside cones feasible, multipliers `λ_r ≥ 0`, `ν ≥ 0`, an apex's `λ` in its cone, a
-//! boundary point off the apex. Otherwise the route gives up and the interior point runs (from
-//! the same previous answer); a face change (a contact starting to slip or sticking again, a
-//! limit binding) is such a case, and the factors are forgotten.
+//! **Check.** A point whose residuals reach the interior point's target (or its acceptable
+//! tolerances where a Newton step gains no more) is the program's optimum when the face holds:
+//! inactive rows and inside cones feasible, multipliers `λ_r ≥ 0`, `ν ≥ 0`, an apex's `λ` in
+//! its cone, a boundary point off the apex. The worst violation otherwise changes the face — a
+//! row that binds or lets go, a contact that starts to slip (inside → boundary, `ν = 0`) or
+//! sticks again (boundary → inside), one that lets go (boundary → apex) — and Newton's method
+//! goes on from the same point with new factors, at most [`MAX_FACE_CHANGES`] times and
+//! [`FACE_ITERATIONS`] steps in all. Past those (or an apex whose multiplier left its cone, a
+//! singular factor, a non-finite number) the route gives up: the interior point runs from the
+//! same previous answer, and the factors are forgotten.
 
 use super::{Dense, TOL_FEAS, TOL_TARGET, axpy, backward, cholesky, dot, forward, inf_norm};
 use crate::chain::optimal::program::Program;
@@ -61,7 +65,7 @@ pub(super) const FACE_ITERATIONS: u32 = 8;
 /// Face changes within one solve, at most (then the interior point answers).
 const MAX_FACE_CHANGES: u32 = 3;
 /// A step with factors of an earlier point (a chord step) must cut the residual by this much, or
-/// the next one refactors.
+/// the next one refactors (as does the step after any chord step).
 const CHORD_CONTRACTION: f64 = 0.01;
 /// The proximal term `δ_g` of a contact group, relative to `max_i P_ii`.
 const FACE_REGULARIZATION: f64 = 1e-8;
