@@ -946,11 +946,12 @@ impl Dense {
     }
 
     /// Solves the program as filled; `z` holds the answer when [`Outcome::Solved`]. With `warm`
-    /// and the previous solve's answer at hand (it was solved, on this layout): for a QP in `ε`
-    /// alone, first the active-set route from that answer's active set
-    /// ([`Dense::active_set_solve`]); else, or when that fails, the iteration starts from that
-    /// answer pushed back inside its cones ([`Dense::warm_point`]); if that does not converge,
-    /// the cold solve runs as without `warm` (the failed attempts' iterations are added).
+    /// and the previous solve's answer at hand (it was solved, on this layout): first, for a QP
+    /// in `ε` alone, the active-set route from that answer's active set
+    /// ([`Dense::active_set_solve`]), for any other program the face route from that answer's
+    /// face ([`Dense::face_solve`]); when that fails, the interior point starts from that answer
+    /// pushed back inside its cones ([`Dense::warm_point`]); if that does not converge, the cold
+    /// solve runs as without `warm` (the failed attempts' iterations are added).
     pub fn solve(&mut self, program: &Program, warm: bool) -> Outcome {
         self.load(program);
         self.route = SolveRoute::InteriorPoint;
@@ -1726,9 +1727,9 @@ mod tests {
     /// With pad contacts (cones) the warm solves take the face route — Newton's method on the
     /// previous answer's face, with the factors of an earlier solve while they contract — and
     /// give the cold interior point's answers: the same cost and ε to 1e-10 (in the cost's norm)
-    /// and a primal point feasible
-    /// to the interior point's tolerances, while contacts slip, stick and the face changes
-    /// along the way (those solves fall back to the interior point).
+    /// and a primal point feasible to the solvers' tolerances, while contacts slip and stick
+    /// and the face changes along the way (within a solve, or by falling back to the interior
+    /// point).
     #[test]
     fn the_face_route_gives_the_interior_points_answers() {
         let mut program = pads_program();

@@ -226,9 +226,7 @@ impl FaceWork {
             col: vec![0.0; max_len],
         }
     }
-}
 
-impl FaceWork {
     /// The state of each cone on the face of the last face solve.
     #[cfg(test)]
     pub fn cone_faces(&self) -> &[ConeFace] {
@@ -350,11 +348,10 @@ impl Dense {
                 return false;
             }
             // As the interior point: on to TOL_TARGET while the steps gain, an acceptable point
-            // (TOL_FEAS) where roundoff stops them. The acceptable tolerances alone would leave
-            // ε 10⁻⁶ off (relative) where the system is ill-conditioned; a step more costs a
-            // chord step.
-            // Stalled: a Newton step (fresh factors) that did not gain tenfold — a chord step
-            // may be slow where the system is ill-conditioned, and refactors instead.
+            // (TOL_FEAS) where roundoff stops them — a Newton step (fresh factors) that did not
+            // gain a factor CHORD_CONTRACTION; a slow chord step refactors instead. The
+            // acceptable tolerances alone would leave ε 10⁻⁶ off (relative) where the system is
+            // ill-conditioned.
             let stalled = (fresh && res > CHORD_CONTRACTION * previous) || steps == FACE_ITERATIONS;
             if res <= TOL_TARGET || (res <= TOL_FEAS && stalled) {
                 match self.face_accept(program, f, scale_p, scale_d) {
@@ -683,8 +680,8 @@ impl Dense {
         // w = −(r_x,g + H_gΔz_g + E_gᵀΔy); R Δμ = Yᵀw.
         let hq = &f.hq[sq..sq + len * len];
         let w = &mut f.col[..len];
-        for i in 0..len {
-            w[i] = -self.rx[g.start + i];
+        for (wi, r) in w.iter_mut().zip(&self.rx[g.start..g.start + len]) {
+            *wi = -r;
         }
         for j in 0..len {
             axpy(-dz[j], &hq[j * len..(j + 1) * len], w);
@@ -797,8 +794,8 @@ impl Dense {
                     sb.copy_from_slice(&self.s[o..o + dim]);
                     sb[0] = f.s1_norm[ci];
                     lb[0] = nu;
-                    for r in 1..dim {
-                        lb[r] = -nu * f.s_hat[o + r];
+                    for (l, sh) in lb[1..].iter_mut().zip(&f.s_hat[o + 1..o + dim]) {
+                        *l = -nu * sh;
                     }
                 }
             }
