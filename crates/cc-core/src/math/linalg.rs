@@ -43,6 +43,12 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
+/// `‖v‖₂`, summed in order (short vectors: a cone's rows).
+#[inline(always)]
+pub(crate) fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
 /// `a · b` for 6-vectors given as slices.
 #[inline(always)]
 pub(crate) fn dot6(a: &[f64], b: &[f64]) -> f64 {

@@ -894,6 +894,14 @@ impl Dense {
     /// primal objective `½zᵀPz + qᵀz` and the scales of the primal and dual residuals (the
     /// largest of their terms, as clarabel normalises them).
     fn residuals(&mut self, p: &nalgebra::DMatrix<f64>, q: &[f64]) -> (f64, f64, f64) {
+        let mut rz = std::mem::take(&mut self.rz);
+        self.g_mul(&self.z, &mut rz);
+        self.rz = rz;
+        self.residuals_after_gz(p, q)
+    }
+
+    /// [`Dense::residuals`] with `Gz` already in `rz` (the face route forms it for `s = h − Gz`).
+    fn residuals_after_gz(&mut self, p: &nalgebra::DMatrix<f64>, q: &[f64]) -> (f64, f64, f64) {
         let c = self.c;
         self.rx.copy_from_slice(q);
         let mut pobj = 0.0;
@@ -925,7 +933,6 @@ impl Dense {
         }
         self.ry = ry;
         let mut rz = std::mem::take(&mut self.rz);
-        self.g_mul(&self.z, &mut rz);
         scale_p = scale_p.max(inf_norm(&rz)).max(inf_norm(&self.s));
         for ((r, s), h) in rz.iter_mut().zip(&self.s).zip(&self.h) {
             *r += s - h;

@@ -19,6 +19,7 @@ use clarabel::solver::SupportedConeT;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use crate::chain::optimal::problem::{Contact, Cost, GraspModel, OptimalProblem};
+use crate::math::linalg::norm;
 
 /// Which kind of cone a block of rows belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -475,7 +476,6 @@ impl Program {
     /// negative when violated).
     pub fn margin(&self, blk: &Block) -> f64 {
         let s = &self.slack.as_slice()[blk.start..blk.start + blk.len];
-        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
         match blk.kind {
             ConeKind::Nonneg => s[0],
             ConeKind::Zero => -norm(s),

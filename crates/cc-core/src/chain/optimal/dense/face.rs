@@ -59,6 +59,7 @@
 
 use super::{Dense, TOL_FEAS, TOL_TARGET, axpy, backward, cholesky, dot, forward, inf_norm};
 use crate::chain::optimal::program::Program;
+use crate::math::linalg::norm;
 
 /// Steps of one face solve, at most (along the pads scenario's run it takes 2).
 pub(super) const FACE_ITERATIONS: u32 = 8;
@@ -292,13 +293,14 @@ impl Dense {
         }
         let (mut steps, mut previous, mut fresh, mut changes) = (0, f64::INFINITY, false, 0);
         loop {
-            // s = h − Gz, the boundary cones' ŝ₁ and λ = ν(1, −ŝ₁), λ = 0 off the face.
-            let mut s = std::mem::take(&mut self.s);
-            self.g_mul(&self.z, &mut s);
-            for (si, h) in s.iter_mut().zip(&self.h) {
-                *si = h - *si;
+            // s = h − Gz (Gz kept in rz for the residuals), the boundary cones' ŝ₁ and
+            // λ = ν(1, −ŝ₁), λ = 0 off the face.
+            let mut gz = std::mem::take(&mut self.rz);
+            self.g_mul(&self.z, &mut gz);
+            for ((si, h), g) in self.s.iter_mut().zip(&self.h).zip(&gz) {
+                *si = h - g;
             }
-            self.s = s;
+            self.rz = gz;
             for r in 0..nn {
                 if !f.active[r] {
                     self.lam[r] = 0.0;
@@ -326,7 +328,7 @@ impl Dense {
             }
             // Residuals: r_x = Pz + q + Eᵀy + Gᵀλ, r_y = Ez − d, and the face rows' t (the
             // step's right-hand sides: C Δz = t).
-            let (_, scale_p, scale_d) = self.residuals(pm, q);
+            let (_, scale_p, scale_d) = self.residuals_after_gz(pm, q);
             let mut worst_face: f64 = 0.0;
             for r in 0..nn {
                 if f.active[r] {
@@ -808,11 +810,6 @@ impl Dense {
         self.best_objective = (0.5 * quad + dot(&program.q, &self.z)).abs().max(1.0);
         Verdict::Accepted
     }
-}
-
-#[inline]
-fn norm(v: &[f64]) -> f64 {
-    v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
 /// The full QR of `Aᵀ` for a row-major `k×len` block `A` (`k ≤ len`): `Aᵀ = Q[R; 0]`, `Q`
